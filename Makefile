@@ -1,0 +1,34 @@
+# sgnav: `make install` once (creates .venv), then `make eval`, `make test`, `make bench`.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH ?= torch==2.13.0
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: install test lint eval bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	# CPU wheel first: an unpinned torch would pull a multi-GB CUDA build.
+	$(PY) -m pip install -q "$(TORCH)"
+	$(PY) -m pip install -q -e ".[dev]"
+	touch $(STAMP)
+
+test: $(STAMP)
+	WANDB_MODE=disabled $(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(PY) -m ruff check src tests
+	$(PY) -m ruff format --check src tests
+
+eval: $(STAMP)
+	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5
+
+bench: $(STAMP)
+	$(PY) -m sgnav.bench
+
+clean:
+	rm -rf $(VENV) outputs multirun .pytest_cache .ruff_cache

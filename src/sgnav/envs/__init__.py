@@ -1,0 +1,11 @@
+"""TorchRL environments: the batched crowd simulator, its transforms and the gymnasium wrapper."""
+
+from __future__ import annotations
+
+from sgnav.envs.crowd_env import CrowdNavConfig, CrowdNavEnv, OrcaConfig
+from sgnav.envs.gym import register_gym_env
+from sgnav.envs.transforms import human_history
+
+register_gym_env()
+
+__all__ = ["CrowdNavConfig", "CrowdNavEnv", "OrcaConfig", "human_history", "register_gym_env"]

@@ -1,0 +1,314 @@
+"""Batched ORCA (optimal reciprocal collision avoidance) with RVO2's exact semantics.
+
+This is a tensor re-implementation of ``RVO::Agent::computeNeighbors`` and
+``RVO::Agent::computeNewVelocity`` of RVO2 2.0 (the library behind Python-RVO2 and pyrvo)
+for agents without static obstacles: the same half-planes (including the already-overlapping
+case that uses the simulator time step), the same neighbour selection (the ``max_neighbors``
+nearest agents strictly within ``neighbor_dist``, nearest first), the same incremental linear
+program (``linearProgram1/2``) and the same fallback when the half-planes have no common point
+(``linearProgram3``). Every agent of every scene is solved at once: the only Python loops run
+over the (at most ``max_neighbors``) constraint lines, as RVO2's incremental algorithm requires.
+
+Precision: in float32 the arithmetic follows RVO2's own operation order (it computes in float32
+too), and the tests find new velocities equal to pyrvo's to within 1e-6 m/s per step; in float64
+the results differ from RVO2's float32 by rounding only (about 1e-7 m/s) except where a float32
+comparison in RVO2 falls on the other side of a branch.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+RVO_EPSILON = 1e-5
+"""RVO2's threshold below which two constraint lines count as parallel."""
+
+
+def _det(ax: Tensor, ay: Tensor, bx: Tensor, by: Tensor) -> Tensor:
+    return ax * by - ay * bx
+
+
+def _check_inputs(
+    pos: Tensor, vel: Tensor, radius: Tensor, pref_vel: Tensor, max_speed: Tensor, sees: Tensor | None
+) -> None:
+    if pos.ndim < 2 or pos.shape[-1] != 2:
+        raise ValueError(f"orca_velocities: pos must have shape [..., N, 2], got {tuple(pos.shape)}")
+    for name, t in (("vel", vel), ("pref_vel", pref_vel)):
+        if t.shape != pos.shape:
+            raise ValueError(
+                f"orca_velocities: {name} must have the shape of pos {tuple(pos.shape)}, got {tuple(t.shape)}"
+            )
+    for name, t in (("radius", radius), ("max_speed", max_speed)):
+        if t.shape != pos.shape[:-1]:
+            raise ValueError(
+                f"orca_velocities: {name} must have shape {tuple(pos.shape[:-1])} ([..., N]), got {tuple(t.shape)}"
+            )
+    if sees is not None:
+        expected = (*pos.shape[:-1], pos.shape[-2])
+        if sees.shape != expected:
+            raise ValueError(f"orca_velocities: sees must have shape {expected} ([..., N, N]), got {tuple(sees.shape)}")
+        if sees.dtype != torch.bool:
+            raise ValueError(f"orca_velocities: sees must be a bool tensor, got {sees.dtype}")
+    for name, t in (("vel", vel), ("radius", radius), ("pref_vel", pref_vel), ("max_speed", max_speed)):
+        if t.dtype != pos.dtype or t.device != pos.device:
+            raise ValueError(
+                f"orca_velocities: {name} is {t.dtype} on {t.device}, pos is {pos.dtype} on {pos.device}"
+            )
+
+
+def _neighbors(pos: Tensor, sees: Tensor | None, neighbor_dist: float, k: int) -> tuple[Tensor, Tensor]:
+    """Indices [M, N, k] of each agent's k nearest visible neighbours and their validity mask."""
+    n = pos.shape[-2]
+    diff = pos.unsqueeze(-3) - pos.unsqueeze(-2)
+    dist_sq = diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1]
+    candidate = dist_sq < neighbor_dist * neighbor_dist
+    candidate &= ~torch.eye(n, dtype=torch.bool, device=pos.device)
+    if sees is not None:
+        candidate &= sees
+    key = torch.where(candidate, dist_sq, torch.full_like(dist_sq, torch.inf))
+    sorted_key, idx = torch.sort(key, dim=-1, stable=True)
+    return idx[..., :k], torch.isfinite(sorted_key[..., :k])
+
+
+def _orca_lines(
+    pos: Tensor, vel: Tensor, radius: Tensor, idx: Tensor, inv_time_horizon: Tensor, inv_time_step: Tensor
+) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """ORCA half-planes (point, direction) of every agent against its neighbours, shapes [M, N, k]."""
+
+    def gather(x: Tensor) -> Tensor:
+        m, n = x.shape[:2]
+        return torch.gather(x.unsqueeze(1).expand(m, n, n), 2, idx)
+
+    px, py, vx, vy = pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1]
+    rel_px = gather(px) - px.unsqueeze(-1)
+    rel_py = gather(py) - py.unsqueeze(-1)
+    rel_vx = vx.unsqueeze(-1) - gather(vx)
+    rel_vy = vy.unsqueeze(-1) - gather(vy)
+    dist_sq = rel_px * rel_px + rel_py * rel_py
+    comb_r = radius.unsqueeze(-1) + gather(radius)
+    comb_r_sq = comb_r * comb_r
+    apart = dist_sq > comb_r_sq
+
+    # Apart: w runs from the cut-off centre (relative position / time horizon) to the relative velocity.
+    wx = rel_vx - inv_time_horizon * rel_px
+    wy = rel_vy - inv_time_horizon * rel_py
+    w_len_sq = wx * wx + wy * wy
+    dot1 = wx * rel_px + wy * rel_py
+    on_cutoff = (dot1 < 0) & (dot1 * dot1 > comb_r_sq * w_len_sq)
+    w_len = torch.sqrt(w_len_sq)
+    inv_w_len = 1.0 / w_len
+    unit_wx, unit_wy = wx * inv_w_len, wy * inv_w_len
+    cut_dx, cut_dy = unit_wy, -unit_wx
+    cut_scale = comb_r * inv_time_horizon - w_len
+    cut_ux, cut_uy = cut_scale * unit_wx, cut_scale * unit_wy
+
+    leg = torch.sqrt(torch.clamp(dist_sq - comb_r_sq, min=0))
+    inv_dist_sq = 1.0 / dist_sq
+    left = _det(rel_px, rel_py, wx, wy) > 0
+    left_dx = (rel_px * leg - rel_py * comb_r) * inv_dist_sq
+    left_dy = (rel_px * comb_r + rel_py * leg) * inv_dist_sq
+    right_dx = -((rel_px * leg + rel_py * comb_r) * inv_dist_sq)
+    right_dy = -((-rel_px * comb_r + rel_py * leg) * inv_dist_sq)
+    leg_dx = torch.where(left, left_dx, right_dx)
+    leg_dy = torch.where(left, left_dy, right_dy)
+    dot2 = rel_vx * leg_dx + rel_vy * leg_dy
+    leg_ux, leg_uy = dot2 * leg_dx - rel_vx, dot2 * leg_dy - rel_vy
+
+    # Overlapping: project on the cut-off circle of one time step instead.
+    cwx = rel_vx - inv_time_step * rel_px
+    cwy = rel_vy - inv_time_step * rel_py
+    cw_len = torch.sqrt(cwx * cwx + cwy * cwy)
+    inv_cw_len = 1.0 / cw_len
+    cunit_wx, cunit_wy = cwx * inv_cw_len, cwy * inv_cw_len
+    col_scale = comb_r * inv_time_step - cw_len
+    col_ux, col_uy = col_scale * cunit_wx, col_scale * cunit_wy
+
+    dx = torch.where(apart, torch.where(on_cutoff, cut_dx, leg_dx), cunit_wy)
+    dy = torch.where(apart, torch.where(on_cutoff, cut_dy, leg_dy), -cunit_wx)
+    ux = torch.where(apart, torch.where(on_cutoff, cut_ux, leg_ux), col_ux)
+    uy = torch.where(apart, torch.where(on_cutoff, cut_uy, leg_uy), col_uy)
+    return vx.unsqueeze(-1) + 0.5 * ux, vy.unsqueeze(-1) + 0.5 * uy, dx, dy
+
+
+def _linear_program2(
+    ptx: Tensor,
+    pty: Tensor,
+    dx: Tensor,
+    dy: Tensor,
+    valid: Tensor,
+    speed: Tensor,
+    opt: Tensor,
+    direction_opt: bool,
+) -> tuple[Tensor, Tensor]:
+    """RVO2's ``linearProgram2`` over lines [M, L]; returns result [M, 2] and the failing line [M] (L if none)."""
+    m, n_lines = ptx.shape
+    optx, opty = opt[:, 0], opt[:, 1]
+    if direction_opt:
+        rx, ry = optx * speed, opty * speed
+    else:
+        norm_sq = optx * optx + opty * opty
+        inv_norm = 1.0 / torch.sqrt(norm_sq)
+        outside = norm_sq > speed * speed
+        rx = torch.where(outside, optx * inv_norm * speed, optx)
+        ry = torch.where(outside, opty * inv_norm * speed, opty)
+    fail = torch.full((m,), n_lines, dtype=torch.long, device=ptx.device)
+    failed = torch.zeros(m, dtype=torch.bool, device=ptx.device)
+    for i in range(n_lines):
+        violated = valid[:, i] & ~failed & (_det(dx[:, i], dy[:, i], ptx[:, i] - rx, pty[:, i] - ry) > 0)
+        ok, nx, ny = _linear_program1(ptx, pty, dx, dy, valid, i, speed, optx, opty, direction_opt)
+        now_failed = violated & ~ok
+        fail = torch.where(now_failed, i, fail)
+        failed |= now_failed
+        take = violated & ok
+        rx = torch.where(take, nx, rx)
+        ry = torch.where(take, ny, ry)
+    return torch.stack((rx, ry), dim=-1), fail
+
+
+def _linear_program1(
+    ptx: Tensor,
+    pty: Tensor,
+    dx: Tensor,
+    dy: Tensor,
+    valid: Tensor,
+    i: int,
+    speed: Tensor,
+    optx: Tensor,
+    opty: Tensor,
+    direction_opt: bool,
+) -> tuple[Tensor, Tensor, Tensor]:
+    """RVO2's ``linearProgram1``: best point on line i subject to lines < i and the speed circle."""
+    px, py, ddx, ddy = ptx[:, i], pty[:, i], dx[:, i], dy[:, i]
+    dot = px * ddx + py * ddy
+    disc = dot * dot + speed * speed - (px * px + py * py)
+    ok = disc >= 0
+    sqrt_disc = torch.sqrt(torch.clamp(disc, min=0))
+    t_left = -dot - sqrt_disc
+    t_right = -dot + sqrt_disc
+    if i > 0:
+        # Earlier lines only shrink [t_left, t_right], so checking emptiness once at the end
+        # gives the same verdict as RVO2's check after every line.
+        prev = valid[:, :i]
+        denom = _det(ddx.unsqueeze(-1), ddy.unsqueeze(-1), dx[:, :i], dy[:, :i])
+        numer = _det(dx[:, :i], dy[:, :i], px.unsqueeze(-1) - ptx[:, :i], py.unsqueeze(-1) - pty[:, :i])
+        parallel = torch.abs(denom) <= RVO_EPSILON
+        ok &= ~(prev & parallel & (numer < 0)).any(-1)
+        t = numer / torch.where(parallel, torch.ones_like(denom), denom)
+        bounds = prev & ~parallel
+        inf = torch.full_like(t, torch.inf)
+        t_right = torch.minimum(t_right, torch.where(bounds & (denom >= 0), t, inf).amin(-1))
+        t_left = torch.maximum(t_left, torch.where(bounds & (denom < 0), t, -inf).amax(-1))
+        ok &= t_left <= t_right
+    if direction_opt:
+        t = torch.where(optx * ddx + opty * ddy > 0, t_right, t_left)
+    else:
+        t = ddx * (optx - px) + ddy * (opty - py)
+        t = torch.where(t < t_left, t_left, torch.where(t > t_right, t_right, t))
+    return ok, px + t * ddx, py + t * ddy
+
+
+def _linear_program3(
+    ptx: Tensor, pty: Tensor, dx: Tensor, dy: Tensor, valid: Tensor, begin: Tensor, speed: Tensor, result: Tensor
+) -> Tensor:
+    """RVO2's ``linearProgram3``: the velocity that least violates the lines from ``begin`` on."""
+    n_lines = ptx.shape[1]
+    rx, ry = result[:, 0], result[:, 1]
+    distance = torch.zeros_like(rx)
+    for i in range(n_lines):
+        pix, piy, dix, diy = ptx[:, i], pty[:, i], dx[:, i], dy[:, i]
+        active = valid[:, i] & (begin <= i) & (_det(dix, diy, pix - rx, piy - ry) > distance)
+        if not bool(active.any()):
+            continue
+        if i > 0:
+            djx, djy = dx[:, :i], dy[:, :i]
+            det_ij = _det(dix.unsqueeze(-1), diy.unsqueeze(-1), djx, djy)
+            parallel = torch.abs(det_ij) <= RVO_EPSILON
+            same_dir = (dix.unsqueeze(-1) * djx + diy.unsqueeze(-1) * djy) > 0
+            numer = _det(djx, djy, pix.unsqueeze(-1) - ptx[:, :i], piy.unsqueeze(-1) - pty[:, :i])
+            s = numer / torch.where(parallel, torch.ones_like(det_ij), det_ij)
+            proj_px = torch.where(parallel, 0.5 * (pix.unsqueeze(-1) + ptx[:, :i]), pix.unsqueeze(-1) + s * dix.unsqueeze(-1))
+            proj_py = torch.where(parallel, 0.5 * (piy.unsqueeze(-1) + pty[:, :i]), piy.unsqueeze(-1) + s * diy.unsqueeze(-1))
+            ex, ey = djx - dix.unsqueeze(-1), djy - diy.unsqueeze(-1)
+            inv_len = 1.0 / torch.sqrt(ex * ex + ey * ey)
+            proj_dx, proj_dy = ex * inv_len, ey * inv_len
+            proj_valid = valid[:, :i] & ~(parallel & same_dir)
+        else:
+            empty = ptx[:, :0]
+            proj_px = proj_py = proj_dx = proj_dy = empty
+            proj_valid = valid[:, :0]
+        opt = torch.stack((-diy, dix), dim=-1)
+        new, fail = _linear_program2(proj_px, proj_py, proj_dx, proj_dy, proj_valid, speed, opt, direction_opt=True)
+        # A failure here is floating-point noise (RVO2's comment): the previous result is kept.
+        keep_new = active & (fail >= proj_px.shape[1])
+        rx = torch.where(keep_new, new[:, 0], rx)
+        ry = torch.where(keep_new, new[:, 1], ry)
+        distance = torch.where(active, _det(dix, diy, pix - rx, piy - ry), distance)
+    return torch.stack((rx, ry), dim=-1)
+
+
+def orca_velocities(
+    pos: Tensor,
+    vel: Tensor,
+    radius: Tensor,
+    pref_vel: Tensor,
+    max_speed: Tensor,
+    *,
+    time_step: float,
+    time_horizon: float = 5.0,
+    neighbor_dist: float = 10.0,
+    max_neighbors: int = 10,
+    sees: Tensor | None = None,
+) -> Tensor:
+    """New ORCA velocities of all agents, equal to RVO2's ``doStep`` velocities.
+
+    Args:
+        pos: positions [..., N, 2] (m).
+        vel: current velocities [..., N, 2] (m/s).
+        radius: ORCA radii [..., N] (m); CrowdNav passes the body radius + 0.01.
+        pref_vel: preferred velocities [..., N, 2] (m/s).
+        max_speed: speed limits [..., N] (m/s).
+        time_step: simulator time step (s), used when two agents already overlap.
+        time_horizon: ORCA time horizon (s).
+        neighbor_dist: agents at this distance (m) or farther are ignored.
+        max_neighbors: how many of the nearest agents each agent takes into account.
+        sees: optional bool [..., N, N]; ``sees[..., i, j]`` says agent i takes agent j into account.
+
+    Returns:
+        new velocities [..., N, 2] (m/s), same dtype and device as ``pos``.
+    """
+    _check_inputs(pos, vel, radius, pref_vel, max_speed, sees)
+    if isinstance(max_neighbors, bool) or not isinstance(max_neighbors, int) or max_neighbors < 0:
+        raise ValueError(f"orca_velocities: max_neighbors must be a non-negative int, got {max_neighbors!r}")
+    if not time_step > 0 or not time_horizon > 0:
+        raise ValueError(
+            f"orca_velocities: time_step and time_horizon must be > 0, got {time_step!r} and {time_horizon!r}"
+        )
+    batch_shape, n = pos.shape[:-2], pos.shape[-2]
+    m = batch_shape.numel()
+    p = pos.reshape(m, n, 2)
+    k = min(max_neighbors, n - 1)
+    speed = max_speed.reshape(m * n)
+    pref = pref_vel.reshape(m * n, 2)
+    if k <= 0 or m == 0:
+        new_vel, _ = _linear_program2(
+            p.new_zeros(m * n, 0), p.new_zeros(m * n, 0), p.new_zeros(m * n, 0), p.new_zeros(m * n, 0),
+            torch.zeros(m * n, 0, dtype=torch.bool, device=p.device), speed, pref, direction_opt=False,
+        )
+        return new_vel.reshape(pos.shape)
+
+    idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), neighbor_dist, k)
+    # RVO2 computes the reciprocals in the agents' precision.
+    one = p.new_ones(())
+    inv_th, inv_dt = one / time_horizon, one / time_step
+    ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
+    ptx, pty, dx, dy = (t.reshape(m * n, k) for t in (ptx, pty, dx, dy))
+    valid = valid.reshape(m * n, k)
+    result, fail = _linear_program2(ptx, pty, dx, dy, valid, speed, pref, direction_opt=False)
+    infeasible = torch.nonzero(fail < k).squeeze(-1)
+    if infeasible.numel() > 0:
+        sub = _linear_program3(
+            ptx[infeasible], pty[infeasible], dx[infeasible], dy[infeasible], valid[infeasible],
+            fail[infeasible], speed[infeasible], result[infeasible],
+        )
+        result = result.index_copy(0, infeasible, sub)
+    return result.reshape(*batch_shape, n, 2)

@@ -1,0 +1,180 @@
+"""CrowdNav's episode generators (circle and square crossing), seeded per episode.
+
+CrowdSim re-seeds numpy's global Mersenne Twister with ``offset + case_index`` at every reset
+and then rejection-samples the humans one after another. Here every episode gets its own
+``numpy.random.RandomState(seed)``, which yields the very same stream, so episode ``seed`` is the
+scene CrowdNav builds for that seed (test case k of CrowdNav = seed 1000 + k) whatever the batch
+size, the other episodes or the order in which environments finish. The rejection loop runs over
+humans and retry rounds, vectorised over episodes: no Python loop over episodes except the one
+that creates each episode's generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+SCENARIOS = ("circle_crossing", "square_crossing")
+
+_CANDIDATES_PER_ROUND = 8
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Geometry of the episode generators (CrowdNav's env.config defaults; lengths in m, speeds in m/s)."""
+
+    circle_radius: float = 4.0
+    square_width: float = 10.0
+    human_radius: float = 0.3
+    human_v_pref: float = 1.0
+    robot_radius: float = 0.3
+    robot_start: tuple[float, float] = (0.0, -4.0)
+    robot_goal: tuple[float, float] = (0.0, 4.0)
+    discomfort_dist: float = 0.2
+    max_tries_per_human: int = 2000
+
+
+@dataclass(frozen=True)
+class Scenes:
+    """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64."""
+
+    human_pos: np.ndarray
+    human_goal: np.ndarray
+
+
+class _Streams:
+    """One CrowdNav-identical uniform stream per episode, read through a per-episode cursor."""
+
+    def __init__(self, seeds: Sequence[int], expected: int) -> None:
+        self._seeds = [int(s) for s in seeds]
+        self._rng = np.random.RandomState()
+        self.cursor = np.zeros(len(self._seeds), dtype=np.int64)
+        self._buf = self._draw(expected)
+
+    def _draw(self, count: int) -> np.ndarray:
+        # Re-seeding one RandomState is ~40x cheaper than creating one per episode.
+        rows = []
+        for s in self._seeds:
+            self._rng.seed(s)
+            rows.append(self._rng.random_sample(count))
+        return np.stack(rows) if rows else np.empty((0, count))
+
+    def peek(self, count: int) -> np.ndarray:
+        """The next ``count`` uniforms of every stream, [E, count], without consuming them."""
+        need = int(self.cursor.max(initial=0)) + count
+        if need > self._buf.shape[1]:
+            self._buf = self._draw(2 * need)
+        cols = self.cursor[:, None] + np.arange(count)
+        return np.take_along_axis(self._buf, cols, axis=1)
+
+
+def _clear_of(cand: np.ndarray, others: np.ndarray, min_dist: np.ndarray) -> np.ndarray:
+    """Whether candidates [E, C, 2] keep at least ``min_dist`` [K] from every point of others [E, K, 2]."""
+    d = cand[:, :, None, :] - others[:, None, :, :]
+    dist = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+    return ~(dist < min_dist).any(-1)
+
+
+def _accept_first(
+    streams: _Streams,
+    draws: int,
+    make: callable,
+    clear: callable,
+    what: str,
+    cfg: ScenarioConfig,
+) -> np.ndarray:
+    """Consume candidates (``draws`` uniforms each) until the first clear one, as CrowdNav's while loop.
+
+    Returns the accepted points [E, 2].
+    """
+    e = streams.cursor.shape[0]
+    out = np.zeros((e, 2))
+    pending = np.ones(e, dtype=bool)
+    tries = np.zeros(e, dtype=np.int64)
+    while pending.any():
+        u = streams.peek(draws * _CANDIDATES_PER_ROUND).reshape(e, _CANDIDATES_PER_ROUND, draws)
+        cand = make(u)
+        ok = clear(cand)
+        hit = ok.any(-1) & pending
+        first = ok.argmax(-1)
+        out[hit] = cand[hit, first[hit]]
+        used = np.where(hit, first + 1, _CANDIDATES_PER_ROUND)
+        streams.cursor += np.where(pending, used * draws, 0)
+        tries += np.where(pending, used, 0)
+        pending &= ~hit
+        if (tries[pending] >= cfg.max_tries_per_human).any():
+            raise ValueError(f"could not place {what} after {cfg.max_tries_per_human} tries: too many humans for the scene")
+    return out
+
+
+def generate_scenes(
+    scenario: str, seeds: Sequence[int], num_humans: int, cfg: ScenarioConfig = ScenarioConfig()
+) -> Scenes:
+    """Sample the humans of one episode per seed exactly as CrowdNav's CrowdSim does.
+
+    Args:
+        scenario: ``"circle_crossing"`` or ``"square_crossing"``.
+        seeds: one scenario seed per episode (CrowdNav: val 0 + i, test 1000 + i, train 2000 + i).
+        num_humans: humans per episode (>= 0).
+        cfg: geometry of the scene.
+
+    Returns:
+        human start and goal positions [E, num_humans, 2] (m).
+    """
+    check_num_humans(num_humans)
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    e = len(seeds)
+    pos = np.zeros((e, 1 + num_humans, 2))
+    goal = np.zeros((e, 1 + num_humans, 2))
+    pos[:, 0] = cfg.robot_start
+    goal[:, 0] = cfg.robot_goal
+    radii = np.concatenate([[cfg.robot_radius], np.full(num_humans, cfg.human_radius)])
+    # Enough uniforms for every human to be accepted within one round of candidates.
+    streams = _Streams(seeds, expected=(1 + 4 * _CANDIDATES_PER_ROUND) * max(num_humans, 1))
+    for h in range(num_humans):
+        k = 1 + h
+        min_dist = cfg.human_radius + radii[:k] + cfg.discomfort_dist
+        what = f"human {h + 1} of num_humans={num_humans} in {scenario}"
+        if scenario == "circle_crossing":
+
+            def make(u: np.ndarray) -> np.ndarray:
+                angle = u[..., 0] * np.pi * 2
+                px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * cfg.human_v_pref
+                py = cfg.circle_radius * np.sin(angle) + (u[..., 2] - 0.5) * cfg.human_v_pref
+                return np.stack([px, py], -1)
+
+            def clear(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
+                return _clear_of(c, pos[:, :k], min_dist) & _clear_of(c, goal[:, :k], min_dist)
+
+            p = _accept_first(streams, 3, make, clear, what, cfg)
+            pos[:, k], goal[:, k] = p, -p
+        else:
+            sign = np.where(streams.peek(1)[:, 0] > 0.5, -1.0, 1.0)
+            streams.cursor += 1
+            half = cfg.square_width * 0.5
+
+            def make_start(u: np.ndarray, sign: np.ndarray = sign) -> np.ndarray:
+                return np.stack([u[..., 0] * half * sign[:, None], (u[..., 1] - 0.5) * cfg.square_width], -1)
+
+            def make_goal(u: np.ndarray, sign: np.ndarray = sign) -> np.ndarray:
+                return np.stack([u[..., 0] * half * -sign[:, None], (u[..., 1] - 0.5) * cfg.square_width], -1)
+
+            def clear_start(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
+                return _clear_of(c, pos[:, :k], min_dist)
+
+            def clear_goal(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
+                return _clear_of(c, goal[:, :k], min_dist)
+
+            pos[:, k] = _accept_first(streams, 2, make_start, clear_start, what, cfg)
+            goal[:, k] = _accept_first(streams, 2, make_goal, clear_goal, what, cfg)
+    return Scenes(human_pos=pos[:, 1:], human_goal=goal[:, 1:])
+
+
+def check_num_humans(num_humans: object) -> int:
+    """Validate a crowd size: a non-negative int (bools and floats are refused)."""
+    if isinstance(num_humans, bool) or not isinstance(num_humans, (int, np.integer)) or num_humans < 0:
+        raise ValueError(f"num_humans must be a non-negative integer, got {num_humans!r}")
+    return int(num_humans)
