@@ -150,6 +150,11 @@ class CrowdNavEnv(EnvBase):
         self._seed_offset, self._episodes_started = seed, 0
         self._block = None
 
+    @property
+    def next_scenario_seed(self) -> int:
+        """The scenario seed the next reset row will get."""
+        return self._seed_offset + self._episodes_started
+
     def _scenes(self, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Human starts and goals for consecutive seeds, generated ahead in blocks to amortise the cost."""
         lo, hi = int(seeds[0]), int(seeds[-1]) + 1

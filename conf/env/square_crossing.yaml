@@ -1,0 +1,22 @@
+# CrowdNav's CrowdSim (square_crossing); lengths m, speeds m/s, times s. Reward: paper Eq. 8 (CrowdNav's / 10).
+scenario: square_crossing
+num_humans: 5
+robot_visible: false
+time_step: 0.25
+time_limit: 25.0
+robot_radius: 0.3
+robot_v_pref: 1.0
+human_radius: 0.3
+human_v_pref: 1.0
+circle_radius: 4.0
+square_width: 10.0
+discomfort_dist: 0.2
+reward:
+  success: 10.0
+  collision: -2.5
+  discomfort_factor: 5.0
+orca:
+  neighbor_dist: 10.0
+  max_neighbors: 10
+  time_horizon: 5.0
+  radius_margin: 0.01

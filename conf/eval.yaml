@@ -1,0 +1,23 @@
+# python -m sgnav.eval policy=NAME checkpoint=PATH env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=DIR
+defaults:
+  - env: circle_crossing
+  - policy: orca
+  - override hydra/job_logging: stdout
+  - _self_
+
+checkpoint: null
+device: cpu
+eval:
+  episodes: 500
+  seed: 1000        # scenario seeds: val 0, test 1000, train 2000 (+ episode index)
+  num_envs: 500     # episodes run in parallel
+  gamma: 0.9        # CrowdNav's discount for return_mean: sum gamma^(t * dt * v_pref) r_t
+  out: outputs/eval
+  progress: true
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .
+  job:
+    chdir: false

@@ -1,0 +1,101 @@
+"""Run a policy on a fixed set of episodes, all environments stepped together."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import EnvBase
+from tqdm import tqdm
+
+from sgnav.eval.metrics import EpisodeRecords
+from sgnav.sim.rewards import Outcome
+
+
+def _base(env: EnvBase) -> EnvBase:
+    return getattr(env, "base_env", env)
+
+
+@torch.no_grad()
+def run_episodes(
+    env: EnvBase, policy: TensorDictModuleBase, episodes: int, *, gamma: float = 0.9, progress: bool = False
+) -> EpisodeRecords:
+    """Run scenario seeds ``s .. s + episodes - 1`` to their end, where s is the env's current seed.
+
+    The env hands out seeds in reset order; rows that start a seed beyond the set keep stepping until
+    every wanted episode has finished, and their results are discarded. Returns are CrowdNav's
+    ``sum_t gamma^(t * dt * v_pref) r_t`` and the plain sum.
+
+    Args:
+        env: a CrowdNavEnv, possibly transformed; it is reset here.
+        policy: module writing ``action`` from the env's observations.
+        episodes: how many consecutive scenario seeds to evaluate (>= 1).
+        gamma: CrowdNav's discount (per second of travel at v_pref).
+        progress: show a tqdm bar.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    base = _base(env)
+    cfg, dt = base.cfg, base.cfg.time_step
+    discount = gamma ** (dt * cfg.robot_v_pref)
+    first_seed = base.next_scenario_seed
+    b = base.num_envs
+    f64 = {"dtype": torch.float64}
+    keys = ("ret", "ret_undiscounted", "danger_dmin_sum", "path_length")
+    acc = {k: torch.zeros(b, **f64) for k in keys}
+    steps = torch.zeros(b, dtype=torch.long)
+    danger_steps = torch.zeros(b, dtype=torch.long)
+    min_dmin = torch.full((b,), torch.inf, **f64)
+    out = {k: np.zeros(episodes) for k in keys}
+    out_steps, out_danger = np.zeros(episodes, np.int64), np.zeros(episodes, np.int64)
+    out_outcome, out_min = np.zeros(episodes, np.int64), np.zeros(episodes)
+    recorded = np.zeros(episodes, bool)
+
+    td = env.reset()
+    bar = tqdm(total=episodes, desc="episodes", disable=not progress)
+    while not recorded.all():
+        td = policy(td)
+        td, next_td = env.step_and_maybe_reset(td)
+        nxt = td["next"]
+        reward = nxt["reward"].squeeze(-1).double()
+        d_min = nxt["d_min"].squeeze(-1).double()
+        outcome = nxt["outcome"].squeeze(-1)
+        acc["ret"] += discount ** steps.double() * reward
+        acc["ret_undiscounted"] += reward
+        danger = (outcome == Outcome.RUNNING) & (d_min < cfg.reward.discomfort_dist)
+        danger_steps += danger.long()
+        acc["danger_dmin_sum"] += torch.where(danger, d_min, 0.0)
+        min_dmin = torch.minimum(min_dmin, d_min)
+        moved = nxt["robot_state"][:, 3:5] - td["robot_state"][:, 3:5]
+        acc["path_length"] += torch.linalg.vector_norm(moved.double(), dim=-1)
+        steps += 1
+
+        done = nxt["done"].squeeze(-1)
+        idx = (td["scenario_seed"] - first_seed).numpy()
+        wanted = done.numpy() & (idx >= 0) & (idx < episodes)
+        if wanted.any():
+            rows, ep = np.nonzero(wanted)[0], idx[wanted]
+            for k in keys:
+                out[k][ep] = acc[k][rows].numpy()
+            out_steps[ep], out_danger[ep] = steps[rows].numpy(), danger_steps[rows].numpy()
+            out_outcome[ep], out_min[ep] = outcome[rows].numpy(), min_dmin[rows].numpy()
+            bar.update(int((~recorded[ep]).sum()))
+            recorded[ep] = True
+        for k in keys:
+            acc[k] = torch.where(done, 0.0, acc[k])
+        steps = torch.where(done, 0, steps)
+        danger_steps = torch.where(done, 0, danger_steps)
+        min_dmin = torch.where(done, torch.inf, min_dmin)
+        td = next_td
+    bar.close()
+    return EpisodeRecords(
+        seed=first_seed + np.arange(episodes),
+        outcome=out_outcome,
+        steps=out_steps,
+        ret=out["ret"],
+        ret_undiscounted=out["ret_undiscounted"],
+        danger_steps=out_danger,
+        danger_dmin_sum=out["danger_dmin_sum"],
+        min_dmin=out_min,
+        path_length=out["path_length"],
+    )

@@ -1,0 +1,41 @@
+"""Write an evaluation run: metrics.json, episodes.csv and the resolved config."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from sgnav.eval.metrics import EpisodeRecords
+from sgnav.sim.rewards import Outcome
+
+EPISODE_COLUMNS = (
+    "seed", "outcome", "time", "return", "return_undiscounted", "danger_steps", "min_dmin", "path_length",
+)
+
+
+def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step: float, cfg: DictConfig) -> Path:
+    """Write ``out/metrics.json``, ``out/episodes.csv`` and ``out/config.yaml``; returns ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    with (out / "episodes.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(EPISODE_COLUMNS)
+        for i in range(rec.seed.size):
+            w.writerow(
+                [
+                    int(rec.seed[i]),
+                    Outcome(int(rec.outcome[i])).name.lower(),
+                    f"{rec.steps[i] * time_step:.2f}",
+                    f"{rec.ret[i]:.6f}",
+                    f"{rec.ret_undiscounted[i]:.6f}",
+                    int(rec.danger_steps[i]),
+                    f"{rec.min_dmin[i]:.6f}",
+                    f"{rec.path_length[i]:.6f}",
+                ]
+            )
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    return out

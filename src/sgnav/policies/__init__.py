@@ -1,0 +1,8 @@
+"""Robot policies, registered by name for training and evaluation."""
+
+from __future__ import annotations
+
+from sgnav.policies import orca_robot
+from sgnav.policies.registry import PolicyEntry, available_policies, get_policy, register_policy
+
+__all__ = ["PolicyEntry", "available_policies", "get_policy", "orca_robot", "register_policy"]

@@ -1,0 +1,59 @@
+"""Registry of robot policies: each name maps to a builder and the environment it needs."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from omegaconf import DictConfig
+from tensordict.nn import TensorDictModuleBase
+
+from sgnav.envs.crowd_env import CrowdNavConfig
+
+Builder = Callable[[DictConfig, CrowdNavConfig, "str | None"], TensorDictModuleBase]
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    """A registered policy.
+
+    ``build(policy_cfg, env_cfg, checkpoint)`` returns a module that reads the env's observation keys and
+    writes ``action``; ``action_type`` is the CrowdNavEnv action type it emits and ``history`` the number
+    of past frames of ``human_history`` it reads (None: no history transform).
+    """
+
+    name: str
+    build: Builder
+    action_type: str
+    history: int | None = None
+    needs_checkpoint: bool = False
+
+
+_REGISTRY: dict[str, PolicyEntry] = {}
+
+
+def register_policy(
+    name: str, *, action_type: str, history: int | None = None, needs_checkpoint: bool = False
+) -> Callable[[Builder], Builder]:
+    """Decorator registering a policy builder under ``name``."""
+
+    def deco(build: Builder) -> Builder:
+        if name in _REGISTRY:
+            raise ValueError(f"policy {name!r} is already registered")
+        _REGISTRY[name] = PolicyEntry(name, build, action_type, history, needs_checkpoint)
+        return build
+
+    return deco
+
+
+def get_policy(name: str) -> PolicyEntry:
+    """The registered policy ``name``; a ValueError lists the known names otherwise."""
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown policy {name!r}; registered: {', '.join(sorted(_REGISTRY))}") from None
+
+
+def available_policies() -> list[str]:
+    """Names of all registered policies."""
+    return sorted(_REGISTRY)
