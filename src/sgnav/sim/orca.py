@@ -9,10 +9,12 @@ program (``linearProgram1/2``) and the same fallback when the half-planes have n
 (``linearProgram3``). Every agent of every scene is solved at once: the only Python loops run
 over the (at most ``max_neighbors``) constraint lines, as RVO2's incremental algorithm requires.
 
-Precision: in float32 the arithmetic follows RVO2's own operation order (it computes in float32
-too), and the tests find new velocities equal to pyrvo's to within 1e-6 m/s per step; in float64
-the results differ from RVO2's float32 by rounding only (about 1e-7 m/s) except where a float32
-comparison in RVO2 falls on the other side of a branch.
+Precision: in float32 the arithmetic follows RVO2's own operation order (RVO2 computes in float32
+too) with correctly rounded square roots, and the results are bit-identical to pyrvo's (0 m/s
+difference on every agent of the parity tests, so 100-step trajectories coincide too). In float64
+the results differ from RVO2's float32 by rounding only (about 1e-7 m/s) in ordinary scenes, but in
+dense, infeasible scenes a float32 comparison in RVO2 can fall on the other side of a branch, and
+then the two differ by up to the speed limit; use float32 where RVO2 parity matters.
 """
 
 from __future__ import annotations
@@ -22,6 +24,12 @@ from torch import Tensor
 
 RVO_EPSILON = 1e-5
 """RVO2's threshold below which two constraint lines count as parallel."""
+
+
+def _sqrt(x: Tensor) -> Tensor:
+    # torch's vectorised float32 sqrt is off by one ulp in ~1% of cases; RVO2's std::sqrt is exact.
+    # A float64 sqrt rounded to float32 is the correctly rounded float32 result.
+    return torch.sqrt(x.double()).to(x.dtype) if x.dtype == torch.float32 else torch.sqrt(x)
 
 
 def _det(ax: Tensor, ay: Tensor, bx: Tensor, by: Tensor) -> Tensor:
@@ -95,14 +103,14 @@ def _orca_lines(
     w_len_sq = wx * wx + wy * wy
     dot1 = wx * rel_px + wy * rel_py
     on_cutoff = (dot1 < 0) & (dot1 * dot1 > comb_r_sq * w_len_sq)
-    w_len = torch.sqrt(w_len_sq)
+    w_len = _sqrt(w_len_sq)
     inv_w_len = 1.0 / w_len
     unit_wx, unit_wy = wx * inv_w_len, wy * inv_w_len
     cut_dx, cut_dy = unit_wy, -unit_wx
     cut_scale = comb_r * inv_time_horizon - w_len
     cut_ux, cut_uy = cut_scale * unit_wx, cut_scale * unit_wy
 
-    leg = torch.sqrt(torch.clamp(dist_sq - comb_r_sq, min=0))
+    leg = _sqrt(torch.clamp(dist_sq - comb_r_sq, min=0))
     inv_dist_sq = 1.0 / dist_sq
     left = _det(rel_px, rel_py, wx, wy) > 0
     left_dx = (rel_px * leg - rel_py * comb_r) * inv_dist_sq
@@ -117,7 +125,7 @@ def _orca_lines(
     # Overlapping: project on the cut-off circle of one time step instead.
     cwx = rel_vx - inv_time_step * rel_px
     cwy = rel_vy - inv_time_step * rel_py
-    cw_len = torch.sqrt(cwx * cwx + cwy * cwy)
+    cw_len = _sqrt(cwx * cwx + cwy * cwy)
     inv_cw_len = 1.0 / cw_len
     cunit_wx, cunit_wy = cwx * inv_cw_len, cwy * inv_cw_len
     col_scale = comb_r * inv_time_step - cw_len
@@ -147,7 +155,7 @@ def _linear_program2(
         rx, ry = optx * speed, opty * speed
     else:
         norm_sq = optx * optx + opty * opty
-        inv_norm = 1.0 / torch.sqrt(norm_sq)
+        inv_norm = 1.0 / _sqrt(norm_sq)
         outside = norm_sq > speed * speed
         rx = torch.where(outside, optx * inv_norm * speed, optx)
         ry = torch.where(outside, opty * inv_norm * speed, opty)
@@ -182,7 +190,7 @@ def _linear_program1(
     dot = px * ddx + py * ddy
     disc = dot * dot + speed * speed - (px * px + py * py)
     ok = disc >= 0
-    sqrt_disc = torch.sqrt(torch.clamp(disc, min=0))
+    sqrt_disc = _sqrt(torch.clamp(disc, min=0))
     t_left = -dot - sqrt_disc
     t_right = -dot + sqrt_disc
     if i > 0:
@@ -229,7 +237,7 @@ def _linear_program3(
             proj_px = torch.where(parallel, 0.5 * (pix.unsqueeze(-1) + ptx[:, :i]), pix.unsqueeze(-1) + s * dix.unsqueeze(-1))
             proj_py = torch.where(parallel, 0.5 * (piy.unsqueeze(-1) + pty[:, :i]), piy.unsqueeze(-1) + s * diy.unsqueeze(-1))
             ex, ey = djx - dix.unsqueeze(-1), djy - diy.unsqueeze(-1)
-            inv_len = 1.0 / torch.sqrt(ex * ex + ey * ey)
+            inv_len = 1.0 / _sqrt(ex * ex + ey * ey)
             proj_dx, proj_dy = ex * inv_len, ey * inv_len
             proj_valid = valid[:, :i] & ~(parallel & same_dir)
         else:

@@ -1,0 +1,121 @@
+"""A CrowdNav-style reference simulator: one environment at a time, one RVO2 simulator per human.
+
+This transcribes how CrowdNav's CrowdSim steps (``crowd_sim.py`` ``step`` and ``policy/orca.py``):
+every human owns an RVO2 simulator holding itself as agent 0 and every other human it observes
+(the robot only if visible), with the others' preferred velocities set to zero; it takes agent 0's
+new velocity; then collisions are checked robot-vs-human with the closest approach over the step,
+and every agent is moved by Euler integration. It exists as the oracle for the batched simulator's
+tests and as the baseline of ``sgnav.bench``; it needs ``pyrvo`` (the ``dev`` extra).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sgnav.envs.crowd_env import CrowdNavConfig
+from sgnav.sim.rewards import Outcome
+from sgnav.sim.scenarios import generate_scenes
+
+
+def _point_to_segment_dist(x1: float, y1: float, x2: float, y2: float, x3: float, y3: float) -> float:
+    px, py = x2 - x1, y2 - y1
+    if px == 0 and py == 0:
+        return math.hypot(x3 - x1, y3 - y1)
+    u = ((x3 - x1) * px + (y3 - y1) * py) / (px * px + py * py)
+    u = min(max(u, 0.0), 1.0)
+    return math.hypot(x1 + u * px - x3, y1 + u * py - y3)
+
+
+class CrowdSimReference:
+    """One CrowdNav episode at a time, stepped as CrowdSim does (Python objects, per-human RVO2)."""
+
+    def __init__(self, num_humans: int, scenario: str = "circle_crossing", robot_visible: bool = False,
+                 config: CrowdNavConfig | None = None) -> None:
+        import pyrvo
+
+        self._pyrvo = pyrvo
+        self.cfg = config or CrowdNavConfig()
+        self.num_humans, self.scenario, self.robot_visible = num_humans, scenario, robot_visible
+        self._sims: list = []
+
+    def reset(self, seed: int) -> None:
+        """Start scenario ``seed`` (the same scene as CrowdNavEnv's)."""
+        scene = self.cfg.scene
+        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene)
+        self.robot = [*scene.robot_start, 0.0, 0.0]
+        self.humans = [[*sc.human_pos[0, i], 0.0, 0.0] for i in range(self.num_humans)]
+        self.goals = [tuple(sc.human_goal[0, i]) for i in range(self.num_humans)]
+        self.global_time = 0.0
+        self._sims = [None] * self.num_humans
+
+    def _human_action(self, i: int) -> tuple[float, float]:
+        cfg, orca = self.cfg, self.cfg.orca
+        others = [h for j, h in enumerate(self.humans) if j != i]
+        r_other = [cfg.scene.human_radius] * len(others)
+        if self.robot_visible:
+            others.append(self.robot)
+            r_other.append(cfg.scene.robot_radius)
+        params = (orca.neighbor_dist, orca.max_neighbors, orca.time_horizon, orca.time_horizon)
+        sim = self._sims[i]
+        me = self.humans[i]
+        if sim is None:
+            sim = self._pyrvo.RVOSimulator(cfg.time_step, *params, cfg.scene.human_radius, 1.0)
+            sim.add_agent((me[0], me[1]), *params, cfg.scene.human_radius + orca.radius_margin,
+                          cfg.scene.human_v_pref, (me[2], me[3]))
+            for o, r in zip(others, r_other, strict=True):
+                sim.add_agent((o[0], o[1]), *params, r + orca.radius_margin, 1.0, (o[2], o[3]))
+            self._sims[i] = sim
+        else:
+            sim.set_agent_position(0, (me[0], me[1]))
+            sim.set_agent_velocity(0, (me[2], me[3]))
+            for k, o in enumerate(others):
+                sim.set_agent_position(k + 1, (o[0], o[1]))
+                sim.set_agent_velocity(k + 1, (o[2], o[3]))
+        gx, gy = self.goals[i][0] - me[0], self.goals[i][1] - me[1]
+        speed = math.hypot(gx, gy)
+        pref = (gx / speed, gy / speed) if speed > 1 else (gx, gy)
+        sim.set_agent_pref_velocity(0, pref)
+        for k in range(len(others)):
+            sim.set_agent_pref_velocity(k + 1, (0.0, 0.0))
+        sim.do_step()
+        return sim.get_agent_velocity(0).to_tuple()
+
+    def step(self, vx: float, vy: float) -> tuple[float, int, float]:
+        """Move the robot at (vx, vy) m/s for one step; returns (reward, outcome code, d_min)."""
+        cfg, dt = self.cfg, self.cfg.time_step
+        actions = [self._human_action(i) for i in range(self.num_humans)]
+        d_min, collision = math.inf, False
+        rx, ry = self.robot[0], self.robot[1]
+        for h in self.humans:
+            px, py = h[0] - rx, h[1] - ry
+            ex, ey = px + (h[2] - vx) * dt, py + (h[3] - vy) * dt
+            dist = _point_to_segment_dist(px, py, ex, ey, 0.0, 0.0) - cfg.scene.human_radius - cfg.scene.robot_radius
+            if dist < 0:
+                collision = True
+                break
+            d_min = min(d_min, dist)
+        end = (rx + vx * dt, ry + vy * dt)
+        goal = cfg.scene.robot_goal
+        reached = math.hypot(end[0] - goal[0], end[1] - goal[1]) < cfg.scene.robot_radius
+        rw = cfg.reward
+        if self.global_time >= cfg.time_limit - 1:
+            reward, outcome = 0.0, Outcome.TIMEOUT
+        elif collision:
+            reward, outcome = rw.collision_penalty, Outcome.COLLISION
+        elif reached:
+            reward, outcome = rw.success_reward, Outcome.SUCCESS
+        elif d_min < rw.discomfort_dist:
+            reward, outcome = (d_min - rw.discomfort_dist) * rw.discomfort_penalty_factor * dt, Outcome.RUNNING
+        else:
+            reward, outcome = 0.0, Outcome.RUNNING
+        self.robot = [end[0], end[1], vx, vy]
+        for h, (ax, ay) in zip(self.humans, actions, strict=True):
+            h[0], h[1], h[2], h[3] = h[0] + ax * dt, h[1] + ay * dt, ax, ay
+        self.global_time += dt
+        return reward, int(outcome), d_min
+
+    def human_states(self) -> np.ndarray:
+        """Humans' (px, py, vx, vy) [N, 4]."""
+        return np.array(self.humans, dtype=np.float64).reshape(self.num_humans, 4)
