@@ -19,7 +19,13 @@ def rvo_sim(pos, vel, radius, max_speed, dt=DT, nd=ND, mn=MN, th=TH):
     sim = pyrvo.RVOSimulator(dt, nd, mn, th, th, 0.3, 1.0)
     for i in range(len(pos)):
         sim.add_agent(
-            (float(pos[i][0]), float(pos[i][1])), nd, mn, th, th, float(radius[i]), float(max_speed[i]),
+            (float(pos[i][0]), float(pos[i][1])),
+            nd,
+            mn,
+            th,
+            th,
+            float(radius[i]),
+            float(max_speed[i]),
             (float(vel[i][0]), float(vel[i][1])),
         )
     return sim
@@ -77,8 +83,9 @@ def test_overlapping_agents_match():
     vel = np.array([[0.5, 0.0], [-0.5, 0.0], [0.0, -0.2], [-1.0, 0.0]], np.float32)
     pref = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [-1.0, 0.0]], np.float32)
     radius, speed = np.full(4, 0.31, np.float32), np.ones(4, np.float32)
-    np.testing.assert_allclose(ours(pos, vel, radius, pref, speed), rvo_velocities(pos, vel, radius, pref, speed),
-                               atol=1e-5, rtol=0)
+    np.testing.assert_allclose(
+        ours(pos, vel, radius, pref, speed), rvo_velocities(pos, vel, radius, pref, speed), atol=1e-5, rtol=0
+    )
 
 
 def test_zero_velocities_and_agents_at_goal_match():
@@ -87,18 +94,21 @@ def test_zero_velocities_and_agents_at_goal_match():
     zero = np.zeros_like(pos)
     pref = rng.uniform(-1, 1, pos.shape).astype(np.float32)
     pref[::2] = 0.0  # every other agent sits at its goal
-    np.testing.assert_allclose(ours(pos, zero, radius, pref, speed), rvo_velocities(pos, zero, radius, pref, speed),
-                               atol=1e-5, rtol=0)
-    np.testing.assert_allclose(ours(pos, zero, radius, zero, speed), rvo_velocities(pos, zero, radius, zero, speed),
-                               atol=1e-5, rtol=0)
+    np.testing.assert_allclose(
+        ours(pos, zero, radius, pref, speed), rvo_velocities(pos, zero, radius, pref, speed), atol=1e-5, rtol=0
+    )
+    np.testing.assert_allclose(
+        ours(pos, zero, radius, zero, speed), rvo_velocities(pos, zero, radius, zero, speed), atol=1e-5, rtol=0
+    )
 
 
 def test_neighbour_selection_matches_pyrvo():
     rng = np.random.default_rng(11)
     scene = random_scene(rng, 30, side=6.0)
     for nd, mn in ((3.0, 4), (1.5, 2), (10.0, 0), (10.0, 1)):
-        np.testing.assert_allclose(ours(*scene, neighbor_dist=nd, max_neighbors=mn),
-                                   rvo_velocities(*scene, nd=nd, mn=mn), atol=1e-5, rtol=0)
+        np.testing.assert_allclose(
+            ours(*scene, neighbor_dist=nd, max_neighbors=mn), rvo_velocities(*scene, nd=nd, mn=mn), atol=1e-5, rtol=0
+        )
 
 
 @pytest.mark.parametrize("n, seed", [(5, 0), (10, 1), (20, 2), (50, 3)])
@@ -188,12 +198,19 @@ def test_orca_crowds_started_apart_stay_apart(n, seed):
     ],
 )
 def test_bad_inputs_name_the_problem(kwargs, message):
-    args = {"pos": torch.zeros(3, 2), "vel": torch.zeros(3, 2), "radius": torch.ones(3), "pref_vel": torch.zeros(3, 2),
-            "max_speed": torch.ones(3), "time_step": DT}
+    args = {
+        "pos": torch.zeros(3, 2),
+        "vel": torch.zeros(3, 2),
+        "radius": torch.ones(3),
+        "pref_vel": torch.zeros(3, 2),
+        "max_speed": torch.ones(3),
+        "time_step": DT,
+    }
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
-        orca_velocities(args.pop("pos"), args.pop("vel"), args.pop("radius"), args.pop("pref_vel"),
-                        args.pop("max_speed"), **args)
+        orca_velocities(
+            args.pop("pos"), args.pop("vel"), args.pop("radius"), args.pop("pref_vel"), args.pop("max_speed"), **args
+        )
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")

@@ -16,6 +16,10 @@ from sgnav.sim.rewards import Outcome, RewardConfig, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, ScenarioConfig, check_num_humans, generate_scenes
 
 ACTION_TYPES = ("discrete", "velocity")
+STATE_DTYPE = torch.float64
+"""Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
+ORCA_DTYPE = torch.float32
+"""Precision of the humans' ORCA: RVO2 computes in float32 (and is matched bit for bit in it)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,9 @@ class CrowdNavEnv(EnvBase):
 
     Episode i after ``set_seed(s)`` (or the ``seed`` argument) is scenario seed ``s + i``, handed out in
     reset order, so scenario seed k always yields the same scene whatever the batch size.
+
+    The state is simulated in float64 as CrowdSim does with Python floats, the humans' ORCA in float32
+    as RVO2 does; observations and rewards are given in ``dtype`` (float32 by default).
 
     Specs:
         robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s).
@@ -98,9 +105,9 @@ class CrowdNavEnv(EnvBase):
         self.num_envs, self.num_humans, self.scenario = int(num_envs), int(num_humans), scenario
         self.robot_visible, self.action_type, self.dtype = robot_visible, action_type, dtype
         self.actions = action_velocities(
-            self.cfg.robot_v_pref, self.cfg.speed_samples, self.cfg.rotation_samples, dtype=dtype
+            self.cfg.robot_v_pref, self.cfg.speed_samples, self.cfg.rotation_samples, dtype=STATE_DTYPE
         ).to(self.device)
-        b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": dtype}
+        b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}
         scene = self.cfg.scene
         self._robot_start = torch.tensor(scene.robot_start, **kw)
         self._robot_goal = torch.tensor(scene.robot_goal, **kw)
@@ -179,10 +186,10 @@ class CrowdNavEnv(EnvBase):
         )
         human_states = torch.cat((self._human_pos, self._human_vel, self._human_radius.unsqueeze(-1)), dim=-1)
         return TensorDict(
-            robot_state=robot_state,
-            human_states=human_states,
+            robot_state=robot_state.to(self.dtype),
+            human_states=human_states.to(self.dtype),
             scenario_seed=self._scenario_seed.clone(),
-            d_min=self._d_min.clone(),
+            d_min=self._d_min.to(self.dtype),
             outcome=self._outcome.clone(),
             batch_size=self.batch_size,
             device=self.device,
@@ -199,7 +206,7 @@ class CrowdNavEnv(EnvBase):
             seeds = np.arange(count, dtype=np.int64) + self._seed_offset + self._episodes_started
             self._episodes_started += count
             pos, goal = self._scenes(seeds)
-            kw = {"device": self.device, "dtype": self.dtype}
+            kw = {"device": self.device, "dtype": STATE_DTYPE}
             self._human_pos[rows] = torch.as_tensor(pos, **kw)
             self._human_goal[rows] = torch.as_tensor(goal, **kw)
             self._human_vel[rows] = 0
@@ -213,11 +220,40 @@ class CrowdNavEnv(EnvBase):
         out.update(self.full_done_spec.zero())
         return out
 
+    def set_state(
+        self,
+        human_pos: torch.Tensor,
+        human_vel: torch.Tensor,
+        human_goal: torch.Tensor,
+        robot_pos: torch.Tensor | None = None,
+        robot_vel: torch.Tensor | None = None,
+    ) -> TensorDictBase:
+        """Overwrite the running episodes' state (humans [B, N, 2], robot [B, 2]; m, m/s).
+
+        For hand-made scenes and for mirroring a real fleet; the episode clock and seeds are kept.
+        Returns the new observation.
+        """
+        b, n = self.num_envs, self.num_humans
+        given = {
+            "human_pos": (human_pos, (b, n, 2)),
+            "human_vel": (human_vel, (b, n, 2)),
+            "human_goal": (human_goal, (b, n, 2)),
+            "robot_pos": (robot_pos, (b, 2)),
+            "robot_vel": (robot_vel, (b, 2)),
+        }
+        for name, (value, shape) in given.items():
+            if value is None:
+                continue
+            if tuple(value.shape) != shape:
+                raise ValueError(f"set_state: {name} must have shape {shape}, got {tuple(value.shape)}")
+            setattr(self, f"_{name}", value.to(device=self.device, dtype=STATE_DTYPE).clone())
+        return self._observation()
+
     def robot_velocity(self, action: torch.Tensor) -> torch.Tensor:
         """The robot's velocity [B, 2] (m/s) for an action of this env's action spec."""
         if self.action_type == "discrete":
             return self.actions[action.long()]
-        vel = action.to(self.dtype)
+        vel = action.to(STATE_DTYPE)
         speed = torch.linalg.vector_norm(vel, dim=-1, keepdim=True)
         limit = self.cfg.robot_v_pref
         return torch.where(speed > limit, vel * (limit / speed.clamp_min(1e-12)), vel)
@@ -228,19 +264,24 @@ class CrowdNavEnv(EnvBase):
         pos, vel = self._human_pos, self._human_vel
         radius = self._human_radius + orca.radius_margin
         pref = preferred_velocity(pos, self._human_goal)
-        speed, sees = self._human_v_pref, None
+        speed = self._human_v_pref
         if self.robot_visible:
-            b, n = self.num_envs, self.num_humans
+            # The robot joins as one more agent; its own ORCA row is computed and discarded.
+            b = self.num_envs
             pos = torch.cat((pos, self._robot_pos.unsqueeze(1)), 1)
             vel = torch.cat((vel, self._robot_vel.unsqueeze(1)), 1)
             radius = torch.cat((radius, radius.new_full((b, 1), cfg.scene.robot_radius + orca.radius_margin)), 1)
             pref = torch.cat((pref, pref.new_zeros(b, 1, 2)), 1)
             speed = torch.cat((speed, speed.new_full((b, 1), cfg.robot_v_pref)), 1)
+        f32 = (t.to(ORCA_DTYPE) for t in (pos, vel, radius, pref, speed))
         new_vel = orca_velocities(
-            pos, vel, radius, pref, speed, time_step=cfg.time_step, time_horizon=orca.time_horizon,
-            neighbor_dist=orca.neighbor_dist, max_neighbors=orca.max_neighbors, sees=sees,
+            *f32,
+            time_step=cfg.time_step,
+            time_horizon=orca.time_horizon,
+            neighbor_dist=orca.neighbor_dist,
+            max_neighbors=orca.max_neighbors,
         )
-        return new_vel[:, : self.num_humans]
+        return new_vel[:, : self.num_humans].to(STATE_DTYPE)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, dt = self.cfg, self.cfg.time_step
@@ -268,7 +309,7 @@ class CrowdNavEnv(EnvBase):
         out = self._observation()
         terminated = ((outcome == Outcome.SUCCESS) | (outcome == Outcome.COLLISION)).unsqueeze(-1)
         truncated = (outcome == Outcome.TIMEOUT).unsqueeze(-1)
-        out.set("reward", reward.unsqueeze(-1))
+        out.set("reward", reward.unsqueeze(-1).to(self.dtype))
         out.set("terminated", terminated)
         out.set("truncated", truncated)
         out.set("done", terminated | truncated)

@@ -1,4 +1,7 @@
-"""``python -m sgnav.eval policy=NAME [checkpoint=PATH] env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=DIR``."""
+"""Evaluation CLI.
+
+``python -m sgnav.eval policy=NAME [checkpoint=PATH] env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=DIR``
+"""
 
 from __future__ import annotations
 
@@ -23,14 +26,18 @@ log = logging.getLogger("sgnav.eval")
 
 
 def evaluate(cfg: DictConfig) -> dict:
-    """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` scenario seeds from ``cfg.eval.seed``; writes ``cfg.eval.out``."""
+    """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` seeds from ``cfg.eval.seed``; write ``cfg.eval.out``."""
     entry = get_policy(cfg.policy.name)
     if entry.needs_checkpoint and cfg.checkpoint is None:
         raise ValueError(f"policy {entry.name!r} needs checkpoint=PATH")
     episodes = cfg.eval.episodes
     env = make_env(
-        cfg.env, min(int(cfg.eval.num_envs), int(episodes)), int(cfg.eval.seed),
-        action_type=entry.action_type, history=entry.history, device=cfg.device,
+        cfg.env,
+        min(int(cfg.eval.num_envs), int(episodes)),
+        int(cfg.eval.seed),
+        action_type=entry.action_type,
+        history=entry.history,
+        device=cfg.device,
     )
     base = getattr(env, "base_env", env)
     policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
@@ -57,8 +64,14 @@ def evaluate(cfg: DictConfig) -> dict:
     out = write_results(cfg.eval.out, metrics, rec, base.cfg.time_step, cfg)
     log.info(
         "%s on %d %s episodes (%d humans): success %.3f, collision %.3f, timeout %.3f; wrote %s",
-        entry.name, metrics["episodes"], cfg.env.scenario, cfg.env.num_humans,
-        metrics["success_rate"], metrics["collision_rate"], metrics["timeout_rate"], out,
+        entry.name,
+        metrics["episodes"],
+        cfg.env.scenario,
+        cfg.env.num_humans,
+        metrics["success_rate"],
+        metrics["collision_rate"],
+        metrics["timeout_rate"],
+        out,
     )
     return metrics
 

@@ -12,7 +12,14 @@ from sgnav.eval.metrics import EpisodeRecords
 from sgnav.sim.rewards import Outcome
 
 EPISODE_COLUMNS = (
-    "seed", "outcome", "time", "return", "return_undiscounted", "danger_steps", "min_dmin", "path_length",
+    "seed",
+    "outcome",
+    "time",
+    "return",
+    "return_undiscounted",
+    "danger_steps",
+    "min_dmin",
+    "path_length",
 )
 
 

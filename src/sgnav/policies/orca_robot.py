@@ -42,8 +42,15 @@ class OrcaRobot(nn.Module):
         sees = torch.zeros(*pos.shape[:-1], n + 1, n + 1, dtype=torch.bool, device=pos.device)
         sees[..., 0, 1:] = True
         new_vel = orca_velocities(
-            all_pos, all_vel, all_radius, pref, speed, time_step=self.env_cfg.time_step,
-            time_horizon=orca.time_horizon, neighbor_dist=orca.neighbor_dist, max_neighbors=orca.max_neighbors,
+            all_pos,
+            all_vel,
+            all_radius,
+            pref,
+            speed,
+            time_step=self.env_cfg.time_step,
+            time_horizon=orca.time_horizon,
+            neighbor_dist=orca.neighbor_dist,
+            max_neighbors=orca.max_neighbors,
             sees=sees,
         )
         return new_vel[..., 0, :]

@@ -59,9 +59,7 @@ def _check_inputs(
             raise ValueError(f"orca_velocities: sees must be a bool tensor, got {sees.dtype}")
     for name, t in (("vel", vel), ("radius", radius), ("pref_vel", pref_vel), ("max_speed", max_speed)):
         if t.dtype != pos.dtype or t.device != pos.device:
-            raise ValueError(
-                f"orca_velocities: {name} is {t.dtype} on {t.device}, pos is {pos.dtype} on {pos.device}"
-            )
+            raise ValueError(f"orca_velocities: {name} is {t.dtype} on {t.device}, pos is {pos.dtype} on {pos.device}")
 
 
 def _neighbors(pos: Tensor, sees: Tensor | None, neighbor_dist: float, k: int) -> tuple[Tensor, Tensor]:
@@ -234,8 +232,12 @@ def _linear_program3(
             same_dir = (dix.unsqueeze(-1) * djx + diy.unsqueeze(-1) * djy) > 0
             numer = _det(djx, djy, pix.unsqueeze(-1) - ptx[:, :i], piy.unsqueeze(-1) - pty[:, :i])
             s = numer / torch.where(parallel, torch.ones_like(det_ij), det_ij)
-            proj_px = torch.where(parallel, 0.5 * (pix.unsqueeze(-1) + ptx[:, :i]), pix.unsqueeze(-1) + s * dix.unsqueeze(-1))
-            proj_py = torch.where(parallel, 0.5 * (piy.unsqueeze(-1) + pty[:, :i]), piy.unsqueeze(-1) + s * diy.unsqueeze(-1))
+            proj_px = torch.where(
+                parallel, 0.5 * (pix.unsqueeze(-1) + ptx[:, :i]), pix.unsqueeze(-1) + s * dix.unsqueeze(-1)
+            )
+            proj_py = torch.where(
+                parallel, 0.5 * (piy.unsqueeze(-1) + pty[:, :i]), piy.unsqueeze(-1) + s * diy.unsqueeze(-1)
+            )
             ex, ey = djx - dix.unsqueeze(-1), djy - diy.unsqueeze(-1)
             inv_len = 1.0 / _sqrt(ex * ex + ey * ey)
             proj_dx, proj_dy = ex * inv_len, ey * inv_len
@@ -299,8 +301,14 @@ def orca_velocities(
     pref = pref_vel.reshape(m * n, 2)
     if k <= 0 or m == 0:
         new_vel, _ = _linear_program2(
-            p.new_zeros(m * n, 0), p.new_zeros(m * n, 0), p.new_zeros(m * n, 0), p.new_zeros(m * n, 0),
-            torch.zeros(m * n, 0, dtype=torch.bool, device=p.device), speed, pref, direction_opt=False,
+            p.new_zeros(m * n, 0),
+            p.new_zeros(m * n, 0),
+            p.new_zeros(m * n, 0),
+            p.new_zeros(m * n, 0),
+            torch.zeros(m * n, 0, dtype=torch.bool, device=p.device),
+            speed,
+            pref,
+            direction_opt=False,
         )
         return new_vel.reshape(pos.shape)
 
@@ -315,8 +323,14 @@ def orca_velocities(
     infeasible = torch.nonzero(fail < k).squeeze(-1)
     if infeasible.numel() > 0:
         sub = _linear_program3(
-            ptx[infeasible], pty[infeasible], dx[infeasible], dy[infeasible], valid[infeasible],
-            fail[infeasible], speed[infeasible], result[infeasible],
+            ptx[infeasible],
+            pty[infeasible],
+            dx[infeasible],
+            dy[infeasible],
+            valid[infeasible],
+            fail[infeasible],
+            speed[infeasible],
+            result[infeasible],
         )
         result = result.index_copy(0, infeasible, sub)
     return result.reshape(*batch_shape, n, 2)

@@ -31,8 +31,13 @@ def _point_to_segment_dist(x1: float, y1: float, x2: float, y2: float, x3: float
 class CrowdSimReference:
     """One CrowdNav episode at a time, stepped as CrowdSim does (Python objects, per-human RVO2)."""
 
-    def __init__(self, num_humans: int, scenario: str = "circle_crossing", robot_visible: bool = False,
-                 config: CrowdNavConfig | None = None) -> None:
+    def __init__(
+        self,
+        num_humans: int,
+        scenario: str = "circle_crossing",
+        robot_visible: bool = False,
+        config: CrowdNavConfig | None = None,
+    ) -> None:
         import pyrvo
 
         self._pyrvo = pyrvo
@@ -62,8 +67,13 @@ class CrowdSimReference:
         me = self.humans[i]
         if sim is None:
             sim = self._pyrvo.RVOSimulator(cfg.time_step, *params, cfg.scene.human_radius, 1.0)
-            sim.add_agent((me[0], me[1]), *params, cfg.scene.human_radius + orca.radius_margin,
-                          cfg.scene.human_v_pref, (me[2], me[3]))
+            sim.add_agent(
+                (me[0], me[1]),
+                *params,
+                cfg.scene.human_radius + orca.radius_margin,
+                cfg.scene.human_v_pref,
+                (me[2], me[3]),
+            )
             for o, r in zip(others, r_other, strict=True):
                 sim.add_agent((o[0], o[1]), *params, r + orca.radius_margin, 1.0, (o[2], o[3]))
             self._sims[i] = sim

@@ -11,8 +11,9 @@ that creates each episode's generator.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -80,12 +81,14 @@ def _clear_of(cand: np.ndarray, others: np.ndarray, min_dist: np.ndarray) -> np.
 def _accept_first(
     streams: _Streams,
     draws: int,
-    make: callable,
-    clear: callable,
+    make: Callable[[np.ndarray], np.ndarray],
+    keep_clear_of: list[np.ndarray],
+    min_dist: np.ndarray,
     what: str,
     cfg: ScenarioConfig,
 ) -> np.ndarray:
-    """Consume candidates (``draws`` uniforms each) until the first clear one, as CrowdNav's while loop.
+    """Consume candidates (``draws`` uniforms each) until the first one that keeps ``min_dist`` [K] from
+    every point of each array of ``keep_clear_of`` ([E, K, 2]), as CrowdNav's rejection loop.
 
     Returns the accepted points [E, 2].
     """
@@ -96,7 +99,7 @@ def _accept_first(
     while pending.any():
         u = streams.peek(draws * _CANDIDATES_PER_ROUND).reshape(e, _CANDIDATES_PER_ROUND, draws)
         cand = make(u)
-        ok = clear(cand)
+        ok = np.logical_and.reduce([_clear_of(cand, others, min_dist) for others in keep_clear_of])
         hit = ok.any(-1) & pending
         first = ok.argmax(-1)
         out[hit] = cand[hit, first[hit]]
@@ -105,8 +108,23 @@ def _accept_first(
         tries += np.where(pending, used, 0)
         pending &= ~hit
         if (tries[pending] >= cfg.max_tries_per_human).any():
-            raise ValueError(f"could not place {what} after {cfg.max_tries_per_human} tries: too many humans for the scene")
+            raise ValueError(
+                f"could not place {what} after {cfg.max_tries_per_human} tries: too many humans for the scene"
+            )
     return out
+
+
+def _circle_candidates(u: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
+    # CrowdNav: angle = random() * pi * 2, then one noise draw per coordinate.
+    angle = u[..., 0] * np.pi * 2
+    px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * cfg.human_v_pref
+    py = cfg.circle_radius * np.sin(angle) + (u[..., 2] - 0.5) * cfg.human_v_pref
+    return np.stack([px, py], -1)
+
+
+def _square_candidates(u: np.ndarray, side: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
+    x = u[..., 0] * cfg.square_width * 0.5 * side[:, None]
+    return np.stack([x, (u[..., 1] - 0.5) * cfg.square_width], -1)
 
 
 def generate_scenes(
@@ -139,37 +157,16 @@ def generate_scenes(
         min_dist = cfg.human_radius + radii[:k] + cfg.discomfort_dist
         what = f"human {h + 1} of num_humans={num_humans} in {scenario}"
         if scenario == "circle_crossing":
-
-            def make(u: np.ndarray) -> np.ndarray:
-                angle = u[..., 0] * np.pi * 2
-                px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * cfg.human_v_pref
-                py = cfg.circle_radius * np.sin(angle) + (u[..., 2] - 0.5) * cfg.human_v_pref
-                return np.stack([px, py], -1)
-
-            def clear(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
-                return _clear_of(c, pos[:, :k], min_dist) & _clear_of(c, goal[:, :k], min_dist)
-
-            p = _accept_first(streams, 3, make, clear, what, cfg)
-            pos[:, k], goal[:, k] = p, -p
+            make = partial(_circle_candidates, cfg=cfg)
+            start = _accept_first(streams, 3, make, [pos[:, :k], goal[:, :k]], min_dist, what, cfg)
+            pos[:, k], goal[:, k] = start, -start
         else:
-            sign = np.where(streams.peek(1)[:, 0] > 0.5, -1.0, 1.0)
+            side = np.where(streams.peek(1)[:, 0] > 0.5, -1.0, 1.0)
             streams.cursor += 1
-            half = cfg.square_width * 0.5
-
-            def make_start(u: np.ndarray, sign: np.ndarray = sign) -> np.ndarray:
-                return np.stack([u[..., 0] * half * sign[:, None], (u[..., 1] - 0.5) * cfg.square_width], -1)
-
-            def make_goal(u: np.ndarray, sign: np.ndarray = sign) -> np.ndarray:
-                return np.stack([u[..., 0] * half * -sign[:, None], (u[..., 1] - 0.5) * cfg.square_width], -1)
-
-            def clear_start(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
-                return _clear_of(c, pos[:, :k], min_dist)
-
-            def clear_goal(c: np.ndarray, k: int = k, min_dist: np.ndarray = min_dist) -> np.ndarray:
-                return _clear_of(c, goal[:, :k], min_dist)
-
-            pos[:, k] = _accept_first(streams, 2, make_start, clear_start, what, cfg)
-            goal[:, k] = _accept_first(streams, 2, make_goal, clear_goal, what, cfg)
+            make_start = partial(_square_candidates, side=side, cfg=cfg)
+            make_goal = partial(_square_candidates, side=-side, cfg=cfg)
+            pos[:, k] = _accept_first(streams, 2, make_start, [pos[:, :k]], min_dist, what, cfg)
+            goal[:, k] = _accept_first(streams, 2, make_goal, [goal[:, :k]], min_dist, what, cfg)
     return Scenes(human_pos=pos[:, 1:], human_goal=goal[:, 1:])
 
 

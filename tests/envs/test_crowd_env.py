@@ -1,0 +1,206 @@
+"""CrowdNavEnv: specs, CrowdNav parity, collision/goal/time-out rules, seeding and partial resets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.envs import TransformedEnv, check_env_specs
+
+from sgnav.envs import CrowdNavEnv, human_history
+from sgnav.sim.reference import CrowdSimReference
+from sgnav.sim.rewards import Outcome
+
+
+def step(env, td, action):
+    td = td.clone()
+    td["action"] = action
+    return env.step(td)["next"]
+
+
+@pytest.mark.parametrize("num_envs, num_humans", [(1, 5), (4, 0), (4, 1), (16, 5), (3, 10)])
+def test_specs_hold(num_envs, num_humans):
+    check_env_specs(CrowdNavEnv(num_envs, num_humans, seed=1000))
+    check_env_specs(TransformedEnv(CrowdNavEnv(num_envs, num_humans, seed=1000), human_history(3)))
+
+
+@pytest.mark.parametrize("scenario", ["circle_crossing", "square_crossing"])
+def test_velocity_actions_and_visible_robot_specs_hold(scenario):
+    check_env_specs(CrowdNavEnv(4, 5, scenario, robot_visible=True, action_type="velocity", seed=3))
+
+
+@pytest.mark.parametrize(
+    "visible, scenario", [(False, "circle_crossing"), (True, "circle_crossing"), (False, "square_crossing")]
+)
+def test_episodes_match_crowdnav_style_reference(visible, scenario):
+    """Whole episodes against per-human pyrvo simulators stepped as CrowdSim does."""
+    rng = np.random.default_rng(0)
+    for seed in range(1000, 1006):
+        env = CrowdNavEnv(1, 5, scenario, robot_visible=visible, seed=seed, action_type="velocity")
+        ref = CrowdSimReference(5, scenario, robot_visible=visible)
+        ref.reset(seed)
+        td = env.reset()
+        heading = rng.uniform(0, 2 * np.pi)
+        vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
+        for _ in range(100):
+            nxt = step(env, td, torch.tensor([[vx, vy]]))
+            reward, outcome, d_min = ref.step(vx, vy)
+            np.testing.assert_allclose(nxt["human_states"][0, :, :4].double().numpy(), ref.human_states(), atol=1e-4)
+            assert int(nxt["outcome"]) == outcome
+            assert float(nxt["reward"]) == pytest.approx(reward, abs=1e-4)
+            if outcome == Outcome.RUNNING:
+                assert float(nxt["d_min"]) == pytest.approx(d_min, abs=1e-4)
+            if outcome:
+                break
+            td = nxt
+        assert outcome != Outcome.RUNNING
+
+
+def hand_scene(env, human_pos, human_vel, human_goal=None, robot_pos=(0.0, -4.0)):
+    b = env.num_envs
+    hp = torch.tensor(human_pos).expand(b, -1, -1)
+    hg = hp if human_goal is None else torch.tensor(human_goal).expand(b, -1, -1)
+    return env.set_state(
+        hp, torch.tensor(human_vel).expand(b, -1, -1), hg, robot_pos=torch.tensor(robot_pos).expand(b, 2)
+    )
+
+
+def test_human_crossing_the_path_inside_one_step_is_a_collision():
+    env = CrowdNavEnv(1, 1, action_type="velocity", seed=0)
+    env.reset()
+    # Human 1.2 m left of the robot at 8 m/s to the right: both end points 1.2 m / 0.8 m away.
+    td = hand_scene(env, [[-1.2, -4.0]], [[8.0, 0.0]])
+    nxt = step(env, td, torch.zeros(1, 2))
+    assert int(nxt["outcome"]) == Outcome.COLLISION
+    assert float(nxt["reward"]) == -2.5
+    assert bool(nxt["terminated"]) and bool(nxt["done"]) and not bool(nxt["truncated"])
+    assert float(nxt["d_min"]) == pytest.approx(-0.6)
+
+
+def test_discomfort_reward_is_eq8():
+    env = CrowdNavEnv(1, 1, action_type="velocity", seed=0)
+    env.reset()
+    td = hand_scene(env, [[0.7, -4.0]], [[0.0, 0.0]])  # surface gap 0.1 m
+    nxt = step(env, td, torch.zeros(1, 2))
+    assert int(nxt["outcome"]) == Outcome.RUNNING
+    assert float(nxt["d_min"]) == pytest.approx(0.1, abs=1e-6)
+    assert float(nxt["reward"]) == pytest.approx((0.1 - 0.2) * 5 * 0.25, abs=1e-6)
+
+
+def test_goal_is_reached_within_the_robot_radius():
+    env = CrowdNavEnv(1, 0, seed=0)
+    td = env.reset()
+    td = env.set_state(
+        torch.zeros(1, 0, 2), torch.zeros(1, 0, 2), torch.zeros(1, 0, 2), robot_pos=torch.tensor([[0.0, 3.0]])
+    )
+    up = 1 + 4 * 5 + 4  # heading index 4 (90 deg), fastest speed (1 m/s)
+    nxt = step(env, td, torch.tensor([up]))  # ends at (0, 3.25), 0.75 m short
+    assert int(nxt["outcome"]) == Outcome.RUNNING
+    nxt = step(env, nxt, torch.tensor([up]))  # would end at (0, 3.5), 0.5 m short
+    assert int(nxt["outcome"]) == Outcome.RUNNING
+    nxt = step(env, nxt, torch.tensor([up]))  # would end at (0, 3.75), 0.25 m < 0.3 m
+    assert int(nxt["outcome"]) == Outcome.SUCCESS and float(nxt["reward"]) == 10.0
+
+
+def test_time_out_after_97_steps_as_crowdnav():
+    env = CrowdNavEnv(2, 0, seed=0)
+    td = env.reset()
+    for k in range(97):
+        td = step(env, td, torch.zeros(2, dtype=torch.long))
+        assert bool(td["done"].all()) == (k == 96)
+    assert td["outcome"].squeeze(-1).tolist() == [Outcome.TIMEOUT] * 2
+    assert td["truncated"].all() and not td["terminated"].any() and (td["reward"] == 0).all()
+
+
+def test_visible_robot_is_avoided_invisible_robot_is_not():
+    vel = {}
+    for visible in (False, True):
+        env = CrowdNavEnv(1, 1, robot_visible=visible, seed=0)
+        env.reset()
+        hand_scene(env, [[0.0, -2.0]], [[0.0, -1.0]], human_goal=[[0.0, -8.0]])
+        vel[visible] = env.human_velocities()[0, 0]
+    torch.testing.assert_close(vel[False], torch.tensor([0.0, -1.0], dtype=torch.float64))
+    assert abs(float(vel[True][0])) > 0.05  # sidesteps the robot standing at (0, -4)
+
+
+def test_episode_k_is_the_same_whatever_batch_size_or_finishing_order():
+    def first_frames(num_envs, seed, episodes):
+        env = CrowdNavEnv(num_envs, 5, seed=seed)
+        gen = torch.Generator().manual_seed(num_envs)
+        td, seen = env.reset(), {}
+        while len(seen) < episodes:
+            for row, s in enumerate(td["scenario_seed"].tolist()):
+                seen.setdefault(s, td["human_states"][row].clone())
+            td["action"] = torch.randint(0, 81, (num_envs,), generator=gen)
+            _, td = env.step_and_maybe_reset(td)
+        return seen
+
+    alone = first_frames(1, 1000, 12)
+    batched = first_frames(5, 1000, 12)
+    for s in range(1000, 1012):
+        torch.testing.assert_close(alone[s], batched[s], atol=0, rtol=0)
+
+
+def test_partial_reset_only_touches_the_reset_rows():
+    reset, kept = CrowdNavEnv(3, 5, seed=1000), CrowdNavEnv(3, 5, seed=1000)
+    td, td_kept = reset.reset(), kept.reset()
+    assert td["scenario_seed"].tolist() == [1000, 1001, 1002]
+    action = torch.full((3,), 10)
+    for _ in range(3):
+        td, td_kept = step(reset, td, action), step(kept, td_kept, action)
+    out = reset.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+    assert out["scenario_seed"][1] == 1003
+    fresh = CrowdNavEnv(1, 5, seed=1003).reset()
+    torch.testing.assert_close(out["human_states"][1], fresh["human_states"][0])
+    torch.testing.assert_close(out["robot_state"][1], fresh["robot_state"][0])
+    # The other rows go on exactly as in an environment that was not reset.
+    td = td.clone()
+    td[1] = out[1]
+    nxt, nxt_kept = step(reset, td, action), step(kept, td_kept, action)
+    assert nxt["scenario_seed"].tolist() == [1000, 1003, 1002]
+    for row in (0, 2):
+        torch.testing.assert_close(nxt["human_states"][row], nxt_kept["human_states"][row], atol=0, rtol=0)
+        torch.testing.assert_close(nxt["robot_state"][row], nxt_kept["robot_state"][row], atol=0, rtol=0)
+
+
+def test_history_holds_the_last_frames_in_order_and_pads_after_reset():
+    env = TransformedEnv(CrowdNavEnv(2, 5, seed=1000), human_history(3))
+    td = env.reset()
+    frames = [td["human_states"].clone()]
+    hist = td["human_history"]
+    assert hist.shape == (2, 4, 5, 5)
+    assert all(torch.equal(hist[:, k], frames[0]) for k in range(4))
+    for _ in range(5):
+        td["action"] = torch.zeros(2, dtype=torch.long)
+        td = env.step(td)["next"]
+        frames.append(td["human_states"].clone())
+    torch.testing.assert_close(td["human_history"], torch.stack(frames[-4:], 1))
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"num_envs": 0}, "num_envs must be a positive integer, got 0"),
+        ({"num_humans": -1}, "num_humans must be a non-negative integer, got -1"),
+        ({"num_humans": 2.0}, "num_humans must be a non-negative integer, got 2.0"),
+        ({"scenario": "mixed"}, "unknown scenario 'mixed'"),
+        ({"action_type": "unicycle"}, "unknown action_type 'unicycle'"),
+    ],
+)
+def test_bad_arguments_are_named(kwargs, message):
+    args = {"num_envs": 2, "num_humans": 5, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        CrowdNavEnv(**args)
+
+
+def test_too_many_humans_fail_at_reset_with_the_count():
+    env = CrowdNavEnv(1, 60)
+    with pytest.raises(ValueError, match="num_humans=60"):
+        env.reset()
+
+
+def test_set_state_checks_shapes():
+    env = CrowdNavEnv(2, 3)
+    with pytest.raises(ValueError, match=r"human_pos must have shape \(2, 3, 2\)"):
+        env.set_state(torch.zeros(2, 4, 2), torch.zeros(2, 3, 2), torch.zeros(2, 3, 2))

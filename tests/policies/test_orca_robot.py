@@ -1,0 +1,69 @@
+"""The ORCA robot equals CrowdNav's: its own RVO2 simulator with itself and the observed humans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyrvo
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from sgnav.envs import CrowdNavConfig
+from sgnav.policies import available_policies, get_policy
+from sgnav.policies.orca_robot import LinearRobot, OrcaRobot
+
+
+def crowdnav_orca_robot(robot, humans, safety_space):
+    """crowd_sim/envs/policy/orca.py predict(), transcribed with pyrvo."""
+    params = (10.0, 10, 5.0, 5.0)
+    sim = pyrvo.RVOSimulator(0.25, *params, 0.3, 1.0)
+    gx, gy, v_pref, px, py, vx, vy, r = robot
+    sim.add_agent((px, py), *params, r + 0.01 + safety_space, v_pref, (vx, vy))
+    for h in humans:
+        sim.add_agent((h[0], h[1]), *params, h[4] + 0.01 + safety_space, 1.0, (h[2], h[3]))
+    dx, dy = gx - px, gy - py
+    speed = np.hypot(dx, dy)
+    sim.set_agent_pref_velocity(0, (dx / speed, dy / speed) if speed > 1 else (dx, dy))
+    for i in range(len(humans)):
+        sim.set_agent_pref_velocity(i + 1, (0.0, 0.0))
+    sim.do_step()
+    return sim.get_agent_velocity(0).to_tuple()
+
+
+@pytest.mark.parametrize("safety_space", [0.0, 0.15])
+def test_orca_robot_matches_crowdnav(safety_space):
+    rng = np.random.default_rng(0)
+    b, n = 64, 5
+    robot = np.zeros((b, 8), np.float32)
+    robot[:, 0:2] = (0.0, 4.0)
+    robot[:, 2] = 1.0
+    robot[:, 3:5] = rng.uniform(-3, 3, (b, 2))
+    robot[:, 5:7] = rng.uniform(-0.7, 0.7, (b, 2))
+    robot[:, 7] = 0.3
+    humans = np.concatenate(
+        [rng.uniform(-3, 3, (b, n, 2)), rng.uniform(-1, 1, (b, n, 2)), np.full((b, n, 1), 0.3)], -1
+    ).astype(np.float32)
+    out = OrcaRobot(CrowdNavConfig(), safety_space)(torch.tensor(robot), torch.tensor(humans)).numpy()
+    ref = np.array([crowdnav_orca_robot(robot[i].tolist(), humans[i].tolist(), safety_space) for i in range(b)])
+    np.testing.assert_allclose(out, ref, atol=1e-5, rtol=0)
+
+
+def test_linear_robot_heads_for_the_goal_at_v_pref():
+    state = torch.tensor([[0.0, 4.0, 1.0, 3.0, 0.0, 0.0, 0.0, 0.3]])
+    torch.testing.assert_close(LinearRobot()(state), torch.tensor([[-0.6, 0.8]]))
+
+
+def test_registry_knows_the_baselines_and_names_unknown_ones():
+    assert {"orca", "linear"} <= set(available_policies())
+    with pytest.raises(ValueError, match="unknown policy 'sarl2'; registered: .*orca"):
+        get_policy("sarl2")
+
+
+def test_non_learned_policies_refuse_a_checkpoint():
+    with pytest.raises(ValueError, match="takes no checkpoint, got checkpoint='x.pt'"):
+        get_policy("orca").build(OmegaConf.create({"safety_space": 0.0}), CrowdNavConfig(), "x.pt")
+
+
+def test_negative_safety_space_is_refused():
+    with pytest.raises(ValueError, match="safety_space must be >= 0 m, got -0.1"):
+        OrcaRobot(CrowdNavConfig(), -0.1)
