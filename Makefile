@@ -28,7 +28,8 @@ eval: $(STAMP)
 	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5
 
 bench: $(STAMP)
-	$(PY) -m sgnav.bench
+	mkdir -p experiments/results/bench
+	$(PY) -m sgnav.bench | tee experiments/results/bench/bench.jsonl
 
 clean:
 	rm -rf $(VENV) outputs multirun .pytest_cache .ruff_cache

@@ -146,8 +146,11 @@ def _linear_program2(
     opt: Tensor,
     direction_opt: bool,
 ) -> tuple[Tensor, Tensor]:
-    """RVO2's ``linearProgram2`` over lines [M, L]; returns result [M, 2] and the failing line [M] (L if none)."""
-    m, n_lines = ptx.shape
+    """RVO2's ``linearProgram2`` over lines [L, M] (line-major, so each line is contiguous).
+
+    Returns the result [M, 2] and the index of the line that failed [M] (L if none).
+    """
+    n_lines, m = ptx.shape
     optx, opty = opt[:, 0], opt[:, 1]
     if direction_opt:
         rx, ry = optx * speed, opty * speed
@@ -158,16 +161,17 @@ def _linear_program2(
         rx = torch.where(outside, optx * inv_norm * speed, optx)
         ry = torch.where(outside, opty * inv_norm * speed, opty)
     fail = torch.full((m,), n_lines, dtype=torch.long, device=ptx.device)
-    failed = torch.zeros(m, dtype=torch.bool, device=ptx.device)
     for i in range(n_lines):
-        violated = valid[:, i] & ~failed & (_det(dx[:, i], dy[:, i], ptx[:, i] - rx, pty[:, i] - ry) > 0)
-        ok, nx, ny = _linear_program1(ptx, pty, dx, dy, valid, i, speed, optx, opty, direction_opt)
-        now_failed = violated & ~ok
-        fail = torch.where(now_failed, i, fail)
-        failed |= now_failed
-        take = violated & ok
-        rx = torch.where(take, nx, rx)
-        ry = torch.where(take, ny, ry)
+        violated = valid[i] & (fail == n_lines) & (_det(dx[i], dy[i], ptx[i] - rx, pty[i] - ry) > 0)
+        # Only the rows whose current result violates line i need linearProgram1: solve those alone.
+        rows = torch.nonzero(violated).squeeze(-1)
+        if rows.numel() == 0:
+            continue
+        sub = (t[: i + 1].index_select(1, rows) for t in (ptx, pty, dx, dy, valid))
+        ok, nx, ny = _linear_program1(*sub, speed[rows], optx[rows], opty[rows], direction_opt)
+        fail = fail.index_copy(0, rows, torch.where(ok, fail[rows], i))
+        rx = rx.index_copy(0, rows, torch.where(ok, nx, rx[rows]))
+        ry = ry.index_copy(0, rows, torch.where(ok, ny, ry[rows]))
     return torch.stack((rx, ry), dim=-1), fail
 
 
@@ -177,14 +181,14 @@ def _linear_program1(
     dx: Tensor,
     dy: Tensor,
     valid: Tensor,
-    i: int,
     speed: Tensor,
     optx: Tensor,
     opty: Tensor,
     direction_opt: bool,
 ) -> tuple[Tensor, Tensor, Tensor]:
-    """RVO2's ``linearProgram1``: best point on line i subject to lines < i and the speed circle."""
-    px, py, ddx, ddy = ptx[:, i], pty[:, i], dx[:, i], dy[:, i]
+    """RVO2's ``linearProgram1`` for the last of lines [i + 1, M], bounded by the others and the speed circle."""
+    i = ptx.shape[0] - 1
+    px, py, ddx, ddy = ptx[i], pty[i], dx[i], dy[i]
     dot = px * ddx + py * ddy
     disc = dot * dot + speed * speed - (px * px + py * py)
     ok = disc >= 0
@@ -194,16 +198,16 @@ def _linear_program1(
     if i > 0:
         # Earlier lines only shrink [t_left, t_right], so checking emptiness once at the end
         # gives the same verdict as RVO2's check after every line.
-        prev = valid[:, :i]
-        denom = _det(ddx.unsqueeze(-1), ddy.unsqueeze(-1), dx[:, :i], dy[:, :i])
-        numer = _det(dx[:, :i], dy[:, :i], px.unsqueeze(-1) - ptx[:, :i], py.unsqueeze(-1) - pty[:, :i])
+        prev = valid[:i]
+        denom = _det(ddx, ddy, dx[:i], dy[:i])
+        numer = _det(dx[:i], dy[:i], px - ptx[:i], py - pty[:i])
         parallel = torch.abs(denom) <= RVO_EPSILON
-        ok &= ~(prev & parallel & (numer < 0)).any(-1)
+        ok &= ~(prev & parallel & (numer < 0)).any(0)
         t = numer / torch.where(parallel, torch.ones_like(denom), denom)
         bounds = prev & ~parallel
         inf = torch.full_like(t, torch.inf)
-        t_right = torch.minimum(t_right, torch.where(bounds & (denom >= 0), t, inf).amin(-1))
-        t_left = torch.maximum(t_left, torch.where(bounds & (denom < 0), t, -inf).amax(-1))
+        t_right = torch.minimum(t_right, torch.where(bounds & (denom >= 0), t, inf).amin(0))
+        t_left = torch.maximum(t_left, torch.where(bounds & (denom < 0), t, -inf).amax(0))
         ok &= t_left <= t_right
     if direction_opt:
         t = torch.where(optx * ddx + opty * ddy > 0, t_right, t_left)
@@ -216,43 +220,35 @@ def _linear_program1(
 def _linear_program3(
     ptx: Tensor, pty: Tensor, dx: Tensor, dy: Tensor, valid: Tensor, begin: Tensor, speed: Tensor, result: Tensor
 ) -> Tensor:
-    """RVO2's ``linearProgram3``: the velocity that least violates the lines from ``begin`` on."""
-    n_lines = ptx.shape[1]
+    """RVO2's ``linearProgram3`` over lines [L, M]: the velocity that least violates the lines from ``begin`` on."""
+    n_lines = ptx.shape[0]
     rx, ry = result[:, 0], result[:, 1]
     distance = torch.zeros_like(rx)
     for i in range(n_lines):
-        pix, piy, dix, diy = ptx[:, i], pty[:, i], dx[:, i], dy[:, i]
-        active = valid[:, i] & (begin <= i) & (_det(dix, diy, pix - rx, piy - ry) > distance)
-        if not bool(active.any()):
+        active = valid[i] & (begin <= i) & (_det(dx[i], dy[i], ptx[i] - rx, pty[i] - ry) > distance)
+        rows = torch.nonzero(active).squeeze(-1)
+        if rows.numel() == 0:
             continue
-        if i > 0:
-            djx, djy = dx[:, :i], dy[:, :i]
-            det_ij = _det(dix.unsqueeze(-1), diy.unsqueeze(-1), djx, djy)
-            parallel = torch.abs(det_ij) <= RVO_EPSILON
-            same_dir = (dix.unsqueeze(-1) * djx + diy.unsqueeze(-1) * djy) > 0
-            numer = _det(djx, djy, pix.unsqueeze(-1) - ptx[:, :i], piy.unsqueeze(-1) - pty[:, :i])
-            s = numer / torch.where(parallel, torch.ones_like(det_ij), det_ij)
-            proj_px = torch.where(
-                parallel, 0.5 * (pix.unsqueeze(-1) + ptx[:, :i]), pix.unsqueeze(-1) + s * dix.unsqueeze(-1)
-            )
-            proj_py = torch.where(
-                parallel, 0.5 * (piy.unsqueeze(-1) + pty[:, :i]), piy.unsqueeze(-1) + s * diy.unsqueeze(-1)
-            )
-            ex, ey = djx - dix.unsqueeze(-1), djy - diy.unsqueeze(-1)
-            inv_len = 1.0 / _sqrt(ex * ex + ey * ey)
-            proj_dx, proj_dy = ex * inv_len, ey * inv_len
-            proj_valid = valid[:, :i] & ~(parallel & same_dir)
-        else:
-            empty = ptx[:, :0]
-            proj_px = proj_py = proj_dx = proj_dy = empty
-            proj_valid = valid[:, :0]
+        pix, piy, dix, diy = (t[i].index_select(0, rows) for t in (ptx, pty, dx, dy))
+        pjx, pjy, djx, djy, vj = (t[:i].index_select(1, rows) for t in (ptx, pty, dx, dy, valid))
+        det_ij = _det(dix, diy, djx, djy)
+        parallel = torch.abs(det_ij) <= RVO_EPSILON
+        same_dir = (dix * djx + diy * djy) > 0
+        s = _det(djx, djy, pix - pjx, piy - pjy) / torch.where(parallel, torch.ones_like(det_ij), det_ij)
+        proj_px = torch.where(parallel, 0.5 * (pix + pjx), pix + s * dix)
+        proj_py = torch.where(parallel, 0.5 * (piy + pjy), piy + s * diy)
+        ex, ey = djx - dix, djy - diy
+        inv_len = 1.0 / _sqrt(ex * ex + ey * ey)
         opt = torch.stack((-diy, dix), dim=-1)
-        new, fail = _linear_program2(proj_px, proj_py, proj_dx, proj_dy, proj_valid, speed, opt, direction_opt=True)
+        new, fail = _linear_program2(
+            proj_px, proj_py, ex * inv_len, ey * inv_len, vj & ~(parallel & same_dir), speed[rows], opt, True
+        )
         # A failure here is floating-point noise (RVO2's comment): the previous result is kept.
-        keep_new = active & (fail >= proj_px.shape[1])
-        rx = torch.where(keep_new, new[:, 0], rx)
-        ry = torch.where(keep_new, new[:, 1], ry)
-        distance = torch.where(active, _det(dix, diy, pix - rx, piy - ry), distance)
+        keep = fail >= i
+        nrx = torch.where(keep, new[:, 0], rx[rows])
+        nry = torch.where(keep, new[:, 1], ry[rows])
+        rx, ry = rx.index_copy(0, rows, nrx), ry.index_copy(0, rows, nry)
+        distance = distance.index_copy(0, rows, _det(dix, diy, pix - nrx, piy - nry))
     return torch.stack((rx, ry), dim=-1)
 
 
@@ -300,16 +296,9 @@ def orca_velocities(
     speed = max_speed.reshape(m * n)
     pref = pref_vel.reshape(m * n, 2)
     if k <= 0 or m == 0:
-        new_vel, _ = _linear_program2(
-            p.new_zeros(m * n, 0),
-            p.new_zeros(m * n, 0),
-            p.new_zeros(m * n, 0),
-            p.new_zeros(m * n, 0),
-            torch.zeros(m * n, 0, dtype=torch.bool, device=p.device),
-            speed,
-            pref,
-            direction_opt=False,
-        )
+        none = p.new_zeros(0, m * n)
+        no_lines = torch.zeros(0, m * n, dtype=torch.bool, device=p.device)
+        new_vel, _ = _linear_program2(none, none, none, none, no_lines, speed, pref, direction_opt=False)
         return new_vel.reshape(pos.shape)
 
     idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), neighbor_dist, k)
@@ -317,20 +306,12 @@ def orca_velocities(
     one = p.new_ones(())
     inv_th, inv_dt = one / time_horizon, one / time_step
     ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
-    ptx, pty, dx, dy = (t.reshape(m * n, k) for t in (ptx, pty, dx, dy))
-    valid = valid.reshape(m * n, k)
+    # Line-major [k, M*N]: the incremental programs walk the lines in order, each one contiguous.
+    ptx, pty, dx, dy, valid = (t.reshape(m * n, k).t().contiguous() for t in (ptx, pty, dx, dy, valid))
     result, fail = _linear_program2(ptx, pty, dx, dy, valid, speed, pref, direction_opt=False)
     infeasible = torch.nonzero(fail < k).squeeze(-1)
     if infeasible.numel() > 0:
-        sub = _linear_program3(
-            ptx[infeasible],
-            pty[infeasible],
-            dx[infeasible],
-            dy[infeasible],
-            valid[infeasible],
-            fail[infeasible],
-            speed[infeasible],
-            result[infeasible],
-        )
+        lines = (t.index_select(1, infeasible) for t in (ptx, pty, dx, dy, valid))
+        sub = _linear_program3(*lines, fail[infeasible], speed[infeasible], result[infeasible])
         result = result.index_copy(0, infeasible, sub)
     return result.reshape(*batch_shape, n, 2)

@@ -34,7 +34,7 @@ class ScenarioConfig:
     robot_start: tuple[float, float] = (0.0, -4.0)
     robot_goal: tuple[float, float] = (0.0, 4.0)
     discomfort_dist: float = 0.2
-    max_tries_per_human: int = 2000
+    max_tries_per_human: int = 20_000
 
 
 @dataclass(frozen=True)
@@ -62,13 +62,13 @@ class _Streams:
             rows.append(self._rng.random_sample(count))
         return np.stack(rows) if rows else np.empty((0, count))
 
-    def peek(self, count: int) -> np.ndarray:
-        """The next ``count`` uniforms of every stream, [E, count], without consuming them."""
-        need = int(self.cursor.max(initial=0)) + count
+    def peek(self, count: int, rows: np.ndarray) -> np.ndarray:
+        """The next ``count`` uniforms of the streams ``rows``, [R, count], without consuming them."""
+        need = int(self.cursor[rows].max(initial=0)) + count
         if need > self._buf.shape[1]:
             self._buf = self._draw(2 * need)
-        cols = self.cursor[:, None] + np.arange(count)
-        return np.take_along_axis(self._buf, cols, axis=1)
+        cols = self.cursor[rows, None] + np.arange(count)
+        return np.take_along_axis(self._buf[rows], cols, axis=1)
 
 
 def _clear_of(cand: np.ndarray, others: np.ndarray, min_dist: np.ndarray) -> np.ndarray:
@@ -81,7 +81,7 @@ def _clear_of(cand: np.ndarray, others: np.ndarray, min_dist: np.ndarray) -> np.
 def _accept_first(
     streams: _Streams,
     draws: int,
-    make: Callable[[np.ndarray], np.ndarray],
+    make: Callable[[np.ndarray, np.ndarray], np.ndarray],
     keep_clear_of: list[np.ndarray],
     min_dist: np.ndarray,
     what: str,
@@ -90,31 +90,36 @@ def _accept_first(
     """Consume candidates (``draws`` uniforms each) until the first one that keeps ``min_dist`` [K] from
     every point of each array of ``keep_clear_of`` ([E, K, 2]), as CrowdNav's rejection loop.
 
+    ``make(u, rows)`` turns uniforms [R, C, draws] of the episodes ``rows`` into candidates [R, C, 2].
+
     Returns the accepted points [E, 2].
     """
     e = streams.cursor.shape[0]
     out = np.zeros((e, 2))
-    pending = np.ones(e, dtype=bool)
     tries = np.zeros(e, dtype=np.int64)
-    while pending.any():
-        u = streams.peek(draws * _CANDIDATES_PER_ROUND).reshape(e, _CANDIDATES_PER_ROUND, draws)
-        cand = make(u)
-        ok = np.logical_and.reduce([_clear_of(cand, others, min_dist) for others in keep_clear_of])
-        hit = ok.any(-1) & pending
+    rows = np.arange(e)
+    per_round = _CANDIDATES_PER_ROUND
+    while rows.size:
+        u = streams.peek(draws * per_round, rows).reshape(rows.size, per_round, draws)
+        cand = make(u, rows)
+        ok = np.logical_and.reduce([_clear_of(cand, others[rows], min_dist) for others in keep_clear_of])
+        hit = ok.any(-1)
         first = ok.argmax(-1)
-        out[hit] = cand[hit, first[hit]]
-        used = np.where(hit, first + 1, _CANDIDATES_PER_ROUND)
-        streams.cursor += np.where(pending, used * draws, 0)
-        tries += np.where(pending, used, 0)
-        pending &= ~hit
-        if (tries[pending] >= cfg.max_tries_per_human).any():
+        out[rows[hit]] = cand[hit, first[hit]]
+        used = np.where(hit, first + 1, per_round)
+        streams.cursor[rows] += used * draws
+        tries[rows] += used
+        rows = rows[~hit]
+        if (tries[rows] >= cfg.max_tries_per_human).any():
             raise ValueError(
                 f"could not place {what} after {cfg.max_tries_per_human} tries: too many humans for the scene"
             )
+        # Crowded scenes reject most candidates: look further ahead each round.
+        per_round = min(2 * per_round, 1024)
     return out
 
 
-def _circle_candidates(u: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
+def _circle_candidates(u: np.ndarray, rows: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
     # CrowdNav: angle = random() * pi * 2, then one noise draw per coordinate.
     angle = u[..., 0] * np.pi * 2
     px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * cfg.human_v_pref
@@ -122,8 +127,8 @@ def _circle_candidates(u: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
     return np.stack([px, py], -1)
 
 
-def _square_candidates(u: np.ndarray, side: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
-    x = u[..., 0] * cfg.square_width * 0.5 * side[:, None]
+def _square_candidates(u: np.ndarray, rows: np.ndarray, side: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
+    x = u[..., 0] * cfg.square_width * 0.5 * side[rows, None]
     return np.stack([x, (u[..., 1] - 0.5) * cfg.square_width], -1)
 
 
@@ -161,7 +166,7 @@ def generate_scenes(
             start = _accept_first(streams, 3, make, [pos[:, :k], goal[:, :k]], min_dist, what, cfg)
             pos[:, k], goal[:, k] = start, -start
         else:
-            side = np.where(streams.peek(1)[:, 0] > 0.5, -1.0, 1.0)
+            side = np.where(streams.peek(1, np.arange(e))[:, 0] > 0.5, -1.0, 1.0)
             streams.cursor += 1
             make_start = partial(_square_candidates, side=side, cfg=cfg)
             make_goal = partial(_square_candidates, side=-side, cfg=cfg)

@@ -1,0 +1,26 @@
+# python -m sgnav.bench : JSON lines of env steps/s, beside a CrowdNav-style reference measured in the same run.
+defaults:
+  - env: circle_crossing
+  - override hydra/job_logging: none
+  - _self_
+
+bench:
+  num_envs: [1, 64, 1024, 4096]
+  # 20 humans do not fit CrowdNav's 4 m circle (its rejection sampler cannot place them): use 6 m.
+  crowds:
+    - {num_humans: 5, circle_radius: 4.0}
+    - {num_humans: 10, circle_radius: 4.0}
+    - {num_humans: 20, circle_radius: 6.0}
+  action: 0                 # fixed action index for every env (0 = stand still, as CrowdNav's zero-action run)
+  min_seconds: 2.0          # time each configuration at least this long (after warm-up)
+  warmup_steps: 3
+  reference: true           # also time the CrowdNav-style reference (needs pyrvo, the dev extra)
+  reference_seconds: 3.0
+  threads: null             # torch threads; null keeps torch's default (all cores)
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .
+  job:
+    chdir: false

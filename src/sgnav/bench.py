@@ -1,0 +1,109 @@
+"""``python -m sgnav.bench``: simulator throughput, one JSON line per measurement.
+
+Each line has ``name``, ``value``, ``unit`` and, where the CrowdNav-style reference
+(``sgnav.sim.reference``: one environment at a time, one pyrvo simulator per human) was measured
+in the same run, ``reference`` and ``ratio``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from sgnav._conf import CONF_DIR
+from sgnav.envs.crowd_env import CrowdNavEnv
+from sgnav.envs.factory import crowdnav_config
+
+log = logging.getLogger("sgnav.bench")
+
+
+def _emit(record: dict) -> None:
+    # Results go to stdout as JSON lines, the bench's output format.
+    print(json.dumps(record), flush=True)  # noqa: T201
+
+
+def env_steps_per_s(env: CrowdNavEnv, action: int, min_seconds: float, warmup_steps: int) -> float:
+    """Env steps per second (summed over the batch) with a fixed action and automatic partial resets."""
+    td = env.reset()
+    act = torch.full((env.num_envs,), action, dtype=torch.long)
+    for _ in range(warmup_steps):
+        td["action"] = act
+        _, td = env.step_and_maybe_reset(td)
+    steps, start = 0, time.perf_counter()
+    while True:
+        td["action"] = act
+        _, td = env.step_and_maybe_reset(td)
+        steps += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= min_seconds:
+            return steps * env.num_envs / elapsed
+
+
+def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float) -> float:
+    """Steps per second of the CrowdNav-style reference, episodes run back to back."""
+    from sgnav.sim.reference import CrowdSimReference
+
+    cfg = crowdnav_config(env_cfg)
+    ref = CrowdSimReference(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), cfg)
+    vx, vy = (float(v) for v in CrowdNavEnv(1, 0).actions[action])
+    seed, steps = 2000, 0
+    ref.reset(seed)
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, outcome, _ = ref.step(vx, vy)
+        steps += 1
+        if outcome:
+            seed += 1
+            ref.reset(seed)
+    return steps / (time.perf_counter() - start)
+
+
+@hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    torch.set_grad_enabled(False)
+    if cfg.bench.threads is not None:
+        torch.set_num_threads(int(cfg.bench.threads))
+    b = cfg.bench
+    for crowd in b.crowds:
+        env_cfg = OmegaConf.merge(cfg.env, crowd)
+        n = int(crowd.num_humans)
+        reference = None
+        if b.reference:
+            reference = reference_steps_per_s(n, env_cfg, int(b.action), float(b.reference_seconds))
+            _emit(
+                {
+                    "name": "crowdnav_style_reference",
+                    "num_humans": n,
+                    "circle_radius": env_cfg.circle_radius,
+                    "value": round(reference, 1),
+                    "unit": "env steps/s",
+                }
+            )
+        for num_envs in b.num_envs:
+            env = CrowdNavEnv(
+                int(num_envs), n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=crowdnav_config(env_cfg)
+            )
+            rate = env_steps_per_s(env, int(b.action), float(b.min_seconds), int(b.warmup_steps))
+            record = {
+                "name": "crowdnav_env",
+                "num_envs": int(num_envs),
+                "num_humans": n,
+                "circle_radius": env_cfg.circle_radius,
+                "value": round(rate, 1),
+                "unit": "env steps/s",
+                "us_per_env_step": round(1e6 / rate, 3),
+                "threads": torch.get_num_threads(),
+            }
+            if reference is not None:
+                record.update(reference=round(reference, 1), ratio=round(rate / reference, 2))
+            _emit(record)
+            log.info("%d humans, %d envs: %.0f env steps/s", n, num_envs, rate)
+
+
+if __name__ == "__main__":
+    main()
