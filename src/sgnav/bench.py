@@ -8,7 +8,6 @@ in the same run, ``reference`` and ``ratio``.
 from __future__ import annotations
 
 import json
-import logging
 import time
 
 import hydra
@@ -18,8 +17,6 @@ from omegaconf import DictConfig, OmegaConf
 from sgnav._conf import CONF_DIR
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.factory import crowdnav_config
-
-log = logging.getLogger("sgnav.bench")
 
 
 def _emit(record: dict) -> None:
@@ -102,7 +99,6 @@ def main(cfg: DictConfig) -> None:
             if reference is not None:
                 record.update(reference=round(reference, 1), ratio=round(rate / reference, 2))
             _emit(record)
-            log.info("%d humans, %d envs: %.0f env steps/s", n, num_envs, rate)
 
 
 if __name__ == "__main__":

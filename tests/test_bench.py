@@ -1,0 +1,29 @@
+"""The bench CLI prints well-formed JSON lines with the reference and ratio (no timing assertions)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+
+def test_bench_prints_json_lines_with_reference_and_ratio():
+    cmd = [
+        sys.executable,
+        "-m",
+        "sgnav.bench",
+        "bench.num_envs=[1,3]",
+        "bench.crowds=[{num_humans:2,circle_radius:4.0}]",
+        "bench.min_seconds=0.05",
+        "bench.reference_seconds=0.05",
+        "bench.warmup_steps=1",
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = [json.loads(line) for line in proc.stdout.splitlines()]
+    ref = [r for r in records if r["name"] == "crowdnav_style_reference"]
+    env = [r for r in records if r["name"] == "crowdnav_env"]
+    assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3]
+    for r in env:
+        assert r["unit"] == "env steps/s" and r["value"] > 0
+        assert r["ratio"] == round(r["value"] / r["reference"], 2)
