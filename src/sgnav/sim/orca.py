@@ -80,20 +80,16 @@ def _orca_lines(
     pos: Tensor, vel: Tensor, radius: Tensor, idx: Tensor, inv_time_horizon: Tensor, inv_time_step: Tensor
 ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
     """ORCA half-planes (point, direction) of every agent against its neighbours, shapes [M, N, k]."""
-
-    def gather(x: Tensor) -> Tensor:
-        m, n = x.shape[:2]
-        return torch.gather(x.unsqueeze(1).expand(m, n, n), 2, idx)
-
-    px, py, vx, vy = pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1]
-    rel_px = gather(px) - px.unsqueeze(-1)
-    rel_py = gather(py) - py.unsqueeze(-1)
-    rel_vx = vx.unsqueeze(-1) - gather(vx)
-    rel_vy = vy.unsqueeze(-1) - gather(vy)
+    m, n, k = idx.shape
+    # One gather of (x, y, vx, vy, r) for every neighbour slot, channel-first so each is contiguous.
+    feats = torch.stack((pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], radius))
+    other = torch.gather(feats, 2, idx.reshape(1, m, n * k).expand(5, m, n * k)).reshape(5, m, n, k)
+    px, py, vx, vy, r = feats.unsqueeze(-1)
+    rel_px, rel_py = other[0] - px, other[1] - py
+    rel_vx, rel_vy = vx - other[2], vy - other[3]
     dist_sq = rel_px * rel_px + rel_py * rel_py
-    comb_r = radius.unsqueeze(-1) + gather(radius)
+    comb_r = r + other[4]
     comb_r_sq = comb_r * comb_r
-    apart = dist_sq > comb_r_sq
 
     # Apart: w runs from the cut-off centre (relative position / time horizon) to the relative velocity.
     wx = rel_vx - inv_time_horizon * rel_px
@@ -104,9 +100,7 @@ def _orca_lines(
     w_len = _sqrt(w_len_sq)
     inv_w_len = 1.0 / w_len
     unit_wx, unit_wy = wx * inv_w_len, wy * inv_w_len
-    cut_dx, cut_dy = unit_wy, -unit_wx
     cut_scale = comb_r * inv_time_horizon - w_len
-    cut_ux, cut_uy = cut_scale * unit_wx, cut_scale * unit_wy
 
     leg = _sqrt(torch.clamp(dist_sq - comb_r_sq, min=0))
     inv_dist_sq = 1.0 / dist_sq
@@ -118,22 +112,26 @@ def _orca_lines(
     leg_dx = torch.where(left, left_dx, right_dx)
     leg_dy = torch.where(left, left_dy, right_dy)
     dot2 = rel_vx * leg_dx + rel_vy * leg_dy
-    leg_ux, leg_uy = dot2 * leg_dx - rel_vx, dot2 * leg_dy - rel_vy
 
-    # Overlapping: project on the cut-off circle of one time step instead.
-    cwx = rel_vx - inv_time_step * rel_px
-    cwy = rel_vy - inv_time_step * rel_py
-    cw_len = _sqrt(cwx * cwx + cwy * cwy)
-    inv_cw_len = 1.0 / cw_len
-    cunit_wx, cunit_wy = cwx * inv_cw_len, cwy * inv_cw_len
-    col_scale = comb_r * inv_time_step - cw_len
-    col_ux, col_uy = col_scale * cunit_wx, col_scale * cunit_wy
+    dx = torch.where(on_cutoff, unit_wy, leg_dx)
+    dy = torch.where(on_cutoff, -unit_wx, leg_dy)
+    ux = torch.where(on_cutoff, cut_scale * unit_wx, dot2 * leg_dx - rel_vx)
+    uy = torch.where(on_cutoff, cut_scale * unit_wy, dot2 * leg_dy - rel_vy)
 
-    dx = torch.where(apart, torch.where(on_cutoff, cut_dx, leg_dx), cunit_wy)
-    dy = torch.where(apart, torch.where(on_cutoff, cut_dy, leg_dy), -cunit_wx)
-    ux = torch.where(apart, torch.where(on_cutoff, cut_ux, leg_ux), col_ux)
-    uy = torch.where(apart, torch.where(on_cutoff, cut_uy, leg_uy), col_uy)
-    return vx.unsqueeze(-1) + 0.5 * ux, vy.unsqueeze(-1) + 0.5 * uy, dx, dy
+    overlap = dist_sq <= comb_r_sq
+    if bool(overlap.any()):
+        # Already overlapping: project on the cut-off circle of one time step instead.
+        cwx = rel_vx - inv_time_step * rel_px
+        cwy = rel_vy - inv_time_step * rel_py
+        cw_len = _sqrt(cwx * cwx + cwy * cwy)
+        inv_cw_len = 1.0 / cw_len
+        cunit_wx, cunit_wy = cwx * inv_cw_len, cwy * inv_cw_len
+        col_scale = comb_r * inv_time_step - cw_len
+        dx = torch.where(overlap, cunit_wy, dx)
+        dy = torch.where(overlap, -cunit_wx, dy)
+        ux = torch.where(overlap, col_scale * cunit_wx, ux)
+        uy = torch.where(overlap, col_scale * cunit_wy, uy)
+    return vx + 0.5 * ux, vy + 0.5 * uy, dx, dy
 
 
 def _linear_program2(
