@@ -39,12 +39,12 @@ def run_episodes(
     cfg, dt = base.cfg, base.cfg.time_step
     discount = gamma ** (dt * cfg.robot_v_pref)
     first_seed = base.next_scenario_seed
-    b = base.num_envs
-    f64 = {"dtype": torch.float64}
+    b, dev = base.num_envs, base.device
+    f64 = {"dtype": torch.float64, "device": dev}
     keys = ("ret", "ret_undiscounted", "danger_dmin_sum", "path_length")
     acc = {k: torch.zeros(b, **f64) for k in keys}
-    steps = torch.zeros(b, dtype=torch.long)
-    danger_steps = torch.zeros(b, dtype=torch.long)
+    steps = torch.zeros(b, dtype=torch.long, device=dev)
+    danger_steps = torch.zeros(b, dtype=torch.long, device=dev)
     min_dmin = torch.full((b,), torch.inf, **f64)
     out = {k: np.zeros(episodes) for k in keys}
     out_steps, out_danger = np.zeros(episodes, np.int64), np.zeros(episodes, np.int64)
@@ -71,14 +71,15 @@ def run_episodes(
         steps += 1
 
         done = nxt["done"].squeeze(-1)
-        idx = (td["scenario_seed"] - first_seed).numpy()
-        wanted = done.numpy() & (idx >= 0) & (idx < episodes)
+        idx = (td["scenario_seed"] - first_seed).cpu().numpy()
+        wanted = done.cpu().numpy() & (idx >= 0) & (idx < episodes)
         if wanted.any():
-            rows, ep = np.nonzero(wanted)[0], idx[wanted]
+            ep = idx[wanted]
+            rows = torch.as_tensor(np.nonzero(wanted)[0], device=dev)
             for k in keys:
-                out[k][ep] = acc[k][rows].numpy()
-            out_steps[ep], out_danger[ep] = steps[rows].numpy(), danger_steps[rows].numpy()
-            out_outcome[ep], out_min[ep] = outcome[rows].numpy(), min_dmin[rows].numpy()
+                out[k][ep] = acc[k][rows].cpu().numpy()
+            out_steps[ep], out_danger[ep] = steps[rows].cpu().numpy(), danger_steps[rows].cpu().numpy()
+            out_outcome[ep], out_min[ep] = outcome[rows].cpu().numpy(), min_dmin[rows].cpu().numpy()
             bar.update(int((~recorded[ep]).sum()))
             recorded[ep] = True
         for k in keys:
