@@ -17,6 +17,8 @@ bench:
   reference: true           # also time the CrowdNav-style reference (needs pyrvo, the dev extra)
   reference_seconds: 3.0
   threads: null             # torch threads; null keeps torch's default (all cores)
+  profile: true             # also emit ms per step in each ORCA phase (torch.profiler; inflates small ops)
+  profile_steps: 10
 
 hydra:
   output_subdir: null

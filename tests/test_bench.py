@@ -23,7 +23,11 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     records = [json.loads(line) for line in proc.stdout.splitlines()]
     ref = [r for r in records if r["name"] == "crowdnav_style_reference"]
     env = [r for r in records if r["name"] == "crowdnav_env"]
-    assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3]
+    prof = [r for r in records if r["name"] == "crowdnav_env_profile"]
+    assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3] and len(prof) == 2
+    for r in prof:
+        phases = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
+        assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]
     for r in env:
         assert r["unit"] == "env steps/s" and r["value"] > 0
         assert r["ratio"] == round(r["value"] / r["reference"], 2)

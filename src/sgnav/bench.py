@@ -13,6 +13,7 @@ import time
 import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
+from torch.profiler import ProfilerActivity, profile, record_function
 
 from sgnav._conf import CONF_DIR
 from sgnav.envs.crowd_env import CrowdNavEnv
@@ -60,6 +61,28 @@ def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float)
     return steps / (time.perf_counter() - start)
 
 
+PROFILED = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
+
+
+def profile_step(env: CrowdNavEnv, action: int, steps: int) -> dict[str, float]:
+    """Milliseconds per env step spent in each labelled ORCA phase and in the whole step (torch.profiler)."""
+    td = env.reset()
+    act = torch.full((env.num_envs,), action, dtype=torch.long)
+    td["action"] = act
+    _, td = env.step_and_maybe_reset(td)
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(steps):
+            td["action"] = act
+            with record_function("env.step_and_maybe_reset"):
+                _, td = env.step_and_maybe_reset(td)
+    totals = {
+        e.key: e.cpu_time_total / 1e3 / steps
+        for e in prof.key_averages()
+        if e.key in (*PROFILED, "env.step_and_maybe_reset")
+    }
+    return {k: round(v, 3) for k, v in totals.items()}
+
+
 @hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     torch.set_grad_enabled(False)
@@ -99,6 +122,17 @@ def main(cfg: DictConfig) -> None:
             if reference is not None:
                 record.update(reference=round(reference, 1), ratio=round(rate / reference, 2))
             _emit(record)
+            if b.profile:
+                ms = profile_step(env, int(b.action), int(b.profile_steps))
+                _emit(
+                    {
+                        "name": "crowdnav_env_profile",
+                        "num_envs": int(num_envs),
+                        "num_humans": n,
+                        "unit": "ms per env step",
+                        **ms,
+                    }
+                )
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor
+from torch.profiler import record_function
 
 RVO_EPSILON = 1e-5
 """RVO2's threshold below which two constraint lines count as parallel."""
@@ -299,17 +300,22 @@ def orca_velocities(
         new_vel, _ = _linear_program2(none, none, none, none, no_lines, speed, pref, direction_opt=False)
         return new_vel.reshape(pos.shape)
 
-    idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), neighbor_dist, k)
-    # RVO2 computes the reciprocals in the agents' precision.
-    one = p.new_ones(())
-    inv_th, inv_dt = one / time_horizon, one / time_step
-    ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
-    # Line-major [k, M*N]: the incremental programs walk the lines in order, each one contiguous.
-    ptx, pty, dx, dy, valid = (t.reshape(m * n, k).t().contiguous() for t in (ptx, pty, dx, dy, valid))
-    result, fail = _linear_program2(ptx, pty, dx, dy, valid, speed, pref, direction_opt=False)
-    infeasible = torch.nonzero(fail < k).squeeze(-1)
-    if infeasible.numel() > 0:
-        lines = (t.index_select(1, infeasible) for t in (ptx, pty, dx, dy, valid))
-        sub = _linear_program3(*lines, fail[infeasible], speed[infeasible], result[infeasible])
-        result = result.index_copy(0, infeasible, sub)
+    # The phases are labelled for torch.profiler (``python -m sgnav.bench bench.profile=true``).
+    with record_function("orca.neighbors"):
+        idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), neighbor_dist, k)
+    with record_function("orca.half_planes"):
+        # RVO2 computes the reciprocals in the agents' precision.
+        one = p.new_ones(())
+        inv_th, inv_dt = one / time_horizon, one / time_step
+        ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
+        # Line-major [k, M*N]: the incremental programs walk the lines in order, each one contiguous.
+        ptx, pty, dx, dy, valid = (t.reshape(m * n, k).t().contiguous() for t in (ptx, pty, dx, dy, valid))
+    with record_function("orca.linear_program2"):
+        result, fail = _linear_program2(ptx, pty, dx, dy, valid, speed, pref, direction_opt=False)
+    with record_function("orca.linear_program3"):
+        infeasible = torch.nonzero(fail < k).squeeze(-1)
+        if infeasible.numel() > 0:
+            lines = (t.index_select(1, infeasible) for t in (ptx, pty, dx, dy, valid))
+            sub = _linear_program3(*lines, fail[infeasible], speed[infeasible], result[infeasible])
+            result = result.index_copy(0, infeasible, sub)
     return result.reshape(*batch_shape, n, 2)
