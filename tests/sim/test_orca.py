@@ -187,6 +187,7 @@ def test_orca_crowds_started_apart_stay_apart(n, seed):
     "kwargs, message",
     [
         ({"pos": torch.zeros(3)}, "pos must have shape"),
+        ({"pos": torch.zeros(3, 2, dtype=torch.long)}, "pos must be a floating-point tensor, got torch.int64"),
         ({"vel": torch.zeros(3, 3)}, "vel must have the shape"),
         ({"radius": torch.zeros(4)}, "radius must have shape"),
         ({"max_speed": torch.zeros(3, 1)}, "max_speed must have shape"),

@@ -12,9 +12,10 @@ over the (at most ``max_neighbors``) constraint lines, as RVO2's incremental alg
 Precision: in float32 the arithmetic follows RVO2's own operation order (RVO2 computes in float32
 too) with correctly rounded square roots, and the results are bit-identical to pyrvo's (0 m/s
 difference on every agent of the parity tests, so 100-step trajectories coincide too). In float64
-the results differ from RVO2's float32 by rounding only (about 1e-7 m/s) in ordinary scenes, but in
-dense, infeasible scenes a float32 comparison in RVO2 can fall on the other side of a branch, and
-then the two differ by up to the speed limit; use float32 where RVO2 parity matters.
+the results differ from RVO2's float32 by rounding only in ordinary scenes (within 1e-5 m/s in the
+tests), but in dense, infeasible scenes a float32 comparison in RVO2 can fall on the other side of a
+branch, and then the two can differ by as much as the speed limits allow; use float32 where RVO2
+parity matters.
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ def _check_inputs(
 ) -> None:
     if pos.ndim < 2 or pos.shape[-1] != 2:
         raise ValueError(f"orca_velocities: pos must have shape [..., N, 2], got {tuple(pos.shape)}")
+    if not pos.is_floating_point():
+        raise ValueError(f"orca_velocities: pos must be a floating-point tensor, got {pos.dtype}")
     for name, t in (("vel", vel), ("pref_vel", pref_vel)):
         if t.shape != pos.shape:
             raise ValueError(
