@@ -204,3 +204,33 @@ def test_set_state_checks_shapes():
     env = CrowdNavEnv(2, 3)
     with pytest.raises(ValueError, match=r"human_pos must have shape \(2, 3, 2\)"):
         env.set_state(torch.zeros(2, 4, 2), torch.zeros(2, 3, 2), torch.zeros(2, 3, 2))
+
+
+def test_option_clock_specs_and_held_subgoals():
+    from torchrl.envs import Compose
+
+    from sgnav.envs.transforms import OptionClock
+
+    env = TransformedEnv(CrowdNavEnv(3, 5, seed=1000), Compose(human_history(3), OptionClock(2)))
+    check_env_specs(env)
+    assert env.action_keys == ["action", "subgoal"]
+    td = env.reset()
+    assert td["option_step"].squeeze(-1).tolist() == [0, 0, 0]
+    # Robot at (0, -4) facing its goal (0, 4): the goal-aligned frame is the world frame.
+    td["action"] = torch.zeros(3, dtype=torch.long)
+    td["subgoal"] = torch.tensor([2, 0, 5])
+    nxt = env.step(td)["next"]
+    assert nxt["option_step"].squeeze(-1).tolist() == [1, 1, 1]
+    torch.testing.assert_close(nxt["subgoal_prev_pos"], torch.tensor([[0.0, -2.0], [2.0, -4.0], [0.0, -4.0]]))
+    torch.testing.assert_close(nxt["intrinsic_reward"].squeeze(-1), torch.tensor([-2.0, -2.0, 0.0]))
+    # On the holding step the new high-level action is ignored: the subgoal stays put in the world.
+    nxt["action"] = torch.full((3,), 1 + 4 * 5 + 4)  # 1 m/s towards +y
+    nxt["subgoal"] = torch.tensor([4, 4, 4])
+    after = env.step(nxt)["next"]
+    assert after["subgoal_prev"].tolist() == [2, 0, 5]
+    torch.testing.assert_close(after["subgoal_prev_pos"], nxt["subgoal_prev_pos"])
+    torch.testing.assert_close(
+        after["intrinsic_reward"].squeeze(-1),
+        torch.tensor([-1.75, -2.0, -0.25]),  # 2.02 m is clipped to 2
+    )
+    assert after["option_step"].squeeze(-1).tolist() == [0, 0, 0]

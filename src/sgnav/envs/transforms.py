@@ -1,8 +1,14 @@
-"""Environment transforms: the T+1-frame history of the humans' observations."""
+"""Environment transforms: the T+1-frame history of the humans, and the subgoal clock of SG-HDRL."""
 
 from __future__ import annotations
 
-from torchrl.envs import CatFrames, Compose, UnsqueezeTransform
+import torch
+from tensordict import TensorDictBase
+from torch import Tensor
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import CatFrames, Compose, Transform, UnsqueezeTransform
+
+from sgnav.sim.kinematics import subgoal_offsets, subgoal_position
 
 
 def human_history(history: int = 3, in_key: str = "human_states", out_key: str = "human_history") -> Compose:
@@ -16,3 +22,76 @@ def human_history(history: int = 3, in_key: str = "human_states", out_key: str =
         UnsqueezeTransform(-3, in_keys=[in_key], out_keys=[out_key]),
         CatFrames(N=history + 1, dim=-3, in_keys=[out_key], out_keys=[out_key]),
     )
+
+
+def held_subgoal(td: TensorDictBase, offsets: Tensor) -> tuple[Tensor, Tensor]:
+    """The subgoal in force at this step: (index [B], world position [B, 2] (m)).
+
+    On a decision step (``option_step == 0``) it is the high-level action ``subgoal`` placed from the
+    current robot state; otherwise the one held from the previous step (``subgoal_prev``,
+    ``subgoal_prev_pos``). The policy and :class:`OptionClock` both use this, so they agree.
+    """
+    decide = td["option_step"].squeeze(-1) == 0
+    new = td["subgoal"]
+    index = torch.where(decide, new, td["subgoal_prev"])
+    pos = torch.where(decide.unsqueeze(-1), subgoal_position(td["robot_state"], new, offsets), td["subgoal_prev_pos"])
+    return index, pos
+
+
+class OptionClock(Transform):
+    """Keeps SG-HDRL's option state in the env: the option step and the subgoal held between decisions.
+
+    Adds the action ``subgoal`` (one of the 6 high-level actions, read on decision steps only) and the
+    observations ``option_step`` [B, 1] (0 = the high level decides now; every ``period`` steps, and
+    at every reset), ``subgoal_prev`` / ``subgoal_prev_pos`` (the subgoal held during the last step)
+    and ``intrinsic_reward`` [B, 1] = clip(-||p' - p_sg||, -2, 0), the paper's R_I for that step
+    (p' the robot position after the step, p_sg the subgoal held during it; 0 at reset).
+
+    Args:
+        period: c, steps between high-level decisions (paper: 2).
+        subgoal_distance: radius of the subgoal ring (m, paper: 2).
+    """
+
+    def __init__(self, period: int = 2, subgoal_distance: float = 2.0) -> None:
+        if isinstance(period, bool) or not isinstance(period, int) or period < 1:
+            raise ValueError(f"period must be a positive integer, got {period!r}")
+        super().__init__(in_keys=[], out_keys=[])
+        self.period = period
+        self.register_buffer("offsets", subgoal_offsets(subgoal_distance))
+
+    @property
+    def num_subgoals(self) -> int:
+        return self.offsets.shape[0]
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        b = tensordict_reset.batch_size
+        pos = tensordict_reset["robot_state"][..., 3:5]
+        tensordict_reset.set("option_step", torch.zeros(*b, 1, dtype=torch.long, device=pos.device))
+        tensordict_reset.set("subgoal_prev", torch.full(b, self.num_subgoals - 1, dtype=torch.long, device=pos.device))
+        tensordict_reset.set("subgoal_prev_pos", pos.clone())
+        tensordict_reset.set("intrinsic_reward", torch.zeros(*b, 1, dtype=pos.dtype, device=pos.device))
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        index, pos = held_subgoal(tensordict, self.offsets)
+        next_tensordict.set("option_step", (tensordict["option_step"] + 1) % self.period)
+        next_tensordict.set("subgoal_prev", index)
+        next_tensordict.set("subgoal_prev_pos", pos)
+        dist = torch.linalg.vector_norm(next_tensordict["robot_state"][..., 3:5] - pos, dim=-1, keepdim=True)
+        next_tensordict.set("intrinsic_reward", torch.clamp(-dist, -2.0, 0.0))
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        b, dev = observation_spec.shape, observation_spec.device
+        dtype = observation_spec["robot_state"].dtype
+        observation_spec["option_step"] = Bounded(0, self.period - 1, shape=(*b, 1), dtype=torch.long, device=dev)
+        observation_spec["subgoal_prev"] = Categorical(self.num_subgoals, shape=b, dtype=torch.long, device=dev)
+        observation_spec["subgoal_prev_pos"] = Unbounded(shape=(*b, 2), dtype=dtype, device=dev)
+        observation_spec["intrinsic_reward"] = Unbounded(shape=(*b, 1), dtype=dtype, device=dev)
+        return observation_spec
+
+    def transform_action_spec(self, action_spec: Composite) -> Composite:
+        action_spec["subgoal"] = Categorical(
+            self.num_subgoals, shape=action_spec.shape, dtype=torch.long, device=action_spec.device
+        )
+        return action_spec

@@ -45,3 +45,28 @@ def preferred_velocity(pos: Tensor, goal: Tensor) -> Tensor:
     offset = goal - pos
     dist = torch.linalg.vector_norm(offset, dim=-1, keepdim=True)
     return torch.where(dist > 1.0, offset / dist.clamp_min(1e-12), offset)
+
+
+def subgoal_offsets(distance: float = 2.0, *, dtype: torch.dtype = torch.float32) -> Tensor:
+    """The paper's 6 high-level actions [6, 2] (m) in the goal-aligned frame (+y points at the goal).
+
+    distance * (cos a, sin a) for a in {0, pi/4, pi/2, 3pi/4, pi}, then (0, 0) (stay).
+    """
+    angles = torch.arange(5, dtype=torch.float64) * (math.pi / 4)
+    ring = distance * torch.stack((torch.cos(angles), torch.sin(angles)), dim=-1)
+    return torch.cat((ring, ring.new_zeros(1, 2))).to(dtype)
+
+
+def subgoal_position(robot_state: Tensor, subgoal: Tensor, offsets: Tensor) -> Tensor:
+    """World position [..., 2] (m) of high-level action ``subgoal`` [...] taken in state ``robot_state`` [..., 8].
+
+    The offset is rotated from the goal-aligned frame (+y towards the goal) into the world and added
+    to the robot's position; the subgoal then stays fixed in the world until the next decision.
+    """
+    goal, pos = robot_state[..., 0:2], robot_state[..., 3:5]
+    to_goal = goal - pos
+    phi = torch.atan2(to_goal[..., 1], to_goal[..., 0]) - math.pi / 2
+    local = offsets.to(robot_state.dtype)[subgoal.long()]
+    cos, sin = torch.cos(phi), torch.sin(phi)
+    world = torch.stack((cos * local[..., 0] - sin * local[..., 1], sin * local[..., 0] + cos * local[..., 1]), -1)
+    return pos + world
