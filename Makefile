@@ -1,11 +1,11 @@
-# sgnav: `make install` once (creates .venv), then `make eval`, `make test`, `make bench`.
+# sgnav: `make install` once (creates .venv), then `make train`, `make eval`, `make test`, `make bench`.
 PYTHON ?= python3
 VENV ?= .venv
 TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint eval bench clean
+.PHONY: install test lint train eval bench clean
 
 install: $(STAMP)
 
@@ -23,6 +23,9 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check src tests
 	$(PY) -m ruff format --check src tests
+
+train: $(STAMP)
+	$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5
 
 eval: $(STAMP)
 	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5

@@ -1,3 +1,9 @@
 # The robot heads straight for its goal at v_pref, ignoring the humans.
 name: linear
 safety_space: null
+history: null
+option_period: null
+subgoal_distance: null
+embed_dim: null
+hidden_dim: null
+head_sizes: null

@@ -1,3 +1,9 @@
 # The robot runs ORCA towards its goal, seeing the humans (who ignore an invisible robot).
 name: orca
 safety_space: 0.0   # m added to every ORCA radius; CrowdNav tests with 0, its IL demonstrator uses 0.15
+history: null
+option_period: null
+subgoal_distance: null
+embed_dim: null
+hidden_dim: null
+head_sizes: null

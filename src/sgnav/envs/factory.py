@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import torch
 from omegaconf import DictConfig
-from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
 from sgnav.envs.crowd_env import CrowdNavConfig, CrowdNavEnv, OrcaConfig
-from sgnav.envs.transforms import human_history
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 
@@ -54,10 +53,10 @@ def make_env(
     seed: int,
     *,
     action_type: str = "discrete",
-    history: int | None = None,
+    transforms: list[Transform] | None = None,
     device: str | torch.device = "cpu",
 ) -> EnvBase:
-    """A CrowdNavEnv for ``env_cfg``; with ``history`` set, wrapped in the human-history transform."""
+    """A CrowdNavEnv for ``env_cfg``, wrapped in ``transforms`` (e.g. a policy's history and subgoal clock)."""
     env = CrowdNavEnv(
         num_envs,
         env_cfg.num_humans,
@@ -68,6 +67,6 @@ def make_env(
         action_type=action_type,
         config=crowdnav_config(env_cfg),
     )
-    if history is None:
+    if not transforms:
         return env
-    return TransformedEnv(env, human_history(history))
+    return TransformedEnv(env, Compose(*transforms))

@@ -36,7 +36,7 @@ def evaluate(cfg: DictConfig) -> dict:
         min(int(cfg.eval.num_envs), int(episodes)),
         int(cfg.eval.seed),
         action_type=entry.action_type,
-        history=entry.history,
+        transforms=entry.transforms(cfg.policy) if entry.transforms else None,
         device=cfg.device,
     )
     base = getattr(env, "base_env", env)

@@ -7,10 +7,12 @@ from dataclasses import dataclass
 
 from omegaconf import DictConfig
 from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import Transform
 
 from sgnav.envs.crowd_env import CrowdNavConfig
 
 Builder = Callable[[DictConfig, CrowdNavConfig, "str | None"], TensorDictModuleBase]
+Transforms = Callable[[DictConfig], list[Transform]]
 
 
 @dataclass(frozen=True)
@@ -18,14 +20,14 @@ class PolicyEntry:
     """A registered policy.
 
     ``build(policy_cfg, env_cfg, checkpoint)`` returns a module that reads the env's observation keys and
-    writes ``action``; ``action_type`` is the CrowdNavEnv action type it emits and ``history`` the number
-    of past frames of ``human_history`` it reads (None: no history transform).
+    writes ``action``; ``action_type`` is the CrowdNavEnv action type it emits and ``transforms(policy_cfg)``
+    the env transforms whose keys it reads (e.g. the human history), None for none.
     """
 
     name: str
     build: Builder
     action_type: str
-    history: int | None = None
+    transforms: Transforms | None = None
     needs_checkpoint: bool = False
 
 
@@ -33,14 +35,14 @@ _REGISTRY: dict[str, PolicyEntry] = {}
 
 
 def register_policy(
-    name: str, *, action_type: str, history: int | None = None, needs_checkpoint: bool = False
+    name: str, *, action_type: str, transforms: Transforms | None = None, needs_checkpoint: bool = False
 ) -> Callable[[Builder], Builder]:
     """Decorator registering a policy builder under ``name``."""
 
     def deco(build: Builder) -> Builder:
         if name in _REGISTRY:
             raise ValueError(f"policy {name!r} is already registered")
-        _REGISTRY[name] = PolicyEntry(name, build, action_type, history, needs_checkpoint)
+        _REGISTRY[name] = PolicyEntry(name, build, action_type, transforms, needs_checkpoint)
         return build
 
     return deco

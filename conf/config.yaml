@@ -1,0 +1,46 @@
+# python -m sgnav.train policy=sg_hdrl env.num_humans=5 ...   (make train)
+# Defaults are tuned for this 2-core machine; experiment=paper sets the paper's hyper-parameters.
+defaults:
+  - env: circle_crossing
+  - policy: sg_hdrl
+  - logger: csv
+  - experiment: null
+  - override hydra/job_logging: stdout
+  - _self_
+
+seed: 0
+device: cpu
+
+train:
+  out: outputs/train/${policy.name}
+  resume: null               # path of a checkpoint to continue from (counters, epsilon, optimisers, RNG, buffers)
+  save_buffers: false        # also dump the replay buffers beside the checkpoint (for exact resumption)
+  time_budget_min: 60        # stop cleanly after this many minutes (null: no limit)
+  total_frames: 1500000      # env frames; the epsilon schedule is relative to this
+  num_envs: 32
+  steps_per_batch: 4         # collector batch = num_envs * steps_per_batch frames
+  buffer_size: 200000
+  batch_size: 100
+  warmup_frames: 2000
+  updates_per_batch: 2       # gradient updates per collector batch (per level)
+  lr: 0.0002
+  gamma_l: 0.9               # low level, per step
+  gamma_h: 0.98              # high level, per decision
+  alpha: 0.1                 # weight of the intrinsic reward in R_L = R_E + alpha * R_I
+  tau: 0.005                 # soft target update per gradient step
+  double_dqn: true
+  grad_clip: 10.0
+  eps_start: 0.5
+  eps_end: 0.1
+  eps_fraction: 0.2          # epsilon decays linearly over this fraction of total_frames
+  val_interval_frames: 100000
+  val_episodes: 100          # validation scenario seeds 0 .. 99
+  success_window: 200        # training success rate over the last episodes
+  threads: null
+  progress: true
+
+hydra:
+  run:
+    dir: outputs/hydra/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  job:
+    chdir: false

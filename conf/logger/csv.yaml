@@ -1,0 +1,3 @@
+backend: csv
+project: sgnav
+mode: offline

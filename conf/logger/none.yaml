@@ -1,0 +1,3 @@
+backend: none
+project: sgnav
+mode: disabled

@@ -1,0 +1,9 @@
+# SG-HDRL-L (the paper's RN-ST-GANet): the low level alone, extrinsic reward only.
+name: sg_hdrl_l
+safety_space: null
+history: 3                 # T: frames t-T .. t of the humans
+option_period: null
+subgoal_distance: null
+embed_dim: 50              # state embeddings and W_q, W_k, W_v, W_p
+hidden_dim: 50             # LSTM hidden size
+head_sizes: [150, 100]     # hidden layers of the three-layer Q head

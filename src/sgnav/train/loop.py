@@ -1,0 +1,258 @@
+"""The two-timescale DQN training loop of SG-HDRL (and of SG-HDRL-L, its low level alone).
+
+One ``Collector`` pass over a batched CrowdNavEnv feeds both levels: every step goes to the low-level
+buffer with R_L = R_E + alpha * R_I and the subgoal held on both sides of the transition; every
+decision goes, once its option has ended, to the high-level buffer as one SMDP transition
+(``OptionTransitions``). Each level has its own DQN loss and discount (gamma_l per step, gamma_h per
+decision), target network, optimiser and epsilon schedule. Read top to bottom, as CleanRL's dqn.py.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import random
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.objectives import DQNLoss, SoftUpdate
+from tqdm import tqdm
+
+from sgnav.envs.factory import make_env
+from sgnav.eval.evaluate import run_episodes
+from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
+from sgnav.sim.rewards import Outcome
+from sgnav.train.checkpoint import load_checkpoint, save_checkpoint
+from sgnav.train.logger import RunLogger
+from sgnav.train.option_buffer import OptionTransitions
+
+log = logging.getLogger("sgnav.train")
+
+POLICIES = ("sg_hdrl", "sg_hdrl_l")
+TRAIN_SEED_OFFSET = 2000
+
+
+def linear_schedule(start: float, end: float, duration: float, t: float) -> float:
+    """Linear from ``start`` to ``end`` over ``duration``, then ``end`` (CleanRL's schedule)."""
+    if duration <= 0:
+        return end
+    return start + min(t / duration, 1.0) * (end - start)
+
+
+def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, SoftUpdate]:
+    loss = DQNLoss(value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical")
+    if keys:
+        loss.set_keys(**keys)
+    loss.make_value_estimator(gamma=gamma)
+    return loss, SoftUpdate(loss, tau=tau)
+
+
+def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDictBase:
+    """Low-level transitions [B*T]: the subgoal is held across the step (h-DQN), reward R_E + alpha * R_I."""
+    keys = [*OBS_KEYS, "action", *(("next", k) for k in (*OBS_KEYS, "reward", "done", "terminated", "truncated"))]
+    if hier:
+        keys += ["subgoal_offset", "subgoal_pos", ("next", "intrinsic_reward")]
+    low = data.select(*keys)
+    if hier:
+        low.set(("next", "subgoal_offset"), low["subgoal_pos"] - low["next", "robot_state"][..., 3:5])
+        low.set(("next", "low_reward"), low["next", "reward"] + alpha * low["next", "intrinsic_reward"])
+        low = low.exclude("subgoal_pos", ("next", "intrinsic_reward"))
+    return low.reshape(-1)
+
+
+def train(cfg: DictConfig) -> Path:
+    """Train ``cfg.policy`` (sg_hdrl or sg_hdrl_l) as configured; returns the final checkpoint path."""
+    name = cfg.policy.name
+    if name not in POLICIES:
+        raise ValueError(f"sgnav.train trains {', '.join(POLICIES)}; got policy={name!r}")
+    tc = cfg.train
+    if tc.threads is not None:
+        torch.set_num_threads(int(tc.threads))
+    random.seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    torch.manual_seed(cfg.seed)
+    hier = hierarchical(cfg.policy)
+    out = Path(tc.out)
+
+    # Networks, losses, optimisers.
+    modules = build_modules(cfg.policy)
+    low_keys = {"reward": "low_reward"} if hier else {}
+    low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, **low_keys)
+    low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr)
+    low_rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
+    if hier:
+        high_loss, high_target = _make_loss(
+            modules.high_value,
+            tc.gamma_h,
+            tc.tau,
+            tc.double_dqn,
+            action="subgoal",
+            action_value="subgoal_value",
+            value="chosen_subgoal_value",
+        )
+        high_opt = torch.optim.Adam(high_loss.parameters(), lr=tc.lr)
+        high_rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
+        options = OptionTransitions(int(cfg.policy.option_period), OBS_KEYS)
+
+    counters = {
+        "frames": 0,
+        "decisions": 0,
+        "episodes": 0,
+        "successes": 0,
+        "updates": 0,
+        "wall_s": 0.0,
+        "next_train_seed": TRAIN_SEED_OFFSET,
+    }
+    if tc.resume is not None:
+        ckpt = load_checkpoint(tc.resume, expected_policy=name)
+        ckpt.load_nets(modules.nets())
+        st = ckpt.state
+        low_loss.load_state_dict(st["low_loss"])
+        low_opt.load_state_dict(st["low_opt"])
+        if hier:
+            high_loss.load_state_dict(st["high_loss"])
+            high_opt.load_state_dict(st["high_opt"])
+            options.load_state_dict(st["options"])
+        counters.update(st["counters"])
+        torch.set_rng_state(st["rng"]["torch"])
+        np.random.set_state(st["rng"]["numpy"])
+        random.setstate(st["rng"]["python"])
+        buffers = Path(tc.resume).with_suffix(".buffers")
+        if buffers.is_dir():
+            low_rb.loads(buffers / "low")
+            if hier:
+                high_rb.loads(buffers / "high")
+        log.info("resumed %s at %d frames from %s", name, counters["frames"], tc.resume)
+
+    # Training episodes are scenario seeds 2000 + i (CrowdNav's train offset), in order; a resumed run
+    # starts after the last episode begun before the checkpoint. Validation: seeds 0 .. val_episodes - 1.
+    env = make_env(cfg.env, int(tc.num_envs), counters["next_train_seed"], transforms=env_transforms(cfg.policy))
+    val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
+    collector = Collector(
+        env,
+        modules.policy(explore=True),
+        frames_per_batch=int(tc.num_envs) * int(tc.steps_per_batch),
+        total_frames=-1,
+        auto_register_policy_transforms=False,
+    )
+    greedy = modules.policy(explore=False)
+    logger = RunLogger(out, cfg)
+
+    def epsilon(frames: int) -> float:
+        return linear_schedule(tc.eps_start, tc.eps_end, tc.eps_fraction * tc.total_frames, frames)
+
+    def save(path: Path) -> Path:
+        counters["next_train_seed"] = env.base_env.next_scenario_seed
+        state = {
+            "nets": {k: v.state_dict() for k, v in modules.nets().items()},
+            "low_loss": low_loss.state_dict(),
+            "low_opt": low_opt.state_dict(),
+            "counters": dict(counters),
+            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()},
+        }
+        if hier:
+            state.update(high_loss=high_loss.state_dict(), high_opt=high_opt.state_dict(), options=options.state_dict())
+        if tc.save_buffers:
+            buffers = path.with_suffix(".buffers")
+            buffers.mkdir(parents=True, exist_ok=True)
+            low_rb.dumps(buffers / "low")
+            if hier:
+                high_rb.dumps(buffers / "high")
+        return save_checkpoint(path, name, cfg, state)
+
+    def validate() -> float:
+        val_env.set_seed(0)
+        rec = run_episodes(val_env, greedy, int(tc.val_episodes))
+        return float((rec.outcome == Outcome.SUCCESS).mean())
+
+    start = time.perf_counter() - counters["wall_s"]
+    next_val = counters["frames"] + int(tc.val_interval_frames)
+    recent: list[int] = []
+    loss_l = loss_h = math.nan
+    bar = tqdm(total=int(tc.total_frames), initial=counters["frames"], desc=name, unit="frame", disable=not tc.progress)
+    for data in collector:
+        counters["frames"] += data.numel()
+        eps = epsilon(counters["frames"])
+        modules.low_greedy.eps.fill_(eps)
+        low_rb.extend(_low_level_batch(data, hier, float(tc.alpha)))
+        if hier:
+            modules.high_greedy.eps.fill_(eps)
+            decisions = options(data)
+            counters["decisions"] += decisions.numel()
+            if decisions.numel():
+                high_rb.extend(decisions)
+
+        done = data["next", "done"].squeeze(-1)
+        outcomes = data["next", "outcome"].squeeze(-1)[done].tolist()
+        counters["episodes"] += len(outcomes)
+        counters["successes"] += sum(o == Outcome.SUCCESS for o in outcomes)
+        recent = (recent + outcomes)[-int(tc.success_window) :]
+
+        if counters["frames"] >= tc.warmup_frames:
+            for _ in range(int(tc.updates_per_batch)):
+                batch = low_rb.sample()
+                loss = low_loss(batch)["loss"]
+                low_opt.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(low_loss.parameters(), tc.grad_clip)
+                low_opt.step()
+                low_target.step()
+                loss_l = loss.item()
+                if hier and len(high_rb) >= tc.batch_size:
+                    batch = high_rb.sample()
+                    loss = high_loss(batch)["loss"]
+                    high_opt.zero_grad()
+                    loss.backward()
+                    torch.nn.utils.clip_grad_norm_(high_loss.parameters(), tc.grad_clip)
+                    high_opt.step()
+                    high_target.step()
+                    loss_h = loss.item()
+                counters["updates"] += 1
+            collector.update_policy_weights_()
+
+        counters["wall_s"] = time.perf_counter() - start
+        row = {
+            "frames": counters["frames"],
+            "wall_min": counters["wall_s"] / 60,
+            "episodes": counters["episodes"],
+            "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
+            "epsilon": eps,
+            "loss_low": loss_l,
+            "loss_high": loss_h,
+            "frames_per_s": counters["frames"] / max(counters["wall_s"], 1e-9),
+        }
+        if counters["frames"] >= next_val:
+            row["val_success"] = validate()
+            next_val += int(tc.val_interval_frames)
+            save(out / "last.pt")
+        logger.log(row)
+        bar.update(data.numel())
+        bar.set_postfix(
+            success=f"{row['train_success']:.2f}",
+            eps=f"{eps:.2f}",
+            loss=f"{loss_l:.3f}",
+            fps=f"{row['frames_per_s']:.0f}",
+            val=row.get("val_success", ""),
+        )
+        over_budget = tc.time_budget_min is not None and counters["wall_s"] >= 60 * tc.time_budget_min
+        if counters["frames"] >= tc.total_frames or over_budget:
+            break
+    bar.close()
+    collector.shutdown()
+    final = save(out / "last.pt")
+    logger.close()
+    log.info(
+        "%s: %d frames, %d episodes in %.1f min; checkpoint %s",
+        name,
+        counters["frames"],
+        counters["episodes"],
+        counters["wall_s"] / 60,
+        final,
+    )
+    return final

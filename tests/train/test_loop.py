@@ -1,0 +1,87 @@
+"""Smoke runs of the real training CLI: a checkpoint that sgnav.eval loads, and exact-counter resumption."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from sgnav.train.checkpoint import load_checkpoint
+from sgnav.train.loop import linear_schedule
+
+TINY = [
+    "train.num_envs=4",
+    "train.steps_per_batch=4",
+    "train.warmup_frames=32",
+    "train.batch_size=16",
+    "train.val_interval_frames=128",
+    "train.val_episodes=2",
+    "train.progress=false",
+    "train.updates_per_batch=1",
+    "train.total_frames=2000",
+    "train.threads=1",
+]
+
+
+def run(module, *args):
+    proc = subprocess.run([sys.executable, "-m", module, *args], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+@pytest.mark.parametrize("policy", ["sg_hdrl", "sg_hdrl_l"])
+def test_train_writes_a_checkpoint_that_eval_loads(tmp_path, policy):
+    out = tmp_path / policy
+    run("sgnav.train", f"policy={policy}", f"train.out={out}", "train.time_budget_min=0.05", *TINY)
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert rows and int(rows[-1]["frames"]) >= 32
+    assert any(r["val_success"] != "" for r in rows) or int(rows[-1]["frames"]) < 128
+    ckpt = load_checkpoint(out / "last.pt", expected_policy=policy)
+    assert ckpt.state["counters"]["frames"] == int(rows[-1]["frames"])
+    run(
+        "sgnav.eval",
+        f"policy={policy}",
+        f"checkpoint={out / 'last.pt'}",
+        "eval.episodes=3",
+        f"eval.out={tmp_path / 'eval'}",
+        "eval.progress=false",
+    )
+    assert json.loads((tmp_path / "eval" / "metrics.json").read_text())["episodes"] == 3
+
+
+def test_resume_continues_counters_epsilon_and_log(tmp_path):
+    out = tmp_path / "run"
+    run(
+        "sgnav.train",
+        "policy=sg_hdrl",
+        f"train.out={out}",
+        "train.total_frames=192",
+        "train.eps_fraction=1.0",
+        *TINY[:-2],
+        "train.threads=1",
+        "train.save_buffers=true",
+    )
+    first = load_checkpoint(out / "last.pt")
+    frames = first.state["counters"]["frames"]
+    assert frames == 192 and (out / "last.buffers").is_dir()
+    run(
+        "sgnav.train",
+        "policy=sg_hdrl",
+        f"train.out={out}",
+        "train.total_frames=384",
+        "train.eps_fraction=1.0",
+        f"train.resume={out / 'last.pt'}",
+        *TINY[:-2],
+        "train.threads=1",
+    )
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert [int(r["frames"]) for r in rows] == list(range(16, 385, 16))  # 4 envs x 4 steps a batch
+    # The epsilon schedule goes on from the resumed frame count (schedule over total_frames=384 now).
+    at_256 = next(r for r in rows if int(r["frames"]) == 256)
+    assert float(at_256["epsilon"]) == pytest.approx(linear_schedule(0.5, 0.1, 384, 256))
+    second = load_checkpoint(out / "last.pt")
+    assert second.state["counters"]["next_train_seed"] > first.state["counters"]["next_train_seed"]
+    assert second.state["counters"]["updates"] > first.state["counters"]["updates"]
