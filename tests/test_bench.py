@@ -1,4 +1,4 @@
-"""The bench CLI prints well-formed JSON lines with the reference and ratio (no timing assertions)."""
+"""The bench CLI prints well-formed JSON lines: simulator with reference and ratio, profile, policy, training."""
 
 from __future__ import annotations
 
@@ -17,6 +17,11 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.min_seconds=0.05",
         "bench.reference_seconds=0.05",
         "bench.warmup_steps=1",
+        "bench.profile_steps=2",
+        "bench.policies=[sg_hdrl_l]",
+        "bench.policy_batches=[2]",
+        "bench.latency_repeats=5",
+        "bench.train_minutes=0.02",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
@@ -25,6 +30,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     env = [r for r in records if r["name"] == "crowdnav_env"]
     prof = [r for r in records if r["name"] == "crowdnav_env_profile"]
     assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3] and len(prof) == 2
+    names = [r["name"] for r in records]
+    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates"):
+        assert names.count(name) == 1
     for r in prof:
         phases = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
         assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]

@@ -1,4 +1,4 @@
-"""``python -m sgnav.bench``: simulator throughput, one JSON line per measurement.
+"""``python -m sgnav.bench``: simulator, policy and training throughput, one JSON line per measurement.
 
 Each line has ``name``, ``value``, ``unit`` and, where the CrowdNav-style reference
 (``sgnav.sim.reference``: one environment at a time, one pyrvo simulator per human) was measured
@@ -8,16 +8,23 @@ in the same run, ``reference`` and ``ratio``.
 from __future__ import annotations
 
 import json
+import logging
+import statistics
+import tempfile
 import time
 
 import hydra
 import torch
+from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 from torch.profiler import ProfilerActivity, profile, record_function
 
 from sgnav._conf import CONF_DIR
 from sgnav.envs.crowd_env import CrowdNavEnv
-from sgnav.envs.factory import crowdnav_config
+from sgnav.envs.factory import crowdnav_config, make_env
+from sgnav.policies.sg_hdrl import build_modules, env_transforms
+from sgnav.train.checkpoint import load_checkpoint
+from sgnav.train.loop import train
 
 
 def _emit(record: dict) -> None:
@@ -83,8 +90,69 @@ def profile_step(env: CrowdNavEnv, action: int, steps: int) -> dict[str, float]:
     return {k: round(v, 3) for k, v in totals.items()}
 
 
+def _train_config(policy: str, overrides: list[str]) -> DictConfig:
+    return compose(config_name="config", overrides=[f"policy={policy}", *overrides])
+
+
+def policy_decisions_per_s(policy: str, batch: int, seconds: float) -> float:
+    """Greedy decisions per second of ``policy`` (fresh weights: the cost does not depend on them)."""
+    cfg = _train_config(policy, [])
+    env = make_env(cfg.env, batch, 1000, transforms=env_transforms(cfg.policy))
+    greedy = build_modules(cfg.policy).policy(explore=False)
+    td = env.reset()
+    greedy(td.clone())
+    calls, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        greedy(td.clone())
+        calls += 1
+    return calls * batch / (time.perf_counter() - start)
+
+
+def policy_latency_ms(policy: str, repeats: int) -> float:
+    """Median time (ms) of one greedy decision for one robot on one thread (the on-car figure)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        cfg = _train_config(policy, [])
+        env = make_env(cfg.env, 1, 1000, transforms=env_transforms(cfg.policy))
+        greedy = build_modules(cfg.policy).policy(explore=False)
+        td = env.reset()
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            greedy(td.clone())
+            times.append(time.perf_counter() - start)
+        return 1e3 * statistics.median(times[repeats // 10 :])
+    finally:
+        torch.set_num_threads(threads)
+
+
+def training_throughput(policy: str, minutes: float) -> dict[str, float]:
+    """Env frames/s and gradient updates/s of the default training loop, over a short real run."""
+    with tempfile.TemporaryDirectory() as out:
+        cfg = _train_config(
+            policy,
+            [
+                f"train.out={out}",
+                f"train.time_budget_min={minutes}",
+                "logger=none",
+                "train.progress=false",
+                "train.val_interval_frames=100000000",
+            ],
+        )
+        with torch.enable_grad():
+            counters = load_checkpoint(train(cfg)).state["counters"]
+    return {
+        "frames_per_s": counters["frames"] / counters["wall_s"],
+        "updates_per_s": counters["updates"] / counters["wall_s"],
+    }
+
+
 @hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    # stdout carries the JSON lines only.
+    for name in ("sgnav", "torchrl"):
+        logging.getLogger(name).setLevel(logging.WARNING)
     torch.set_grad_enabled(False)
     if cfg.bench.threads is not None:
         torch.set_num_threads(int(cfg.bench.threads))
@@ -133,6 +201,41 @@ def main(cfg: DictConfig) -> None:
                         **ms,
                     }
                 )
+    for policy in b.policies:
+        for batch in b.policy_batches:
+            rate = policy_decisions_per_s(policy, int(batch), float(b.min_seconds))
+            _emit(
+                {
+                    "name": "policy_decisions",
+                    "policy": policy,
+                    "batch": int(batch),
+                    "value": round(rate, 1),
+                    "unit": "decisions/s",
+                    "threads": torch.get_num_threads(),
+                }
+            )
+        latency = policy_latency_ms(policy, int(b.latency_repeats))
+        _emit(
+            {"name": "policy_latency_batch1", "policy": policy, "value": round(latency, 3), "unit": "ms", "threads": 1}
+        )
+        if b.train_minutes:
+            rates = training_throughput(policy, float(b.train_minutes))
+            _emit(
+                {
+                    "name": "train_frames",
+                    "policy": policy,
+                    "value": round(rates["frames_per_s"], 1),
+                    "unit": "env frames/s",
+                }
+            )
+            _emit(
+                {
+                    "name": "train_updates",
+                    "policy": policy,
+                    "value": round(rates["updates_per_s"], 2),
+                    "unit": "gradient updates/s (one per level)",
+                }
+            )
 
 
 if __name__ == "__main__":
