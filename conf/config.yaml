@@ -12,7 +12,7 @@ seed: 0
 device: cpu
 
 train:
-  out: outputs/train/${policy.name}
+  out: ${hydra:runtime.output_dir}   # the run's folder (one per job in -m sweeps)
   resume: null               # path of a checkpoint to continue from (counters, epsilon, optimisers, RNG, buffers)
   save_buffers: false        # also dump the replay buffers beside the checkpoint (for exact resumption)
   time_budget_min: 60        # stop cleanly after this many minutes (null: no limit)
@@ -41,6 +41,9 @@ train:
 
 hydra:
   run:
-    dir: outputs/hydra/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: outputs/train/${policy.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}
   job:
     chdir: false

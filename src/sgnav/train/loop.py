@@ -230,6 +230,9 @@ def train(cfg: DictConfig) -> Path:
         if counters["frames"] >= next_val:
             row["val_success"] = validate()
             next_val += int(tc.val_interval_frames)
+            if row["val_success"] >= counters["best_val_success"]:
+                counters["best_val_success"] = row["val_success"]
+                save(out / "best.pt")
             save(out / "last.pt")
         logger.log(row)
         bar.update(data.numel())
