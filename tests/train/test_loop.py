@@ -67,6 +67,9 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
     first = load_checkpoint(out / "last.pt")
     frames = first.state["counters"]["frames"]
     assert frames == 192 and (out / "last.buffers").is_dir()
+    best = load_checkpoint(out / "best.pt")  # validated at 128 frames
+    assert best.state["counters"]["frames"] == 128
+    assert best.state["counters"]["best_val_success"] >= 0
     run(
         "sgnav.train",
         "policy=sg_hdrl",

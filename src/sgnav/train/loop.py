@@ -108,6 +108,7 @@ def train(cfg: DictConfig) -> Path:
         "updates": 0,
         "wall_s": 0.0,
         "next_train_seed": TRAIN_SEED_OFFSET,
+        "best_val_success": -1.0,
     }
     if tc.resume is not None:
         ckpt = load_checkpoint(tc.resume, expected_policy=name)
