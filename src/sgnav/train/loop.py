@@ -53,6 +53,19 @@ def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) ->
     return loss, SoftUpdate(loss, tau=tau)
 
 
+def _dqn_update(
+    loss: DQNLoss, opt: torch.optim.Optimizer, target: SoftUpdate, batch: TensorDictBase, grad_clip: float
+) -> float:
+    """One gradient step on a sampled batch, then the soft target update; returns the loss value."""
+    value = loss(batch)["loss"]
+    opt.zero_grad()
+    value.backward()
+    torch.nn.utils.clip_grad_norm_(loss.parameters(), grad_clip)
+    opt.step()
+    target.step()
+    return value.item()
+
+
 def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDictBase:
     """Low-level transitions [B*T]: the subgoal is held across the step (h-DQN), reward R_E + alpha * R_I."""
     keys = [*OBS_KEYS, "action", *(("next", k) for k in (*OBS_KEYS, "reward", "done", "terminated", "truncated"))]
@@ -197,23 +210,9 @@ def train(cfg: DictConfig) -> Path:
 
         if counters["frames"] >= tc.warmup_frames:
             for _ in range(int(tc.updates_per_batch)):
-                batch = low_rb.sample()
-                loss = low_loss(batch)["loss"]
-                low_opt.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(low_loss.parameters(), tc.grad_clip)
-                low_opt.step()
-                low_target.step()
-                loss_l = loss.item()
+                loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip)
                 if hier and len(high_rb) >= tc.batch_size:
-                    batch = high_rb.sample()
-                    loss = high_loss(batch)["loss"]
-                    high_opt.zero_grad()
-                    loss.backward()
-                    torch.nn.utils.clip_grad_norm_(high_loss.parameters(), tc.grad_clip)
-                    high_opt.step()
-                    high_target.step()
-                    loss_h = loss.item()
+                    loss_h = _dqn_update(high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
                 counters["updates"] += 1
             collector.update_policy_weights_()
 
