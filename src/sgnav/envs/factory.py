@@ -70,3 +70,8 @@ def make_env(
     if not transforms:
         return env
     return TransformedEnv(env, Compose(*transforms))
+
+
+def base_env(env: EnvBase) -> CrowdNavEnv:
+    """The CrowdNavEnv under ``make_env``'s optional transforms."""
+    return getattr(env, "base_env", env)

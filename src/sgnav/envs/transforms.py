@@ -24,17 +24,23 @@ def human_history(history: int = 3, in_key: str = "human_states", out_key: str =
     )
 
 
-def held_subgoal(td: TensorDictBase, offsets: Tensor) -> tuple[Tensor, Tensor]:
+def held_subgoal(
+    robot_state: Tensor,
+    subgoal: Tensor,
+    option_step: Tensor,
+    subgoal_prev: Tensor,
+    subgoal_prev_pos: Tensor,
+    offsets: Tensor,
+) -> tuple[Tensor, Tensor]:
     """The subgoal in force at this step: (index [B], world position [B, 2] (m)).
 
-    On a decision step (``option_step == 0``) it is the high-level action ``subgoal`` placed from the
-    current robot state; otherwise the one held from the previous step (``subgoal_prev``,
+    On a decision step (``option_step`` [B, 1] == 0) it is the high-level action ``subgoal`` placed from
+    the current ``robot_state``; otherwise the one held from the previous step (``subgoal_prev``,
     ``subgoal_prev_pos``). The policy and :class:`OptionClock` both use this, so they agree.
     """
-    decide = td["option_step"].squeeze(-1) == 0
-    new = td["subgoal"]
-    index = torch.where(decide, new, td["subgoal_prev"])
-    pos = torch.where(decide.unsqueeze(-1), subgoal_position(td["robot_state"], new, offsets), td["subgoal_prev_pos"])
+    decide = option_step.squeeze(-1) == 0
+    index = torch.where(decide, subgoal, subgoal_prev)
+    pos = torch.where(decide.unsqueeze(-1), subgoal_position(robot_state, subgoal, offsets), subgoal_prev_pos)
     return index, pos
 
 
@@ -73,7 +79,10 @@ class OptionClock(Transform):
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        index, pos = held_subgoal(tensordict, self.offsets)
+        index, pos = held_subgoal(
+            *(tensordict[k] for k in ("robot_state", "subgoal", "option_step", "subgoal_prev", "subgoal_prev_pos")),
+            self.offsets,
+        )
         next_tensordict.set("option_step", (tensordict["option_step"] + 1) % self.period)
         next_tensordict.set("subgoal_prev", index)
         next_tensordict.set("subgoal_prev_pos", pos)

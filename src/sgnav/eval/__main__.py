@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 
 import sgnav
 from sgnav._conf import CONF_DIR
-from sgnav.envs.factory import make_env
+from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
 from sgnav.eval.results import write_results
@@ -39,7 +39,7 @@ def evaluate(cfg: DictConfig) -> dict:
         transforms=entry.transforms(cfg.policy) if entry.transforms else None,
         device=cfg.device,
     )
-    base = getattr(env, "base_env", env)
+    base = base_env(env)
     policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
     start = time.perf_counter()
     rec = run_episodes(env, policy, episodes, gamma=float(cfg.eval.gamma), progress=bool(cfg.eval.progress))

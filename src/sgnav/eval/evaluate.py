@@ -8,12 +8,9 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
+from sgnav.envs.factory import base_env
 from sgnav.eval.metrics import EpisodeRecords
 from sgnav.sim.rewards import Outcome
-
-
-def _base(env: EnvBase) -> EnvBase:
-    return getattr(env, "base_env", env)
 
 
 @torch.no_grad()
@@ -35,7 +32,7 @@ def run_episodes(
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
-    base = _base(env)
+    base = base_env(env)
     cfg, dt = base.cfg, base.cfg.time_step
     discount = gamma ** (dt * cfg.robot_v_pref)
     first_seed = base.next_scenario_seed

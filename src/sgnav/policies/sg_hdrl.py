@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import torch
 from omegaconf import DictConfig
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import Tensor, nn
@@ -14,10 +13,11 @@ from torchrl.envs import Transform
 from torchrl.modules import EGreedyModule, QValueModule
 
 from sgnav.envs.crowd_env import CrowdNavConfig
-from sgnav.envs.transforms import OptionClock, human_history
+from sgnav.envs.transforms import OptionClock, held_subgoal, human_history
 from sgnav.models import STGANetQ
 from sgnav.policies.registry import register_policy
-from sgnav.sim.kinematics import subgoal_offsets, subgoal_position
+from sgnav.sim.kinematics import subgoal_offsets
+from sgnav.train.checkpoint import load_checkpoint
 
 NUM_ACTIONS = 81
 OBS_KEYS = ["robot_state", "human_history"]
@@ -34,9 +34,7 @@ class HoldSubgoal(nn.Module):
         self, robot_state: Tensor, subgoal: Tensor, option_step: Tensor, subgoal_prev: Tensor, subgoal_prev_pos: Tensor
     ) -> tuple[Tensor, Tensor, Tensor]:
         """-> subgoal index [B], subgoal position [B, 2] (m), offset p_sg - p [B, 2] (m)."""
-        decide = option_step.squeeze(-1) == 0
-        index = torch.where(decide, subgoal, subgoal_prev)
-        pos = torch.where(decide.unsqueeze(-1), subgoal_position(robot_state, subgoal, self.offsets), subgoal_prev_pos)
+        index, pos = held_subgoal(robot_state, subgoal, option_step, subgoal_prev, subgoal_prev_pos, self.offsets)
         return index, pos, pos - robot_state[..., 3:5]
 
 
@@ -118,8 +116,6 @@ def env_transforms(policy_cfg: DictConfig) -> list[Transform]:
 
 
 def _build_from_checkpoint(name: str, policy_cfg: DictConfig, env_cfg: CrowdNavConfig, checkpoint: str | None):
-    from sgnav.train.checkpoint import load_checkpoint
-
     if checkpoint is None:
         raise ValueError(f"policy {name!r} is learned: pass checkpoint=PATH")
     ckpt = load_checkpoint(checkpoint, expected_policy=name)
