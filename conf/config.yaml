@@ -16,7 +16,7 @@ train:
   resume: null               # path of a checkpoint to continue from (counters, epsilon, optimisers, RNG, buffers)
   save_buffers: false        # also dump the replay buffers beside the checkpoint (for exact resumption)
   time_budget_min: 60        # stop cleanly after this many minutes (null: no limit)
-  total_frames: 1500000      # env frames; the epsilon schedule is relative to this
+  total_frames: 2400000      # env frames; the epsilon and lr schedules are relative to this
   num_envs: 32
   steps_per_batch: 4         # collector batch = num_envs * steps_per_batch frames
   buffer_size: 200000
@@ -24,6 +24,7 @@ train:
   warmup_frames: 2000
   updates_per_batch: 2       # gradient updates per collector batch (per level)
   lr: 0.0002
+  lr_end: 0.00002            # Adam lr decays linearly to this over total_frames (null: constant lr)
   gamma_l: 0.9               # low level, per step
   gamma_h: 0.98              # high level, per decision
   alpha: 0.1                 # weight of the intrinsic reward in R_L = R_E + alpha * R_I
@@ -32,11 +33,12 @@ train:
   grad_clip: 10.0
   eps_start: 0.5
   eps_end: 0.1
-  eps_fraction: 0.2          # epsilon decays linearly over this fraction of total_frames
+  eps_fraction: 0.125        # epsilon decays linearly over this fraction of total_frames (300k frames)
   val_interval_frames: 100000
-  val_episodes: 100          # validation scenario seeds 0 .. 99
+  val_episodes: 200          # validation scenario seeds 0 .. 199 (best.pt is chosen on them)
   success_window: 200        # training success rate over the last episodes
-  threads: null
+  threads: 1                 # torch threads; on 2 cores one is as fast as two and leaves a core free
+  snapshots: false           # keep a copy of every validated checkpoint in snapshots/ (test-set learning curve)
   progress: true
 
 hydra:

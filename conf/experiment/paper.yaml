@@ -3,6 +3,7 @@
 # epsilon 0.5 -> 0.1 over the first 20% of training; 100k episodes (~4M frames at ~40 steps each).
 train:
   lr: 0.00001
+  lr_end: null
   batch_size: 100
   gamma_h: 0.98
   gamma_l: 0.9

@@ -63,6 +63,7 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
         *TINY[:-2],
         "train.threads=1",
         "train.save_buffers=true",
+        "train.snapshots=true",
     )
     first = load_checkpoint(out / "last.pt")
     frames = first.state["counters"]["frames"]
@@ -70,6 +71,7 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
     best = load_checkpoint(out / "best.pt")  # validated at 128 frames
     assert best.state["counters"]["frames"] == 128
     assert best.state["counters"]["best_val_success"] >= 0
+    assert [p.name for p in (out / "snapshots").iterdir()] == ["frames_000000128.pt"]
     run(
         "sgnav.train",
         "policy=sg_hdrl",
@@ -85,6 +87,8 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
     # The epsilon schedule goes on from the resumed frame count (schedule over total_frames=384 now).
     at_256 = next(r for r in rows if int(r["frames"]) == 256)
     assert float(at_256["epsilon"]) == pytest.approx(linear_schedule(0.5, 0.1, 384, 256))
+    assert float(at_256["lr"]) == pytest.approx(linear_schedule(2e-4, 2e-5, 384, 256))
     second = load_checkpoint(out / "last.pt")
     assert second.state["counters"]["next_train_seed"] > first.state["counters"]["next_train_seed"]
     assert second.state["counters"]["updates"] > first.state["counters"]["updates"]
+    assert second.state["low_opt"]["param_groups"][0]["lr"] == pytest.approx(linear_schedule(2e-4, 2e-5, 384, 384))

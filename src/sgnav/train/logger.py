@@ -14,6 +14,7 @@ COLUMNS = (
     "episodes",
     "train_success",
     "epsilon",
+    "lr",
     "loss_low",
     "loss_high",
     "frames_per_s",

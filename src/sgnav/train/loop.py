@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import math
 import random
+import shutil
 import time
 from pathlib import Path
 
@@ -161,6 +162,16 @@ def train(cfg: DictConfig) -> Path:
     def epsilon(frames: int) -> float:
         return linear_schedule(tc.eps_start, tc.eps_end, tc.eps_fraction * tc.total_frames, frames)
 
+    optimisers = [low_opt, high_opt] if hier else [low_opt]
+
+    def set_lr(frames: int) -> float:
+        lr_end = tc.lr if tc.lr_end is None else tc.lr_end
+        lr = linear_schedule(tc.lr, lr_end, tc.total_frames, frames)
+        for opt in optimisers:
+            for group in opt.param_groups:
+                group["lr"] = lr
+        return lr
+
     def save(path: Path) -> Path:
         counters["next_train_seed"] = env.base_env.next_scenario_seed
         state = {
@@ -193,6 +204,7 @@ def train(cfg: DictConfig) -> Path:
     for data in collector:
         counters["frames"] += data.numel()
         eps = epsilon(counters["frames"])
+        lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)
         low_rb.extend(_low_level_batch(data, hier, float(tc.alpha)))
         if hier:
@@ -223,6 +235,7 @@ def train(cfg: DictConfig) -> Path:
             "episodes": counters["episodes"],
             "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
             "epsilon": eps,
+            "lr": lr,
             "loss_low": loss_l,
             "loss_high": loss_h,
             "frames_per_s": counters["frames"] / max(counters["wall_s"], 1e-9),
@@ -233,7 +246,11 @@ def train(cfg: DictConfig) -> Path:
             if row["val_success"] >= counters["best_val_success"]:
                 counters["best_val_success"] = row["val_success"]
                 save(out / "best.pt")
-            save(out / "last.pt")
+            last = save(out / "last.pt")
+            if tc.snapshots:
+                snapshots = out / "snapshots"
+                snapshots.mkdir(exist_ok=True)
+                shutil.copyfile(last, snapshots / f"frames_{counters['frames']:09d}.pt")
         logger.log(row)
         bar.update(data.numel())
         bar.set_postfix(
