@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench clean
+.PHONY: install test lint train eval bench demo clean
 
 install: $(STAMP)
 
@@ -29,6 +29,9 @@ train: $(STAMP)
 
 eval: $(STAMP)
 	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5
+
+demo: $(STAMP)
+	$(PY) -m sgnav.report demo --episodes 100 --out experiments/results/demo
 
 bench: $(STAMP)
 	mkdir -p experiments/results/bench

@@ -8,9 +8,10 @@ import subprocess
 import sys
 
 import pytest
+import torch
 
 from sgnav.train.checkpoint import load_checkpoint
-from sgnav.train.loop import linear_schedule
+from sgnav.train.loop import finished_returns, linear_schedule
 
 TINY = [
     "train.num_envs=4",
@@ -39,6 +40,10 @@ def test_train_writes_a_checkpoint_that_eval_loads(tmp_path, policy):
     rows = list(csv.DictReader((out / "log.csv").open()))
     assert rows and int(rows[-1]["frames"]) >= 32
     assert any(r["val_success"] != "" for r in rows) or int(rows[-1]["frames"]) < 128
+    ended = [r for r in rows if int(r["episodes"]) > 0]
+    # An episode's R_E is one terminal reward (+10 or -2.5; 0 at a time-out) plus discomfort penalties.
+    assert all(-2.5 - 25 <= float(r["train_return"]) <= 10 for r in ended)
+    assert all(float(r["train_success"]) + float(r["train_collision"]) <= 1 for r in ended)
     ckpt = load_checkpoint(out / "last.pt", expected_policy=policy)
     assert ckpt.state["counters"]["frames"] == int(rows[-1]["frames"])
     run(
@@ -92,3 +97,14 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
     assert second.state["counters"]["next_train_seed"] > first.state["counters"]["next_train_seed"]
     assert second.state["counters"]["updates"] > first.state["counters"]["updates"]
     assert second.state["low_opt"]["param_groups"][0]["lr"] == pytest.approx(linear_schedule(2e-4, 2e-5, 384, 384))
+
+
+def test_finished_returns_carries_partial_episodes_across_batches():
+    partial = torch.zeros(2, dtype=torch.float64)
+    reward = torch.tensor([[1.0, 2.0, 3.0], [0.5, 0.5, 0.5]])
+    done = torch.tensor([[False, True, False], [False, False, False]])
+    assert finished_returns(partial, reward, done) == [3.0]
+    assert partial.tolist() == [3.0, 1.5]
+    done = torch.tensor([[True, False, False], [False, True, False]])
+    assert finished_returns(partial, torch.ones(2, 3), done) == [4.0, 3.5]
+    assert partial.tolist() == [2.0, 1.0]

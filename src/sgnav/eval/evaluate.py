@@ -2,15 +2,26 @@
 
 from __future__ import annotations
 
+import logging
+import shlex
+import sys
+import time
+
 import numpy as np
 import torch
+from omegaconf import DictConfig
 from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
-from sgnav.envs.factory import base_env
-from sgnav.eval.metrics import EpisodeRecords
+import sgnav
+from sgnav.envs.factory import base_env, make_env
+from sgnav.eval.metrics import EpisodeRecords, compute_metrics
+from sgnav.eval.results import write_results
+from sgnav.policies import get_policy
 from sgnav.sim.rewards import Outcome
+
+log = logging.getLogger("sgnav.eval")
 
 
 @torch.no_grad()
@@ -97,3 +108,54 @@ def run_episodes(
         min_dmin=out_min,
         path_length=out["path_length"],
     )
+
+
+def evaluate(cfg: DictConfig) -> dict:
+    """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` seeds from ``cfg.eval.seed``; write ``cfg.eval.out``."""
+    entry = get_policy(cfg.policy.name)
+    if entry.needs_checkpoint and cfg.checkpoint is None:
+        raise ValueError(f"policy {entry.name!r} needs checkpoint=PATH")
+    episodes = cfg.eval.episodes
+    env = make_env(
+        cfg.env,
+        min(int(cfg.eval.num_envs), int(episodes)),
+        int(cfg.eval.seed),
+        action_type=entry.action_type,
+        transforms=entry.transforms(cfg.policy) if entry.transforms else None,
+        device=cfg.device,
+    )
+    base = base_env(env)
+    policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
+    start = time.perf_counter()
+    rec = run_episodes(env, policy, episodes, gamma=float(cfg.eval.gamma), progress=bool(cfg.eval.progress))
+    wall = time.perf_counter() - start
+    metrics = compute_metrics(rec, base.cfg.time_step, base.cfg.time_limit)
+    metrics.update(
+        policy=entry.name,
+        scenario=cfg.env.scenario,
+        num_humans=int(cfg.env.num_humans),
+        robot_visible=bool(cfg.env.robot_visible),
+        first_seed=int(cfg.eval.seed),
+        reward_scale={
+            "success": float(cfg.env.reward.success),
+            "collision": float(cfg.env.reward.collision),
+            "discomfort_factor": float(cfg.env.reward.discomfort_factor),
+        },
+        gamma=float(cfg.eval.gamma),
+        wall_time_s=round(wall, 3),
+        sgnav_version=sgnav.__version__,
+        command="python -m sgnav.eval " + shlex.join(sys.argv[1:]),
+    )
+    out = write_results(cfg.eval.out, metrics, rec, base.cfg.time_step, cfg)
+    log.info(
+        "%s on %d %s episodes (%d humans): success %.3f, collision %.3f, timeout %.3f; wrote %s",
+        entry.name,
+        metrics["episodes"],
+        cfg.env.scenario,
+        cfg.env.num_humans,
+        metrics["success_rate"],
+        metrics["collision_rate"],
+        metrics["timeout_rate"],
+        out,
+    )
+    return metrics

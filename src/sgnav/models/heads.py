@@ -39,3 +39,8 @@ class STGANetQ(nn.Module):
         h, _ = self.encoder(rf, human_features(robot_state, human_history))
         parts = (h, rf) if extra is None else (h, rf, extra)
         return self.head(torch.cat(parts, dim=-1))
+
+    def attention(self, robot_state: Tensor, human_history: Tensor) -> Tensor:
+        """The encoder's attention weights [..., T+1, N + 1] (robot first) for the inputs of :meth:`forward`."""
+        rf = robot_features(robot_state)
+        return self.encoder(rf, human_features(robot_state, human_history))[1]

@@ -1,3 +1,3 @@
-"""Training: option transitions for the high level (and, later, the two-timescale DQN loop)."""
+"""Training: the two-timescale DQN loop, option transitions for the high level, checkpoints, logs."""
 
 from __future__ import annotations

@@ -13,6 +13,8 @@ COLUMNS = (
     "wall_min",
     "episodes",
     "train_success",
+    "train_collision",
+    "train_return",
     "epsilon",
     "lr",
     "loss_low",

@@ -46,6 +46,20 @@ def linear_schedule(start: float, end: float, duration: float, t: float) -> floa
     return start + min(t / duration, 1.0) * (end - start)
 
 
+def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Tensor) -> list[float]:
+    """Undiscounted returns of the episodes that end in a collector batch.
+
+    ``partial`` [E] holds each env's return so far and is updated in place; ``reward`` and ``done`` are
+    [E, S] (time last, as the Collector lays out a batched env's frames).
+    """
+    finished: list[float] = []
+    for t in range(reward.shape[-1]):
+        partial.add_(reward[:, t].double())
+        finished += partial[done[:, t]].tolist()
+        partial.masked_fill_(done[:, t], 0.0)
+    return finished
+
+
 def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, SoftUpdate]:
     loss = DQNLoss(value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical")
     if keys:
@@ -199,6 +213,8 @@ def train(cfg: DictConfig) -> Path:
     start = time.perf_counter() - counters["wall_s"]
     next_val = counters["frames"] + int(tc.val_interval_frames)
     recent: list[int] = []
+    recent_returns: list[float] = []
+    partial_return = torch.zeros(int(tc.num_envs), dtype=torch.float64)
     loss_l = loss_h = math.nan
     bar = tqdm(total=int(tc.total_frames), initial=counters["frames"], desc=name, unit="frame", disable=not tc.progress)
     for data in collector:
@@ -219,6 +235,9 @@ def train(cfg: DictConfig) -> Path:
         counters["episodes"] += len(outcomes)
         counters["successes"] += sum(o == Outcome.SUCCESS for o in outcomes)
         recent = (recent + outcomes)[-int(tc.success_window) :]
+        recent_returns = (recent_returns + finished_returns(partial_return, data["next", "reward"].squeeze(-1), done))[
+            -int(tc.success_window) :
+        ]
 
         if counters["frames"] >= tc.warmup_frames:
             for _ in range(int(tc.updates_per_batch)):
@@ -234,6 +253,8 @@ def train(cfg: DictConfig) -> Path:
             "wall_min": counters["wall_s"] / 60,
             "episodes": counters["episodes"],
             "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
+            "train_collision": sum(o == Outcome.COLLISION for o in recent) / max(len(recent), 1),
+            "train_return": sum(recent_returns) / len(recent_returns) if recent_returns else math.nan,
             "epsilon": eps,
             "lr": lr,
             "loss_low": loss_l,

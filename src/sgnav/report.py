@@ -1,0 +1,185 @@
+"""Figures, animations and the demo from the command line.
+
+    python -m sgnav.report trajectories --policy orca --policy sg_hdrl=CKPT --seed 1000 --out traj.png
+    python -m sgnav.report values --policy sg_hdrl=CKPT --seed 1000 [--step K] --out values.png
+    python -m sgnav.report animate --policy sg_hdrl=CKPT --seed 1000 --out episode.gif   (or .mp4)
+    python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
+    python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --out DIR
+    python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
+
+Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
+``env=square_crossing``). Figures are drawn headless (Agg) unless ``--show`` opens a window.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from pathlib import Path
+
+import matplotlib
+
+from sgnav._conf import CONF_DIR
+
+log = logging.getLogger("sgnav.report")
+
+SHIPPED = Path("experiments/checkpoints")
+DEMO_POLICIES = ("orca", "sg_hdrl_l", "sg_hdrl")
+
+
+def parse_policy(spec: str) -> tuple[str, str | None]:
+    """'name' or 'name=checkpoint' -> (name, checkpoint or None)."""
+    name, _, checkpoint = spec.partition("=")
+    if not name:
+        raise argparse.ArgumentTypeError(f"expected NAME or NAME=CHECKPOINT, got {spec!r}")
+    return name, checkpoint or None
+
+
+def eval_config(overrides: list[str]):
+    """The composed eval config (``conf/eval.yaml``) with Hydra ``overrides``."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose("eval", overrides)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sgnav.report", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def add(name: str, help: str, *, policies: str | None = None) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help)
+        if policies == "many":
+            p.add_argument("--policy", type=parse_policy, action="append", required=True, help="NAME[=CHECKPOINT]")
+        elif policies == "one":
+            p.add_argument("--policy", type=parse_policy, required=True, help="NAME[=CHECKPOINT]")
+        p.add_argument("--show", action="store_true", help="open a window instead of only writing files")
+        p.add_argument("overrides", nargs="*", help="Hydra overrides of the eval config, e.g. env.num_humans=8")
+        return p
+
+    p = add("trajectories", "one panel per policy on the same episode (paper Fig. 6)", policies="many")
+    p.add_argument("--seed", type=int, default=1000, help="scenario seed (test episodes start at 1000)")
+    p.add_argument("--every", type=int, default=8, help="draw discs every this many steps")
+    p.add_argument("--out", type=Path, required=True)
+    p = add("values", "low-level Q polar map and high-level Q bars at one step (paper Fig. 7)", policies="one")
+    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--step", type=int, default=None, help="step index (default: the decision closest to a human)")
+    p.add_argument("--out", type=Path, required=True)
+    p = add("animate", "an episode as .gif or .mp4", policies="one")
+    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--out", type=Path, required=True)
+    p = add("curves", "training curves of one or more runs from their log.csv")
+    p.add_argument("logs", nargs="+", type=Path)
+    p.add_argument("--label", action="append", default=None, help="one per log (default: the run folder)")
+    p.add_argument("--out", type=Path, required=True)
+    p = add("learning-curve", "evaluate a run's snapshots on the test episodes")
+    p.add_argument("run", type=Path)
+    p.add_argument("--episodes", type=int, default=500)
+    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--out", type=Path, required=True)
+    p = add("demo", "evaluate the shipped SG-HDRL and draw its figures")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=1000, help="first test seed; the figures use this episode")
+    p.add_argument("--checkpoints", type=Path, default=SHIPPED, help="folder with <policy>_circle5.pt")
+    p.add_argument("--out", type=Path, default=Path("experiments/results/demo"))
+    return parser
+
+
+def _trace(spec: tuple[str, str | None], seed: int, overrides: list[str]):
+    from sgnav.eval.trace import trace_policy
+
+    name, checkpoint = spec
+    cfg = eval_config([f"policy={name}", *overrides])
+    return trace_policy(cfg.env, cfg.policy, checkpoint, seed)[0]
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def run(args: argparse.Namespace) -> list[Path]:
+    """Carry out one report command; returns the files written."""
+    import matplotlib.pyplot as plt
+
+    from sgnav.eval import plots
+
+    written: list[Path] = []
+    live = None
+    if args.command == "trajectories":
+        traces = [_trace(spec, args.seed, args.overrides) for spec in args.policy]
+        written.append(_save(plots.trajectory_figure(traces, every=args.every), args.out))
+    elif args.command == "values":
+        from sgnav.eval.demo import interesting_step
+
+        trace = _trace(args.policy, args.seed, args.overrides)
+        step = interesting_step(trace) if args.step is None else args.step
+        written.append(_save(plots.action_value_figure(trace, step), args.out))
+    elif args.command == "animate":
+        from sgnav.eval.animate import save_animation
+
+        trace = _trace(args.policy, args.seed, args.overrides)
+        written.append(save_animation(trace, args.out))
+        if args.show:
+            from sgnav.eval.animate import episode_animation
+
+            live = episode_animation(trace)  # kept referenced until the window closes
+    elif args.command == "curves":
+        labels = args.label or [p.parent.name for p in args.logs]
+        if len(labels) != len(args.logs):
+            raise SystemExit(f"--label given {len(labels)} times for {len(args.logs)} logs")
+        logs = dict(zip(labels, args.logs, strict=True))
+        for x in ("frames", "wall_min"):
+            written.append(_save(plots.training_curves(logs, x=x), args.out / f"training_curves_{x}.png"))
+    elif args.command == "learning-curve":
+        from sgnav.eval.learning_curve import learning_curve, write_curve
+
+        cfg = eval_config(args.overrides)
+        out = write_curve(learning_curve(args.run, cfg.env, args.episodes, args.seed), args.out)
+        written += [out / "learning_curve.csv", out / "learning_curve.png"]
+    elif args.command == "demo":
+        from sgnav.eval.demo import run_demo
+
+        checkpoints = {n: None if n == "orca" else str(args.checkpoints / f"{n}_circle5.pt") for n in DEMO_POLICIES}
+        for path in checkpoints.values():
+            if path is not None and not Path(path).is_file():
+                raise SystemExit(f"demo needs the shipped checkpoint {path} (run from the repository root)")
+        cfgs = {
+            name: eval_config(
+                [
+                    f"policy={name}",
+                    f"checkpoint={checkpoints[name]}" if checkpoints[name] else "checkpoint=null",
+                    f"eval.episodes={args.episodes}",
+                    f"eval.seed={args.seed}",
+                    f"eval.out={args.out}",
+                    "eval.progress=false",
+                    *args.overrides,
+                ]
+            )
+            for name in DEMO_POLICIES
+        }
+        result = run_demo(cfgs, checkpoints, args.out, args.seed)
+        written += list(result["paths"].values())
+    if args.show:
+        plt.show()
+        del live
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = build_parser().parse_args(argv)
+    if args.show and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or sys.platform != "linux"):
+        raise SystemExit("--show needs a display (DISPLAY is not set); drop --show to only write files")
+    if not args.show:
+        matplotlib.use("Agg")
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    logging.getLogger("matplotlib").setLevel(logging.WARNING)
+    for path in run(args):
+        log.info("wrote %s", path)
+
+
+if __name__ == "__main__":
+    main()

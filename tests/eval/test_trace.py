@@ -1,0 +1,51 @@
+"""Traces are the episodes sgnav.eval runs: same outcomes and lengths, consistent kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sgnav.envs.factory import make_env
+from sgnav.eval.evaluate import run_episodes
+from sgnav.eval.trace import low_level_net
+from sgnav.policies import get_policy
+from sgnav.sim.kinematics import action_velocities
+from sgnav.sim.rewards import Outcome
+
+from .conftest import SG_HDRL, eval_cfg
+
+
+def test_trace_matches_the_evaluated_episodes(sg_traces):
+    cfg = eval_cfg("policy=sg_hdrl")
+    entry = get_policy("sg_hdrl")
+    env = make_env(cfg.env, 2, 1000, transforms=entry.transforms(cfg.policy))
+    rec = run_episodes(env, entry.build(cfg.policy, env.base_env.cfg, str(SG_HDRL)), 2)
+    assert [t.seed for t in sg_traces] == [1000, 1001]
+    assert [t.outcome for t in sg_traces] == rec.outcome.tolist()
+    assert [t.steps for t in sg_traces] == rec.steps.tolist()
+    for t, length in zip(sg_traces, rec.path_length, strict=True):
+        assert abs(np.linalg.norm(np.diff(t.robot_pos, axis=0), axis=-1).sum() - length) < 1e-4
+
+
+def test_trace_kinematics_and_held_subgoals(sg_traces):
+    t = sg_traces[0]
+    assert t.robot_pos.shape == (t.steps + 1, 2) and t.human_pos.shape == (t.steps + 1, 5, 2)
+    velocities = action_velocities().double().numpy()[t.action]
+    np.testing.assert_allclose(np.diff(t.robot_pos, axis=0), velocities * t.time_step, atol=1e-5)
+    np.testing.assert_array_equal(t.decision, np.arange(t.steps) % 2 == 0)
+    # The subgoal is fixed in the world between decisions.
+    np.testing.assert_array_equal(t.subgoal_pos[1::2], t.subgoal_pos[0::2][: t.subgoal_pos[1::2].shape[0]])
+    assert np.argmax(t.action_value, axis=-1).tolist() == t.action.tolist()
+    assert t.attention.shape == (t.steps, 5) and (t.attention > 0).all() and (t.attention.sum(-1) < 1).all()
+    assert t.outcome == Outcome.SUCCESS and np.linalg.norm(t.robot_pos[-1] - t.goal) < t.robot_radius
+
+
+def test_orca_trace_has_no_values(orca_trace):
+    assert orca_trace.action_value is None and orca_trace.subgoal_pos is None and orca_trace.attention is None
+    assert orca_trace.outcome == Outcome.COLLISION
+
+
+def test_low_level_net_is_found_only_where_there_is_one():
+    cfg = eval_cfg("policy=orca")
+    entry = get_policy("orca")
+    env = make_env(cfg.env, 1, 0, action_type=entry.action_type)
+    assert low_level_net(entry.build(cfg.policy, env.cfg, None)) is None

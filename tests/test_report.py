@@ -1,0 +1,68 @@
+"""The report CLI end to end: demo on a few episodes, training curves and the test-set learning curve."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from sgnav.report import main, parse_policy
+from sgnav.train.checkpoint import load_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
+
+
+def test_demo_cli_writes_table_figures_and_gif(tmp_path):
+    out = tmp_path / "demo"
+    proc = subprocess.run(
+        [sys.executable, "-m", "sgnav.report", "demo", "--episodes", "3", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["episodes"] == 3 and metrics["policy"] == "sg_hdrl"
+    assert f"| success rate | {metrics['success_rate']:.3f} |" in (out / "metrics.md").read_text()
+    for name in ("trajectories.png", "action_values.png", "episode.gif"):
+        assert f"wrote {out / name}" in proc.stderr
+        width, height = Image.open(out / name).size
+        assert width >= 400 and height >= 400
+
+
+def test_demo_names_a_missing_checkpoint(tmp_path):
+    with pytest.raises(SystemExit, match="sg_hdrl_l_circle5.pt"):
+        main(["demo", "--checkpoints", str(tmp_path), "--out", str(tmp_path / "o")])
+
+
+def test_learning_curve_evaluates_each_snapshot(tmp_path):
+    snaps = tmp_path / "run" / "snapshots"
+    snaps.mkdir(parents=True)
+    shutil.copyfile(SG_HDRL, snaps / "frames_000000001.pt")
+    main(["learning-curve", str(tmp_path / "run"), "--episodes", "4", "--out", str(tmp_path / "curve")])
+    rows = list(csv.DictReader((tmp_path / "curve" / "learning_curve.csv").open()))
+    counters = load_checkpoint(SG_HDRL).state["counters"]
+    assert len(rows) == 1 and int(rows[0]["frames"]) == counters["frames"]
+    assert float(rows[0]["wall_min"]) == pytest.approx(counters["wall_s"] / 60)
+    # The shipped checkpoint's own result on test seeds 1000..1003 (experiments/results/sg_hdrl_circle5).
+    episodes = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_circle5/episodes.csv").open()))[:4]
+    assert float(rows[0]["success_rate"]) == sum(e["outcome"] == "success" for e in episodes) / 4
+    with pytest.raises(FileNotFoundError, match="train.snapshots=true"):
+        main(["learning-curve", str(tmp_path), "--out", str(tmp_path / "x")])
+
+
+def test_curves_and_argument_errors(tmp_path):
+    main(["curves", str(ROOT / "experiments/results/sg_hdrl_circle5_make_train/train_log.csv"), "--out", str(tmp_path)])
+    assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
+    assert (tmp_path / "training_curves_wall_min.png").is_file()
+    with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
+        main(["curves", "a.csv", "--label", "x", "--label", "y", "--out", str(tmp_path)])
+    assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)
