@@ -1,0 +1,188 @@
+"""ROS 2 messages on the bridge: CDR of ``nav_msgs/msg/Odometry`` (car state), ``geometry_msgs/msg/
+TwistStamped`` (velocity command) and ``std_msgs/msg/Bool`` (e-stop), serialised with rosbags.
+
+Decoding is strict: a payload is used only when its encoding names the expected ROS type, it is
+exactly the canonical CDR of the message it decodes to (CDR's final alignment padding of up to 3 zero
+bytes allowed, as DDS writers add it), every number is finite, and the car and frames are the expected
+ones. Anything else raises :class:`Rejected` with a short reason that callers count.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from rosbags.serde import SerdeError
+from rosbags.typesys import Stores, get_typestore
+
+ODOMETRY = "nav_msgs/msg/Odometry"
+TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
+BOOL = "std_msgs/msg/Bool"
+CAR_ID = re.compile(r"[a-z0-9_]+")
+WORLD_FRAME = "map"
+
+_TS = get_typestore(Stores.ROS2_HUMBLE)
+_T = _TS.types
+
+
+class Rejected(ValueError):
+    """A payload that must not be used; ``reason`` is a counter name (e.g. ``decode``, ``non_finite``)."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+
+
+def encoding(ros_type: str) -> str:
+    """The Zenoh encoding string of a ROS type, as zenoh-bridge-ros2dds and rmw_zenoh users expect."""
+    return f"application/cdr;{ros_type}"
+
+
+def check_car_id(car_id: str) -> str:
+    """``car_id`` if it is a valid key chunk and ROS name ([a-z0-9_]+), else ValueError."""
+    if not isinstance(car_id, str) or not CAR_ID.fullmatch(car_id):
+        raise ValueError(f"car id must match [a-z0-9_]+, got {car_id!r}")
+    return car_id
+
+
+def base_frame(car_id: str) -> str:
+    return f"{car_id}/base_link"
+
+
+@dataclass(frozen=True)
+class CarState:
+    """A car's state in the world frame: stamp (s), position (m), yaw (rad), velocity (m/s)."""
+
+    car_id: str
+    stamp: float
+    x: float
+    y: float
+    vx: float
+    vy: float
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """A velocity command in the world frame (m/s) for one omnidirectional car; stamp in s."""
+
+    car_id: str
+    stamp: float
+    vx: float
+    vy: float
+
+
+def _time(stamp: float):
+    if not math.isfinite(stamp) or stamp < 0:
+        raise ValueError(f"stamp must be a finite time >= 0 s, got {stamp}")
+    sec = int(stamp)
+    return _T["builtin_interfaces/msg/Time"](sec=sec, nanosec=min(int(round((stamp - sec) * 1e9)), 999_999_999))
+
+
+def _header(stamp: float, frame_id: str):
+    return _T["std_msgs/msg/Header"](stamp=_time(stamp), frame_id=frame_id)
+
+
+def _vec(x: float, y: float, z: float = 0.0):
+    return _T["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
+
+
+def _serialize(msg, ros_type: str) -> bytes:
+    return bytes(_TS.serialize_cdr(msg, ros_type))
+
+
+def _deserialize(payload: bytes, enc: str | None, ros_type: str):
+    if enc is not None and enc != encoding(ros_type):
+        raise Rejected("wrong_type", f"encoding {enc!r}, expected {encoding(ros_type)!r}")
+    try:
+        msg = _TS.deserialize_cdr(bytes(payload), ros_type)
+    except (SerdeError, ValueError, IndexError, UnicodeDecodeError) as e:
+        raise Rejected("size" if "size mismatch" in str(e) else "decode", f"{ros_type}: {e}") from None
+    canonical = _serialize(msg, ros_type)
+    pad = len(payload) - len(canonical)
+    if pad != 0 and not (0 < pad <= 3 and len(payload) % 4 == 0):
+        raise Rejected("size", f"{len(payload)} bytes for a {len(canonical)}-byte {ros_type}")
+    if bytes(payload[: len(canonical)]) != canonical or any(payload[len(canonical) :]):
+        raise Rejected("non_canonical", f"{ros_type} bytes differ from the message they decode to")
+    return msg
+
+
+def _stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def _finite(**values: float) -> None:
+    bad = [k for k, v in values.items() if not math.isfinite(v)]
+    if bad:
+        raise Rejected("non_finite", ", ".join(bad))
+
+
+def encode_state(state: CarState) -> bytes:
+    """CDR Odometry: pose in ``map``, twist in ``<car>/base_link`` (the world velocity rotated by -yaw)."""
+    check_car_id(state.car_id)
+    c, s = math.cos(state.yaw), math.sin(state.yaw)
+    pose = _T["geometry_msgs/msg/Pose"](
+        position=_T["geometry_msgs/msg/Point"](x=float(state.x), y=float(state.y), z=0.0),
+        orientation=_T["geometry_msgs/msg/Quaternion"](
+            x=0.0, y=0.0, z=math.sin(state.yaw / 2), w=math.cos(state.yaw / 2)
+        ),
+    )
+    twist = _T["geometry_msgs/msg/Twist"](
+        linear=_vec(c * state.vx + s * state.vy, -s * state.vx + c * state.vy), angular=_vec(0.0, 0.0, 0.0)
+    )
+    cov = np.zeros(36, dtype=np.float64)
+    msg = _T[ODOMETRY](
+        header=_header(state.stamp, WORLD_FRAME),
+        child_frame_id=base_frame(state.car_id),
+        pose=_T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=cov),
+        twist=_T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=cov.copy()),
+    )
+    return _serialize(msg, ODOMETRY)
+
+
+def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[str] | None = None) -> CarState:
+    """The CarState of ``car_id`` (the car named by the key) from an Odometry payload; Rejected otherwise.
+
+    ``known``: the fleet's car ids; a state of any other car is rejected as ``unknown_car``.
+    """
+    if known is not None and car_id not in known:
+        raise Rejected("unknown_car", car_id)
+    msg = _deserialize(payload, enc, ODOMETRY)
+    if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != base_frame(car_id):
+        raise Rejected("frame", f"frames {msg.header.frame_id!r}/{msg.child_frame_id!r} for car {car_id!r}")
+    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w, vx=t.x, vy=t.y)
+    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
+    if abs(norm - 1.0) > 1e-3:
+        raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
+    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+    c, s = math.cos(yaw), math.sin(yaw)
+    return CarState(car_id, _stamp(msg.header), p.x, p.y, c * t.x - s * t.y, s * t.x + c * t.y, yaw)
+
+
+def encode_command(cmd: VelocityCommand) -> bytes:
+    """CDR TwistStamped with the velocity in the world frame (``header.frame_id = map``)."""
+    check_car_id(cmd.car_id)
+    twist = _T["geometry_msgs/msg/Twist"](linear=_vec(cmd.vx, cmd.vy), angular=_vec(0.0, 0.0, 0.0))
+    return _serialize(_T[TWIST_STAMPED](header=_header(cmd.stamp, WORLD_FRAME), twist=twist), TWIST_STAMPED)
+
+
+def decode_command(payload: bytes, enc: str | None, car_id: str) -> VelocityCommand:
+    """The command for ``car_id`` (the car named by the key) from a TwistStamped payload; Rejected otherwise."""
+    msg = _deserialize(payload, enc, TWIST_STAMPED)
+    if msg.header.frame_id != WORLD_FRAME:
+        raise Rejected("frame", f"command frame {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
+    lin, ang = msg.twist.linear, msg.twist.angular
+    _finite(vx=lin.x, vy=lin.y, vz=lin.z, wx=ang.x, wy=ang.y, wz=ang.z)
+    return VelocityCommand(car_id, _stamp(msg.header), lin.x, lin.y)
+
+
+def encode_bool(value: bool) -> bytes:
+    return _serialize(_T[BOOL](data=bool(value)), BOOL)
+
+
+def decode_bool(payload: bytes, enc: str | None) -> bool:
+    """A std_msgs/Bool payload (data byte exactly 0 or 1); Rejected otherwise."""
+    return bool(_deserialize(payload, enc, BOOL).data)
