@@ -1,0 +1,42 @@
+"""Bridge CLI: ``python -m sgnav.bridge role=robot car_id=robot checkpoint=PATH`` (and the other roles).
+
+Roles: router (ground station), world (simulated cars + motion capture), robot, orca, recorder,
+estop (one message: ``estop.value=true|false``, ``estop.fleet=true|false``) and sil (the whole fleet
+on 127.0.0.1 for one episode, ``make sil``).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import hydra
+import torch
+import zenoh
+from omegaconf import DictConfig
+
+from sgnav._conf import CONF_DIR
+
+log = logging.getLogger("sgnav.bridge")
+
+
+@hydra.main(config_path=CONF_DIR, config_name="bridge", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    from sgnav.bridge.nodes import ROLES, send_estop
+    from sgnav.bridge.sil import run_sil
+
+    torch.set_grad_enabled(False)
+    zenoh.init_log_from_env_or("error")
+    if cfg.role == "sil":
+        from hydra.core.hydra_config import HydraConfig
+
+        run_sil(cfg, list(HydraConfig.get().overrides.task))
+    elif cfg.role == "estop":
+        log.info("sent %s", send_estop(cfg))
+    elif cfg.role in ROLES:
+        ROLES[cfg.role](cfg).run()
+    else:
+        raise SystemExit(f"unknown role {cfg.role!r}; expected one of {', '.join([*ROLES, 'estop', 'sil'])}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,162 @@
+"""Software in the loop: router, world, recorder, one ORCA car per human and the robot, each its own
+process on 127.0.0.1, for one episode; then ``outcome.json`` (and the deviation from the in-process
+simulation of the same seed)."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from sgnav.bridge.nodes import fleet
+
+log = logging.getLogger("sgnav.bridge")
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Fleet:
+    """Child processes of one SIL run; ``stop()`` ends every one (SIGTERM, then SIGKILL)."""
+
+    def __init__(self, out: Path, overrides: list[str]) -> None:
+        """Children run ``python -m sgnav.bridge *overrides role=...``; their output goes to ``out/log_<name>.txt``."""
+        self.out, self.overrides = out, overrides
+        self.procs: dict[str, subprocess.Popen] = {}
+        out.mkdir(parents=True, exist_ok=True)
+
+    def start(self, name: str, *args: str) -> subprocess.Popen:
+        logf = (self.out / f"log_{name}.txt").open("w")
+        env = {**os.environ, "OMP_NUM_THREADS": "1"}
+        cmd = [sys.executable, "-m", "sgnav.bridge", *self.overrides, *args]
+        self.procs[name] = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT, env=env)
+        return self.procs[name]
+
+    def stop(self, names: list[str] | None = None, grace: float = 8.0) -> dict[str, int | None]:
+        """Terminate ``names`` (default: all) together, wait up to ``grace`` s, then kill; returns exit codes."""
+        names = list(self.procs) if names is None else names
+        for n in names:
+            if self.procs[n].poll() is None:
+                self.procs[n].send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + grace
+        for n in names:
+            try:
+                self.procs[n].wait(max(deadline - time.monotonic(), 0.1))
+            except subprocess.TimeoutExpired:
+                self.procs[n].kill()
+                self.procs[n].wait()
+        return {n: self.procs[n].returncode for n in names}
+
+
+CHILD_KEYS = ("role", "car_id", "zenoh.endpoint")
+
+
+def child_overrides(overrides: list[str], endpoint: str) -> list[str]:
+    """The SIL command line's Hydra overrides for every child, with the router endpoint it picked."""
+    own = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in CHILD_KEYS]
+    return [f"zenoh.endpoint={endpoint}", *own]
+
+
+def start_fleet(cfg: DictConfig, overrides: list[str]) -> tuple[Fleet, str]:
+    """Router, world, (recorder), ORCA cars and robot, started in that order; returns them and the endpoint."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint))
+    procs.start("router", "role=router")
+    time.sleep(0.5)
+    procs.start("world", "role=world")
+    if cfg.sil.recorder:
+        procs.start("recorder", "role=recorder")
+    for car in fleet(int(cfg.env.num_humans))[1:]:
+        procs.start(car, "role=orca", f"car_id={car}")
+    procs.start("robot", "role=robot", "car_id=robot")
+    return procs, endpoint
+
+
+def deviation(world: dict, cfg: DictConfig) -> dict:
+    """Robot position in SIL against the in-process simulation of the same seed and policy, at the
+    simulator's steps k*dt while both episodes run (m)."""
+    from sgnav.eval.trace import trace_policy
+
+    trace = trace_policy(cfg.env, cfg.policy, cfg.checkpoint, int(cfg.seed))[0]
+    t = np.asarray(world["trajectory"]["t"])
+    robot = np.asarray(world["trajectory"]["pos"])[:, 0]
+    steps = trace.times[trace.times <= t[-1]]
+    sil = np.stack([np.interp(steps, t, robot[:, i]) for i in range(2)], -1)
+    err = np.linalg.norm(sil - trace.robot_pos[: len(steps)], axis=-1)
+    from sgnav.eval.trace import outcome_name
+
+    return {
+        "in_process_outcome": outcome_name(trace.outcome),
+        "in_process_time": trace.steps * trace.time_step,
+        "robot_position_error_mean": float(err.mean()),
+        "robot_position_error_max": float(err.max()),
+        "compared_until": float(steps[-1]),
+    }
+
+
+def collect(out: Path) -> dict:
+    """Every node's status file, by node name."""
+    return {p.stem[len("status_") :]: json.loads(p.read_text()) for p in sorted(out.glob("status_*.json"))}
+
+
+def run_sil(cfg: DictConfig, overrides: list[str]) -> dict:
+    """One SIL episode with ``cfg`` (composed from Hydra ``overrides``, which every child gets too);
+    writes and returns ``out/outcome.json``."""
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("status_*.json"):
+        old.unlink()
+    procs, endpoint = start_fleet(cfg, overrides)
+    deadline = time.monotonic() + float(cfg.sil.timeout)
+    failed = None
+    while procs.procs["world"].poll() is None and time.monotonic() < deadline and failed is None:
+        failed = next((n for n, p in procs.procs.items() if p.poll() is not None), None)
+        time.sleep(0.1)
+    finished = procs.procs["world"].poll() is not None
+    # Cars first (their last zero command still reaches the world), the router last.
+    codes: dict[str, int | None] = {}
+    for group in (fleet(int(cfg.env.num_humans)), ["recorder", "world"], ["router"]):
+        codes.update(procs.stop([n for n in group if n in procs.procs]))
+    status = collect(out)
+    world = status.get("world", {})
+    rejected = {n: sum(v for k, v in s["counters"].items() if k.startswith("rejected")) for n, s in status.items()}
+    result = {
+        "outcome": (
+            f"node_failed:{failed}"
+            if failed
+            else world.get("outcome", "no_world_status")
+            if finished
+            else "sil_timeout"
+        ),
+        "time": world.get("time"),
+        "min_separation": world.get("min_separation"),
+        "commands_sent": status.get("robot", {}).get("commands_sent"),
+        "commands_sent_all_cars": sum(s.get("commands_sent", 0) for s in status.values()),
+        "decisions": status.get("robot", {}).get("decisions"),
+        "messages_rejected": sum(rejected.values()),
+        "rejected_by_node": rejected,
+        "exit_codes": codes,
+        "endpoint": endpoint,
+        "seed": int(cfg.seed),
+        "policy": cfg.policy.name,
+        "checkpoint": cfg.checkpoint,
+        "time_scale": float(cfg.clock.time_scale),
+    }
+    if cfg.sil.compare and world.get("trajectory", {}).get("t"):
+        result["deviation"] = deviation(world, cfg)
+    (out / "outcome.json").write_text(json.dumps(result, indent=2) + "\n")
+    log.info("SIL: %s at %s s; wrote %s", result["outcome"], result["time"], out / "outcome.json")
+    return result
