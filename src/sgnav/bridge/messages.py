@@ -152,8 +152,10 @@ def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[
     msg = _deserialize(payload, enc, ODOMETRY)
     if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != base_frame(car_id):
         raise Rejected("frame", f"frames {msg.header.frame_id!r}/{msg.child_frame_id!r} for car {car_id!r}")
-    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-    _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w, vx=t.x, vy=t.y)
+    p, q, t, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear, msg.twist.twist.angular
+    _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w, vx=t.x, vy=t.y, vz=t.z, wx=w.x, wy=w.y, wz=w.z)
+    if not (np.isfinite(msg.pose.covariance).all() and np.isfinite(msg.twist.covariance).all()):
+        raise Rejected("non_finite", "covariance")
     norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
     if abs(norm - 1.0) > 1e-3:
         raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")

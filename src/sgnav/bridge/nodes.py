@@ -115,7 +115,7 @@ class Node:
         self.cfg, self.name = cfg, name
         self.clock = Clock(float(cfg.clock.time_scale))
         self.stop = threading.Event()
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()  # callbacks count while holding it
         self.counters: Counter[str] = Counter()
         self.out = Path(cfg.out)
         self.session: zenoh.Session | None = None

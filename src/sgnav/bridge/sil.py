@@ -22,6 +22,19 @@ from sgnav.bridge.nodes import fleet
 log = logging.getLogger("sgnav.bridge")
 
 
+def wait_for_port(port: int, timeout: float = 30.0) -> None:
+    """Block until something accepts TCP connections on 127.0.0.1:``port``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"nothing listens on 127.0.0.1:{port} after {timeout} s") from None
+            time.sleep(0.05)
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that nothing listens on now."""
     with socket.socket() as s:
@@ -70,18 +83,26 @@ def child_overrides(overrides: list[str], endpoint: str) -> list[str]:
     return [f"zenoh.endpoint={endpoint}", *own]
 
 
-def start_fleet(cfg: DictConfig, overrides: list[str]) -> tuple[Fleet, str]:
-    """Router, world, (recorder), ORCA cars and robot, started in that order; returns them and the endpoint."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
+def start_fleet(
+    cfg: DictConfig, overrides: list[str], per_node: dict[str, list[str]] | None = None, skip: tuple[str, ...] = ()
+) -> tuple[Fleet, str]:
+    """Router, world, (recorder), ORCA cars and robot, started in that order; returns them and the
+    router endpoint. ``per_node`` adds overrides for some nodes (e.g. another endpoint for the
+    robot, through a proxy); nodes in ``skip`` are not started (a test stands in for them)."""
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    per_node = per_node or {}
     procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint))
-    procs.start("router", "role=router")
-    time.sleep(0.5)
-    procs.start("world", "role=world")
+    nodes = [("router", ["role=router"]), ("world", ["role=world"])]
     if cfg.sil.recorder:
-        procs.start("recorder", "role=recorder")
-    for car in fleet(int(cfg.env.num_humans))[1:]:
-        procs.start(car, "role=orca", f"car_id={car}")
-    procs.start("robot", "role=robot", "car_id=robot")
+        nodes.append(("recorder", ["role=recorder"]))
+    nodes += [(car, ["role=orca", f"car_id={car}"]) for car in fleet(int(cfg.env.num_humans))[1:]]
+    nodes.append(("robot", ["role=robot", "car_id=robot"]))
+    for name, args in nodes:
+        if name not in skip:
+            procs.start(name, *args, *per_node.get(name, []))
+        if name == "router":
+            wait_for_port(port)
     return procs, endpoint
 
 
