@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo clean
+.PHONY: install test lint train eval bench demo sil faults clean
 
 install: $(STAMP)
 
@@ -32,6 +32,13 @@ eval: $(STAMP)
 
 demo: $(STAMP)
 	$(PY) -m sgnav.report demo --episodes 100 --out experiments/results/demo
+
+sil: $(STAMP)
+	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil
+
+faults: $(STAMP)
+	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl
+	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl $(PY) -m pytest -q tests/bridge/test_faults.py
 
 bench: $(STAMP)
 	mkdir -p experiments/results/bench

@@ -15,6 +15,7 @@ out: outputs/bridge      # status files, the world's record, the recorder's log,
 device: cpu
 
 zenoh:
+  config_file: null              # a Zenoh JSON5 file (conf/zenoh/{router,car}.json5) instead of the keys below
   endpoint: tcp/127.0.0.1:7447   # the ground station's router listens here; cars connect to it
   lease_ms: 3000
   connect_timeout_ms: 5000

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import struct
 import threading
 import time
@@ -112,6 +113,15 @@ def finish(procs, probe, out: Path) -> dict:
     return status
 
 
+def report(fault: str, car: str, to_zero: float | None, counters: dict) -> None:
+    """Append a row to the fault table when ``SGNAV_FAULT_TABLE`` names a file (``make faults``)."""
+    path = os.environ.get("SGNAV_FAULT_TABLE")
+    if path:
+        row = {"fault": fault, "car": car, "time_to_zero_s": to_zero, "counters": counters}
+        with open(path, "a") as f:
+            f.write(json.dumps(row) + "\n")
+
+
 def time_to_zero(world: dict, car: str, t_fault: float) -> float:
     """World seconds from ``t_fault`` until the car's driver output is zero and stays zero."""
     t = np.asarray(world["trajectory"]["t"])
@@ -131,7 +141,9 @@ def test_killed_orca_car_is_stopped_by_the_watchdog(fleet_run, tmp_path):
     probe.wait_until(t_kill + 2.0)
     status = finish(procs, probe, tmp_path)
     world = status["world"]
-    assert time_to_zero(world, "car_0", t_kill) <= WATCHDOG_TO_ZERO
+    to_zero = time_to_zero(world, "car_0", t_kill)
+    report("ORCA car killed (SIGKILL)", "car_0", to_zero, {"world driver stops": world["driver_stops"]["car_0"]})
+    assert to_zero <= WATCHDOG_TO_ZERO
     assert world["driver_stops"]["car_0"].get("no_command", 0) >= 1
     # The others noticed the silent car too (its state still comes from the world, so only the
     # watchdog acts), and nobody crashed.
@@ -143,7 +155,9 @@ def test_frozen_robot_state_stops_the_robot(fleet_run, tmp_path):
     probe.wait_until(3.5)
     status = finish(procs, probe, tmp_path)
     # Own state older than 0.3 s -> the robot node commands zero at once; the driver decelerates.
-    assert time_to_zero(status["world"], "robot", 2.0) <= 0.3 + 0.05 + 1.0 / 8.0 + 0.25
+    to_zero = time_to_zero(status["world"], "robot", 2.0)
+    report("robot's state stream frozen", "robot", to_zero, {"robot node stops": status["robot"]["stops"]})
+    assert to_zero <= 0.3 + 0.05 + 1.0 / 8.0 + 0.25
     assert status["robot"]["stops"].get("own_state_stale", 0) >= 1
     assert all(code == 0 for code in status["exit_codes"].values())
 
@@ -196,6 +210,9 @@ def test_garbage_payloads_are_rejected_and_never_used(fleet_run, tmp_path):
     status = finish(procs, probe, tmp_path)
     world = status["world"]
     robot = np.asarray(world["trajectory"]["cmd"])[:, 0]
+    rejected = {k: v for k, v in world["counters"].items() if k.startswith("rejected")}
+    rejected.update({f"car_0 {k}": v for k, v in status["car_0"]["counters"].items() if k.startswith("rejected")})
+    report("garbage/empty/truncated/NaN/mistyped payloads", "robot", 0.0 if not robot.any() else None, rejected)
     assert not robot.any(), "a rejected command moved the robot"
     assert world["commands_received"].get("robot", 0) == 0
     for reason in ("decode", "size", "non_finite", "wrong_type"):
@@ -227,6 +244,13 @@ def test_link_stall_and_cut_stop_the_robot(fleet_run, tmp_path):
     t = np.asarray(world["trajectory"]["t"])
     robot = np.linalg.norm(np.asarray(world["trajectory"]["cmd"])[:, 0], axis=-1)
     stalled = (t > t_stall + WATCHDOG_TO_ZERO) & (t < t_stall + 1.5)
+    moving = np.nonzero((t >= t_stall) & (t < t_stall + 1.5) & (robot > 0))[0]
+    stall_zero = float(t[moving[-1] + 1] - t_stall) if moving.size else 0.0
+    moving = np.nonzero((t >= t_cut) & (robot > 0))[0]
+    cut_zero = float(t[moving[-1] + 1] - t_cut) if moving.size else 0.0
+    stops = {"world driver stops": world["driver_stops"]["robot"], "robot node stops": status["robot"]["stops"]}
+    report("robot's link stalled (proxy holds bytes)", "robot", stall_zero, stops)
+    report("robot's link cut (proxy resets)", "robot", cut_zero, stops)
     assert stalled.any() and not robot[stalled].any(), "the robot kept moving through a stalled link"
     assert robot[(t > t_cut + WATCHDOG_TO_ZERO)].max() == 0.0, "the robot kept moving after the link was cut"
     assert world["driver_stops"]["robot"].get("no_command", 0) >= 2
@@ -248,6 +272,13 @@ def test_estop_latches_and_releases(fleet_run, tmp_path):
     t = np.asarray(world["trajectory"]["t"])
     speed = np.linalg.norm(np.asarray(world["trajectory"]["cmd"]), axis=-1)
     held = (t > t_stop + 0.25) & (t < t_release)
+    moving = np.nonzero((t >= t_stop) & (t < t_release) & (speed.max(-1) > 0))[0]
+    report(
+        "fleet e-stop, then release",
+        "all",
+        float(t[moving[-1] + 1] - t_stop) if moving.size else 0.0,
+        {k: v for k, v in world["counters"].items() if k.startswith("estop")},
+    )
     assert held.any() and not speed[held].any(), "a car moved while the e-stop was engaged"
     assert speed[t > t_release + 0.5].max() > 0, "the fleet did not resume after the release"
     assert world["counters"]["estop_engaged"] == 4 and world["counters"]["estop_released"] == 4

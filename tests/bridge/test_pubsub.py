@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import zenoh
 from hydra import compose, initialize_config_dir
@@ -46,3 +47,13 @@ def test_states_flow_through_the_router_and_bad_ones_are_counted(tmp_path):
     assert "car_9" not in listener.states and "car_0" not in listener.states
     assert router.counters["heartbeats"] > 0
     assert (tmp_path / "status_listener.json").is_file()
+
+
+def test_config_files_parse_and_keep_scouting_off():
+    root = Path(CONF_DIR)
+    for name in ("router", "car"):
+        with initialize_config_dir(str(root), version_base="1.3"):
+            cfg = compose("bridge", [f"zenoh.config_file={root / 'zenoh' / f'{name}.json5'}"])
+        conf = zenoh_config(cfg, "client")
+        assert conf.get_json("mode") == f'"{"router" if name == "router" else "client"}"'
+        assert conf.get_json("scouting/multicast/enabled") == "false"

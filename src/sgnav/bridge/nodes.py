@@ -77,8 +77,12 @@ class Clock:
 
 
 def zenoh_config(cfg: DictConfig, mode: str) -> zenoh.Config:
-    """A loopback-or-fleet config: the router listens on ``zenoh.endpoint``, everyone else connects
-    to it; multicast scouting is off everywhere."""
+    """``zenoh.config_file`` if set (multicast scouting forced off), else: the router listens on
+    ``zenoh.endpoint``, everyone else connects to it, multicast scouting off."""
+    if cfg.zenoh.config_file is not None:
+        conf = zenoh.Config.from_file(str(cfg.zenoh.config_file))
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        return conf
     conf = zenoh.Config()
     conf.insert_json5("mode", json.dumps(mode))
     endpoints = json.dumps([cfg.zenoh.endpoint])
