@@ -85,6 +85,10 @@ def test_rejections():
     bad_q = TS.deserialize_cdr(state, ODOMETRY)
     bad_q.pose.pose.orientation.w = 2.0
     assert reason(decode_state, bytes(TS.serialize_cdr(bad_q, ODOMETRY)), None, "car_1") == "non_finite"
+    bad_cov = TS.deserialize_cdr(state, ODOMETRY)
+    bad_cov.twist.covariance = bad_cov.twist.covariance.copy()
+    bad_cov.twist.covariance[7] = math.nan
+    assert reason(decode_state, bytes(TS.serialize_cdr(bad_cov, ODOMETRY)), None, "car_1") == "non_finite"
 
 
 def test_car_ids_and_stamps_are_checked():
