@@ -34,7 +34,7 @@ demo: $(STAMP)
 	$(PY) -m sgnav.report demo --episodes 100 --out experiments/results/demo
 
 sil: $(STAMP)
-	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil
+	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000
 
 faults: $(STAMP)
 	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl

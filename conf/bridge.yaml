@@ -30,7 +30,7 @@ clock:
   start_timeout: 60      # world: wait this long (wall s) for every car to be alive
 
 safety:
-  cmd_timeout: 0.6       # no valid command this long -> decelerate to zero (car driver)
+  cmd_timeout: 0.6       # car driver: at standstill once the last valid command is this old
   state_timeout: 0.3     # own state older than this -> stop (policy node)
   neighbour_timeout: 0.75  # another car's state older than the history window (T dt) -> stop
   heartbeat_timeout: 0.5   # no ground-station heartbeat this long -> stop (car driver)

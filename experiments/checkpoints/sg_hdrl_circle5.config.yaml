@@ -38,11 +38,11 @@ logger:
 seed: 0
 device: cpu
 train:
-  out: /work/runs/sg_hdrl
-  resume: /work/runs/sg_hdrl/last.pt
+  out: /work/runs/d0
+  resume: null
   save_buffers: false
-  time_budget_min: 50
-  total_frames: 1500000
+  time_budget_min: 60
+  total_frames: 2400000
   num_envs: 32
   steps_per_batch: 4
   buffer_size: 200000
@@ -50,6 +50,7 @@ train:
   warmup_frames: 2000
   updates_per_batch: 2
   lr: 0.0002
+  lr_end: 2.0e-05
   gamma_l: 0.9
   gamma_h: 0.98
   alpha: 0.1
@@ -58,9 +59,10 @@ train:
   grad_clip: 10.0
   eps_start: 0.5
   eps_end: 0.1
-  eps_fraction: 0.2
+  eps_fraction: 0.125
   val_interval_frames: 100000
-  val_episodes: 100
+  val_episodes: 200
   success_window: 200
   threads: 1
+  snapshots: true
   progress: false

@@ -36,8 +36,9 @@ from .proxy import Proxy
 
 ROOT = Path(__file__).resolve().parents[2]
 CHECKPOINT = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
-# Watchdog 0.6 s, then at most 1.5 m/s / 8 m/s^2 of deceleration, plus delivery on a loaded 2-core box.
-WATCHDOG_TO_ZERO = 0.6 + 1.5 / 8.0 + 0.25
+# The watchdog has the car at zero 0.6 s after its last command; plus delivery on a loaded 2-core box
+# (the command before the fault left up to one state period, 0.05 s, earlier).
+WATCHDOG_TO_ZERO = 0.6 + 0.1
 
 
 class Probe:
@@ -71,7 +72,8 @@ class Probe:
         return self.world_time()
 
     def close(self) -> None:
-        self.session.close()
+        if not self.session.is_closed():
+            self.session.close()
 
 
 @pytest.fixture
@@ -91,14 +93,17 @@ def fleet_run(tmp_path):
         with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
             cfg = compose("bridge", overrides)
         procs, endpoint = start_fleet(cfg, overrides, per_node, skip)
+        runs.append(procs)  # stopped at teardown whatever happens next
         cfg.zenoh.endpoint = endpoint
         probe = Probe(cfg)
-        runs.append((procs, probe))
+        probes.append(probe)
         return cfg, procs, probe
 
+    runs, probes = [], []
     yield start
-    for procs, probe in runs:
+    for probe in probes:
         probe.close()
+    for procs in runs:
         procs.stop()
 
 

@@ -54,9 +54,11 @@ def test_command_watchdog_decelerates_to_zero_and_streams_zeros():
     assert out[5][1][0] == pytest.approx(1.0)
     out = run(car, 1.0 + DT, 3.0, feed=("state", "heartbeat"))
     speeds = {round(t, 2): v[0] for t, v in out}
-    assert speeds[1.6] == pytest.approx(1.0)  # last command at 1.0 s is still fresh at 1.6 s
-    assert speeds[1.65] == pytest.approx(0.8)  # then decelerate at 4 m/s^2
-    assert speeds[1.85] == 0.0 and all(v == (0.0, 0.0) for t, v in out if t >= 1.85)
+    # Last command at 1.0 s; braking from 1 m/s at 4 m/s^2 takes 0.25 s, so it starts once the
+    # command is older than 0.625 - 0.25 s, and the car stands still before the command is 0.625 s old.
+    assert speeds[1.35] == pytest.approx(1.0)
+    assert [speeds[t] for t in (1.4, 1.45, 1.5, 1.55)] == pytest.approx([0.8, 0.6, 0.4, 0.2])
+    assert speeds[1.6] == 0.0 and all(v == (0.0, 0.0) for t, v in out if t >= 1.6)
     assert car.stops == {"no_command": 1} and car.reason == "no_command"
 
 

@@ -3,8 +3,8 @@
 A car must stop whatever goes wrong on the network. Every function here takes ``now`` (s, the car's
 monotonic clock) instead of reading a clock, so the tests drive time by hand.
 
-- command watchdog: no valid command for ``cmd_timeout`` -> the target becomes zero and the output
-  decelerates to it at ``max_accel`` (then streams zeros);
+- command watchdog: the car stands still once its last valid command is ``cmd_timeout`` old: it
+  decelerates at ``max_accel`` from the moment it must to be at zero then, and streams zeros after;
 - own state older than ``state_timeout``, a neighbour's state older than the policy's history window,
   a latched e-stop (fleet-wide or this car's) or a missing ground-station heartbeat -> zero at once;
 - speed clamp to ``max_speed`` keeping the direction, and an acceleration limit on every output.
@@ -153,7 +153,9 @@ class CarSafety:
         if reason is not None:
             velocity = (0.0, 0.0)
         else:
-            if is_fresh(self.last_command_time, now, c.cmd_timeout):
+            # Start braking early enough to stand still when the command is cmd_timeout old.
+            brake = math.hypot(*self.velocity) / c.max_accel
+            if is_fresh(self.last_command_time, now, max(c.cmd_timeout - brake, 0.0)):
                 target = self.last_command
             else:
                 target, reason = (0.0, 0.0), "no_command"

@@ -98,11 +98,15 @@ def start_fleet(
         nodes.append(("recorder", ["role=recorder"]))
     nodes += [(car, ["role=orca", f"car_id={car}"]) for car in fleet(int(cfg.env.num_humans))[1:]]
     nodes.append(("robot", ["role=robot", "car_id=robot"]))
-    for name, args in nodes:
-        if name not in skip:
-            procs.start(name, *args, *per_node.get(name, []))
-        if name == "router":
-            wait_for_port(port)
+    try:
+        for name, args in nodes:
+            if name not in skip:
+                procs.start(name, *args, *per_node.get(name, []))
+            if name == "router":
+                wait_for_port(port)
+    except BaseException:
+        procs.stop()
+        raise
     return procs, endpoint
 
 
@@ -141,6 +145,16 @@ def run_sil(cfg: DictConfig, overrides: list[str]) -> dict:
     for old in out.glob("status_*.json"):
         old.unlink()
     procs, endpoint = start_fleet(cfg, overrides)
+    try:
+        result = _supervise(cfg, procs, endpoint, out)
+    finally:
+        procs.stop()
+    return result
+
+
+def _supervise(cfg: DictConfig, procs: Fleet, endpoint: str, out: Path) -> dict:
+    """Wait for the world to end the episode (or a node to fail, or the timeout), stop the fleet in
+    order, and build the outcome."""
     deadline = time.monotonic() + float(cfg.sil.timeout)
     failed = None
     while procs.procs["world"].poll() is None and time.monotonic() < deadline and failed is None:
@@ -154,14 +168,14 @@ def run_sil(cfg: DictConfig, overrides: list[str]) -> dict:
     status = collect(out)
     world = status.get("world", {})
     rejected = {n: sum(v for k, v in s["counters"].items() if k.startswith("rejected")) for n, s in status.items()}
+    if failed:
+        outcome = f"node_failed:{failed}"
+    elif finished:
+        outcome = world.get("outcome", "no_world_status")
+    else:
+        outcome = "sil_timeout"
     result = {
-        "outcome": (
-            f"node_failed:{failed}"
-            if failed
-            else world.get("outcome", "no_world_status")
-            if finished
-            else "sil_timeout"
-        ),
+        "outcome": outcome,
         "time": world.get("time"),
         "min_separation": world.get("min_separation"),
         "commands_sent": status.get("robot", {}).get("commands_sent"),

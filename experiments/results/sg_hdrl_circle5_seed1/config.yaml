@@ -31,12 +31,12 @@ policy:
   head_sizes:
   - 150
   - 100
-checkpoint: outputs/train/sg_hdrl/2026-12-12_14-41-10/best.pt
+checkpoint: /work/runs/d1/best.pt
 device: cpu
 eval:
   episodes: 500
   seed: 1000
   num_envs: 500
   gamma: 0.9
-  out: experiments/results/sg_hdrl_circle5_make_train
+  out: experiments/results/sg_hdrl_circle5_seed1
   progress: false
