@@ -23,6 +23,7 @@ bench:
   policy_batches: [64, 1024]
   latency_repeats: 200
   train_minutes: 0.5        # length of the training-throughput run per policy (0: skip)
+  bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
 
 hydra:
   output_subdir: null

@@ -22,6 +22,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.policy_batches=[2]",
         "bench.latency_repeats=5",
         "bench.train_minutes=0.02",
+        "bench.bridge_messages=20",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
@@ -31,8 +32,10 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     prof = [r for r in records if r["name"] == "crowdnav_env_profile"]
     assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3] and len(prof) == 2
     names = [r["name"] for r in records]
-    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates"):
+    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates", "bridge_cmd_latency"):
         assert names.count(name) == 1
+    latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
+    assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]
     for r in prof:
         phases = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
         assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]
