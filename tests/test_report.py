@@ -60,7 +60,7 @@ def test_learning_curve_evaluates_each_snapshot(tmp_path):
 
 
 def test_curves_and_argument_errors(tmp_path):
-    main(["curves", str(ROOT / "experiments/results/sg_hdrl_circle5_make_train/train_log.csv"), "--out", str(tmp_path)])
+    main(["curves", str(ROOT / "experiments/results/sg_hdrl_circle5_seed1/train_log.csv"), "--out", str(tmp_path)])
     assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
     assert (tmp_path / "training_curves_wall_min.png").is_file()
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
