@@ -6,6 +6,7 @@
     python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
+    python -m sgnav.report table2 [--checkpoint CKPT] [--humans 2 4 5 6 8] [--episodes 500] [--out experiments/results]
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
 ``env=square_crossing``). Figures are drawn headless (Agg) unless ``--show`` opens a window.
@@ -84,6 +85,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1000, help="first test seed; the figures use this episode")
     p.add_argument("--checkpoints", type=Path, default=SHIPPED, help="folder with <policy>_circle5.pt")
     p.add_argument("--out", type=Path, default=Path("experiments/results/demo"))
+    p = add("table2", "SG-HDRL trained on 5 humans, tested on other crowd sizes and square crossing")
+    p.add_argument("--checkpoint", type=Path, default=SHIPPED / "sg_hdrl_circle5.pt")
+    p.add_argument("--humans", type=int, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
+    p.add_argument("--square", type=int, default=5, help="humans of the square-crossing column (0: none)")
+    p.add_argument("--episodes", type=int, default=500)
+    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
     return parser
 
 
@@ -163,6 +171,23 @@ def run(args: argparse.Namespace) -> list[Path]:
         }
         result = run_demo(cfgs, checkpoints, args.out, args.seed)
         written += list(result["paths"].values())
+    elif args.command == "table2":
+        from sgnav.eval.report import table2
+
+        common = [
+            "policy=sg_hdrl",
+            f"checkpoint={args.checkpoint}",
+            f"eval.episodes={args.episodes}",
+            f"eval.seed={args.seed}",
+            "eval.progress=false",
+            *args.overrides,
+        ]
+        cfgs = {f"circle {n}": eval_config([*common, f"env.num_humans={n}"]) for n in args.humans}
+        if args.square:
+            cfgs[f"square {args.square}"] = eval_config(
+                [*common, "env=square_crossing", f"env.num_humans={args.square}"]
+            )
+        written += [table2(cfgs, args.out), args.out / "table2.csv"]
     if args.show:
         plt.show()
         del live
