@@ -29,7 +29,7 @@ from sgnav.bridge.messages import (
     encode_state,
     encoding,
 )
-from sgnav.bridge.nodes import zenoh_config
+from sgnav.bridge.nodes import control_publisher, zenoh_config
 from sgnav.bridge.sil import collect, free_port, start_fleet
 
 from .proxy import Proxy
@@ -110,9 +110,7 @@ def fleet_run(tmp_path):
 def finish(procs, probe, out: Path) -> dict:
     """Stop the fleet (cars first, world, router); every process must exit cleanly by itself."""
     probe.close()
-    codes = {}
-    for group in (["robot", *[n for n in procs.procs if n.startswith("car_")]], ["world"], ["router"]):
-        codes.update(procs.stop([n for n in group if n in procs.procs and procs.procs[n].poll() is None]))
+    codes = procs.stop_in_order()
     status = collect(out)
     status["exit_codes"] = codes
     return status
@@ -264,9 +262,7 @@ def test_link_stall_and_cut_stop_the_robot(fleet_run, tmp_path):
 
 def test_estop_latches_and_releases(fleet_run, tmp_path):
     cfg, procs, probe = fleet_run()
-    pub = probe.session.declare_publisher(
-        "sgnav/estop", encoding=zenoh.Encoding(encoding(BOOL)), congestion_control=zenoh.CongestionControl.BLOCK
-    )
+    pub = control_publisher(probe.session, "sgnav/estop", BOOL)
     t_stop = probe.wait_until(2.0)
     pub.put(encode_bool(True))
     t_release = probe.wait_until(t_stop + 1.0)

@@ -9,8 +9,8 @@ import numpy as np
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import TWIST_STAMPED, VelocityCommand, decode_command, encode_command, encoding
-from sgnav.bridge.nodes import zenoh_config
+from sgnav.bridge.messages import TWIST_STAMPED, VelocityCommand, decode_command, encode_command
+from sgnav.bridge.nodes import control_publisher, wait_for_subscriber, zenoh_config
 from sgnav.bridge.sil import free_port, wait_for_port
 
 
@@ -33,16 +33,8 @@ def command_latency_ms(cfg: DictConfig, messages: int = 500, rate_hz: float = 20
         wait_for_port(int(cfg.zenoh.endpoint.rsplit(":", 1)[1]))
         with zenoh.open(zenoh_config(cfg, "client")) as rx, zenoh.open(zenoh_config(cfg, "client")) as tx:
             rx.declare_subscriber("sgnav/robot/cmd_vel", on_cmd)
-            pub = tx.declare_publisher(
-                "sgnav/robot/cmd_vel",
-                encoding=zenoh.Encoding(encoding(TWIST_STAMPED)),
-                congestion_control=zenoh.CongestionControl.BLOCK,
-                priority=zenoh.Priority.REAL_TIME,
-                express=True,
-            )
-            deadline = time.monotonic() + 10
-            while not pub.matching_status.matching and time.monotonic() < deadline:
-                time.sleep(0.01)
+            pub = control_publisher(tx, "sgnav/robot/cmd_vel", TWIST_STAMPED)
+            wait_for_subscriber(pub, 10.0)
             for _ in range(messages):
                 pub.put(encode_command(VelocityCommand("robot", time.monotonic(), 0.5, 0.0)))
                 time.sleep(1.0 / rate_hz)

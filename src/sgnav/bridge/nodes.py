@@ -15,7 +15,9 @@ import signal
 import threading
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import torch
@@ -45,6 +47,7 @@ from sgnav.sim.orca import orca_velocities
 from sgnav.sim.scenarios import generate_scenes
 
 log = logging.getLogger("sgnav.bridge")
+T = TypeVar("T")
 
 ROBOT = "robot"
 HEARTBEAT_KEY = "sgnav/heartbeat"
@@ -94,6 +97,27 @@ def zenoh_config(cfg: DictConfig, mode: str) -> zenoh.Config:
     return conf
 
 
+def control_publisher(session: zenoh.Session, key_expr: str, ros_type: str) -> zenoh.Publisher:
+    """A publisher for commands, e-stops and heartbeats: BLOCK + REAL_TIME + express (zenoh.md §0)."""
+    return session.declare_publisher(
+        key_expr,
+        encoding=zenoh.Encoding(encoding(ros_type)),
+        congestion_control=zenoh.CongestionControl.BLOCK,
+        priority=zenoh.Priority.REAL_TIME,
+        express=True,
+    )
+
+
+def wait_for_subscriber(pub: zenoh.Publisher, timeout: float) -> bool:
+    """Block until ``pub`` has a matching subscriber (or ``timeout`` s pass); returns whether it has."""
+    deadline = time.monotonic() + timeout
+    while not pub.matching_status.matching:
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def safety_config(cfg: DictConfig, *, driver: bool) -> SafetyConfig:
     """The car driver's limits (watchdog, heartbeat, acceleration) or a policy node's (state ages)."""
     s = cfg.safety
@@ -123,6 +147,8 @@ class Node:
         self.counters: Counter[str] = Counter()
         self.out = Path(cfg.out)
         self.session: zenoh.Session | None = None
+        self.cars = fleet(int(cfg.env.num_humans))
+        self.known = frozenset(self.cars)
 
     def count(self, what: str, n: int = 1) -> None:
         with self.lock:
@@ -136,16 +162,24 @@ class Node:
         return enc
 
     def publisher(self, key_expr: str, ros_type: str, *, control: bool) -> zenoh.Publisher:
-        """Commands and e-stops: BLOCK + REAL_TIME + express; states: DROP + DATA (zenoh.md §0)."""
+        """Commands and e-stops: :func:`control_publisher`; states: DROP + DATA (zenoh.md §0)."""
         if control:
-            return self.session.declare_publisher(
-                key_expr,
-                encoding=zenoh.Encoding(encoding(ros_type)),
-                congestion_control=zenoh.CongestionControl.BLOCK,
-                priority=zenoh.Priority.REAL_TIME,
-                express=True,
-            )
+            return control_publisher(self.session, key_expr, ros_type)
         return self.session.declare_publisher(key_expr, encoding=zenoh.Encoding(encoding(ros_type)))
+
+    def accept(self, sample: zenoh.Sample, kind: str, decode: Callable[[bytes, str | None, str | None], T]):
+        """``(car, decode(payload, encoding, car))`` for a valid sample of ``sgnav/<car>/<topic>`` (car
+        None for fleet keys such as ``sgnav/estop``), else None with ``rejected_<kind>_<reason>`` counted.
+        A car chunk must name a car of the fleet."""
+        parts = str(sample.key_expr).split("/")
+        car = parts[1] if len(parts) == 3 else None
+        try:
+            if car is not None and car not in self.known:
+                raise Rejected("unknown_car", str(sample.key_expr))
+            return car, decode(sample.payload.to_bytes(), self.encoding_of(sample), car)
+        except Rejected as e:
+            self.count(f"rejected_{kind}_{e.reason}")
+            return None
 
     def setup(self) -> None:
         """Declare subscribers and publishers (the session is open)."""
@@ -210,25 +244,16 @@ class StateListener(Node):
 
     def __init__(self, cfg: DictConfig, name: str) -> None:
         super().__init__(cfg, name)
-        self.cars = fleet(int(cfg.env.num_humans))
-        self.known = frozenset(self.cars)
         self.states: dict[str, tuple[CarState, float]] = {}
         self.wake = threading.Event()
 
-    def car_of(self, sample: zenoh.Sample) -> str | None:
-        parts = str(sample.key_expr).split("/")
-        return parts[1] if len(parts) == 3 else None
-
     def on_state(self, sample: zenoh.Sample) -> None:
-        car = self.car_of(sample)
-        try:
-            if car is None or car not in self.known:
-                raise Rejected("unknown_car", str(sample.key_expr))
-            state = decode_state(sample.payload.to_bytes(), self.encoding_of(sample), car, self.known)
-        except Rejected as e:
-            self.count(f"rejected_state_{e.reason}")
-            return
-        now = self.clock.now()
+        got = self.accept(sample, "state", lambda p, e, car: decode_state(p, e, car, self.known))
+        if got is not None:
+            self.keep_state(*got, self.clock.now())
+
+    def keep_state(self, car: str, state: CarState, now: float) -> None:
+        """A valid state of ``car`` received at ``now`` (the node's clock)."""
         with self.lock:
             self.states[car] = (state, now)
         self.wake.set()
@@ -254,14 +279,12 @@ class CarNode(StateListener):
 
     def on_estop(self, sample: zenoh.Sample) -> None:
         """E-stops latch here too, so the car commands zero while stopped and a release is accepted."""
-        fleet_wide = str(sample.key_expr) == FLEET_ESTOP_KEY
-        try:
-            value = decode_bool(sample.payload.to_bytes(), self.encoding_of(sample))
-        except Rejected as e:
-            self.count(f"rejected_estop_{e.reason}")
+        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        if got is None:
             return
+        car, value = got
         with self.lock:
-            self.estop_events.append((fleet_wide, value))
+            self.estop_events.append((car is None, value))
         self.wake.set()
 
     def setup(self) -> None:
@@ -418,48 +441,36 @@ class WorldNode(StateListener):
         self.drivers = {c: CarSafety(safety_config(cfg, driver=True)) for c in self.cars}
         self.commands = Counter()
         self.rng = np.random.default_rng(int(cfg.seed))
-        self.record: dict[str, list] = {"t": [], "pos": [], "vel": []}
+        self.record: dict[str, list] = {"t": [], "pos": [], "vel": [], "cmd": []}
+        self.outcome: dict = {"outcome": "not_started", "time": 0.0}
 
     def on_command(self, sample: zenoh.Sample) -> None:
-        car = self.car_of(sample)
-        try:
-            if car is None or car not in self.known:
-                raise Rejected("unknown_car", str(sample.key_expr))
-            cmd = decode_command(sample.payload.to_bytes(), self.encoding_of(sample), car)
-        except Rejected as e:
-            self.count(f"rejected_cmd_{e.reason}")
+        got = self.accept(sample, "cmd", decode_command)
+        if got is None:
             return
+        car, cmd = got
         now = self.clock.now()
         with self.lock:
             self.drivers[car].on_command(cmd.vx, cmd.vy, now)
             self.commands[car] += 1
 
     def on_heartbeat(self, sample: zenoh.Sample) -> None:
-        try:
-            alive = decode_bool(sample.payload.to_bytes(), self.encoding_of(sample))
-        except Rejected as e:
-            self.count(f"rejected_heartbeat_{e.reason}")
-            return
-        if alive:
+        got = self.accept(sample, "heartbeat", lambda p, e, _: decode_bool(p, e))
+        if got is not None and got[1]:
             now = self.clock.now()
             with self.lock:
                 for d in self.drivers.values():
                     d.on_heartbeat(now)
 
     def on_estop(self, sample: zenoh.Sample) -> None:
-        parts = str(sample.key_expr).split("/")
-        fleet_wide = len(parts) == 2
-        try:
-            if not fleet_wide and parts[1] not in self.known:
-                raise Rejected("unknown_car", str(sample.key_expr))
-            value = decode_bool(sample.payload.to_bytes(), self.encoding_of(sample))
-        except Rejected as e:
-            self.count(f"rejected_estop_{e.reason}")
+        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        if got is None:
             return
+        target, value = got
         now = self.clock.now()
         with self.lock:
-            for car in self.cars if fleet_wide else [parts[1]]:
-                applied = self.drivers[car].on_estop(fleet_wide, value, now)
+            for car in self.cars if target is None else [target]:
+                applied = self.drivers[car].on_estop(target is None, value, now)
                 self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
 
     def setup(self) -> None:
@@ -500,7 +511,6 @@ class WorldNode(StateListener):
 
     def loop(self) -> None:
         if not self.wait_for_cars():
-            self.outcome = {"outcome": "not_started", "time": 0.0}
             log.error("world: not every car of %s came alive", self.cars)
             return
         self.clock = Clock(float(self.cfg.clock.time_scale))  # t = 0 when every car is there
@@ -512,7 +522,6 @@ class WorldNode(StateListener):
         state_every = max(int(round(float(self.cfg.clock.physics_hz) / float(self.cfg.clock.state_hz))), 1)
         goal = np.array(scene.robot_goal)
         min_sep, outcome, k = math.inf, None, 0
-        self.record_outputs: list[list[tuple[float, float]]] = []
         while outcome is None:
             t = k * dt_phys
             if not self.clock.sleep_until(t, self.stop):
@@ -526,7 +535,7 @@ class WorldNode(StateListener):
             self.record["t"].append(t)
             self.record["pos"].append(self.pos.copy())
             self.record["vel"].append(self.vel.copy())
-            self.record_outputs.append(outputs)
+            self.record["cmd"].append(outputs)
             if k % state_every == 0:
                 self.publish_states(t)
             sep = np.linalg.norm(self.pos[1:] - self.pos[0], axis=-1) - self.radius[1:] - self.radius[0]
@@ -546,14 +555,14 @@ class WorldNode(StateListener):
         out = super().status()
         with self.lock:
             out.update(
-                getattr(self, "outcome", {"outcome": "not_started"}),
+                self.outcome,
                 cars=self.cars,
                 commands_received=dict(self.commands),
                 driver_stops={c: dict(d.stops) for c, d in self.drivers.items()},
                 trajectory={
                     "t": self.record["t"],
                     "pos": np.asarray(self.record["pos"]).tolist(),
-                    "cmd": np.asarray(getattr(self, "record_outputs", [])).tolist(),
+                    "cmd": np.asarray(self.record["cmd"]).tolist(),
                 },
             )
         return out
@@ -572,27 +581,16 @@ class RecorderNode(StateListener):
         with self.lock:
             self.file.write(json.dumps(row) + "\n")
 
-    def on_state(self, sample: zenoh.Sample) -> None:
-        car = self.car_of(sample)
-        try:
-            if car is None or car not in self.known:
-                raise Rejected("unknown_car", str(sample.key_expr))
-            s = decode_state(sample.payload.to_bytes(), self.encoding_of(sample), car, self.known)
-        except Rejected as e:
-            self.count(f"rejected_state_{e.reason}")
-            return
-        self.write({"t": self.clock.now(), "kind": "state", "car": car, "x": s.x, "y": s.y, "vx": s.vx, "vy": s.vy})
+    def keep_state(self, car: str, state: CarState, now: float) -> None:
+        self.write({"t": now, "kind": "state", "car": car, "x": state.x, "y": state.y, "vx": state.vx, "vy": state.vy})
         with self.lock:
-            self.paths.setdefault(car, []).append((s.x, s.y))
+            self.paths.setdefault(car, []).append((state.x, state.y))
 
     def on_command(self, sample: zenoh.Sample) -> None:
-        car = self.car_of(sample)
-        try:
-            cmd = decode_command(sample.payload.to_bytes(), self.encoding_of(sample), car or "")
-        except Rejected as e:
-            self.count(f"rejected_cmd_{e.reason}")
-            return
-        self.write({"t": self.clock.now(), "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})
+        got = self.accept(sample, "cmd", decode_command)
+        if got is not None:
+            car, cmd = got
+            self.write({"t": self.clock.now(), "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})
 
     def setup(self) -> None:
         super().setup()
@@ -623,16 +621,8 @@ def send_estop(cfg: DictConfig) -> dict:
     conf = zenoh_config(cfg, "client")
     target = FLEET_ESTOP_KEY if cfg.estop.fleet else key(cfg.car_id, "estop")
     with zenoh.open(conf) as session:
-        pub = session.declare_publisher(
-            target,
-            encoding=zenoh.Encoding(encoding(BOOL)),
-            congestion_control=zenoh.CongestionControl.BLOCK,
-            priority=zenoh.Priority.REAL_TIME,
-            express=True,
-        )
-        deadline = time.monotonic() + 5.0
-        while not pub.matching_status.matching and time.monotonic() < deadline:
-            time.sleep(0.02)
+        pub = control_publisher(session, target, BOOL)
+        wait_for_subscriber(pub, 5.0)
         pub.put(encode_bool(bool(cfg.estop.value)))
         time.sleep(0.1)
     return {"key": target, "value": bool(cfg.estop.value)}

@@ -73,6 +73,15 @@ class Fleet:
                 self.procs[n].wait()
         return {n: self.procs[n].returncode for n in names}
 
+    def stop_in_order(self) -> dict[str, int | None]:
+        """Cars first (their last zero command still reaches the world), then recorder and world, the
+        router last; returns every exit code."""
+        infra = ("recorder", "world", "router")
+        codes = self.stop([n for n in self.procs if n not in infra])
+        codes.update(self.stop([n for n in ("recorder", "world") if n in self.procs]))
+        codes.update(self.stop([n for n in ("router",) if n in self.procs]))
+        return codes
+
 
 CHILD_KEYS = ("role", "car_id", "zenoh.endpoint")
 
@@ -161,10 +170,7 @@ def _supervise(cfg: DictConfig, procs: Fleet, endpoint: str, out: Path) -> dict:
         failed = next((n for n, p in procs.procs.items() if p.poll() is not None), None)
         time.sleep(0.1)
     finished = procs.procs["world"].poll() is not None
-    # Cars first (their last zero command still reaches the world), the router last.
-    codes: dict[str, int | None] = {}
-    for group in (fleet(int(cfg.env.num_humans)), ["recorder", "world"], ["router"]):
-        codes.update(procs.stop([n for n in group if n in procs.procs]))
+    codes = procs.stop_in_order()
     status = collect(out)
     world = status.get("world", {})
     rejected = {n: sum(v for k, v in s["counters"].items() if k.startswith("rejected")) for n, s in status.items()}
