@@ -76,22 +76,21 @@ def trajectory_figure(traces: list[EpisodeTrace], *, every: int = 8) -> Figure:
     return fig
 
 
-def _speeds_and_headings(num_actions: int, v_pref: float) -> tuple[np.ndarray, np.ndarray]:
-    rotations = 16
-    speeds = (num_actions - 1) // rotations
-    vel = action_velocities(v_pref, speeds, rotations, dtype=torch.float64).numpy()
-    speed = np.linalg.norm(vel[1 : 1 + speeds], axis=-1)
-    headings = np.arange(rotations) * (2 * math.pi / rotations)
+def _speeds_and_headings(trace: EpisodeTrace) -> tuple[np.ndarray, np.ndarray]:
+    """The action set's speeds [S] (m/s) and headings [R] (rad), in its index order."""
+    vel = action_velocities(trace.v_pref, trace.speed_samples, trace.rotation_samples, dtype=torch.float64).numpy()
+    speed = np.linalg.norm(vel[1 : 1 + trace.speed_samples], axis=-1)
+    headings = np.arange(trace.rotation_samples) * (2 * math.pi / trace.rotation_samples)
     return speed, headings
 
 
-def draw_action_values(ax, trace: EpisodeTrace, step: int, v_pref: float = 1.0) -> None:
-    """Polar heat map of the 81 low-level values at ``step`` (16 headings x 5 speed rings, stop in the
-    centre); the greedy action (white dot, gid ``greedy``) and the subgoal direction (arrow) marked."""
+def draw_action_values(ax, trace: EpisodeTrace, step: int) -> None:
+    """Polar heat map of the low-level values at ``step`` (headings x speed rings, stop in the centre);
+    the greedy action (white dot, gid ``greedy``) and the subgoal direction (arrow) marked."""
     if trace.action_value is None:
         raise ValueError(f"policy {trace.policy!r} records no action values")
     q = trace.action_value[step]
-    speed, headings = _speeds_and_headings(q.shape[0], v_pref)
+    speed, headings = _speeds_and_headings(trace)
     grid = q[1:].reshape(headings.size, speed.size)
     half = math.pi / headings.size
     theta_edges = np.append(headings - half, headings[-1] + half)

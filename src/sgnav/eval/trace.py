@@ -40,6 +40,9 @@ class EpisodeTrace:
     d_min: np.ndarray
     action: np.ndarray | None = None
     action_value: np.ndarray | None = None
+    v_pref: float = 1.0
+    speed_samples: int = 5
+    rotation_samples: int = 16
     subgoal_pos: np.ndarray | None = None
     subgoal_value: np.ndarray | None = None
     decision: np.ndarray | None = None
@@ -129,6 +132,9 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
                 human_vel=humans[i, : s + 1, :, 2:4],
                 reward=arrays["reward"][i, :s].astype(np.float64),
                 d_min=arrays["d_min"][i, :s].astype(np.float64),
+                v_pref=float(cfg.robot_v_pref),
+                speed_samples=int(cfg.speed_samples),
+                rotation_samples=int(cfg.rotation_samples),
                 **opt,
             )
         )
