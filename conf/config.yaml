@@ -40,6 +40,21 @@ train:
   threads: 1                 # torch threads; on 2 cores one is as fast as two and leaves a core free
   snapshots: false           # keep a copy of every validated checkpoint in snapshots/ (test-set learning curve)
   progress: true
+  imitation:                 # lm_sarl / sarl: pretraining on ORCA-robot demonstrations (CrowdNav train.config)
+    episodes: 3000           # training scenarios 2000 .. 4999; time-outs are dropped
+    safety_space: 0.15       # m, the ORCA demonstrator's margin when the robot is invisible
+    epochs: 50
+    lr: 0.01                 # SGD with momentum
+    momentum: 0.9
+    batch_size: 100
+  value:                     # lm_sarl / sarl: TD learning of V(s); the keys above apply unless named here
+    total_frames: 600000     # ~12k episodes (CrowdNav: 10k); epsilon is relative to this
+    eps_fraction: 0.4        # epsilon 0.5 -> 0.1 over the first 40% (CrowdNav: 4000 of 10000 episodes)
+    lr: 0.001                # SGD with momentum, as CrowdNav (its maintainers found it better than Adam)
+    momentum: 0.9
+    updates_per_batch: 32    # batches of batch_size per collector batch of 128 frames (CrowdNav: 100 per episode)
+    target_update_frames: 2500   # copy V into the target every this many frames (CrowdNav: 50 episodes)
+    val_interval_frames: 50000
 
 hydra:
   run:

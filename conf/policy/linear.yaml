@@ -7,3 +7,6 @@ subgoal_distance: null
 embed_dim: null
 hidden_dim: null
 head_sizes: null
+value_net: null
+local_map: null
+lookahead: null

@@ -1,4 +1,5 @@
-"""Environment transforms: the T+1-frame history of the humans, and the subgoal clock of SG-HDRL."""
+"""Environment transforms: the T+1-frame history of the humans, the subgoal clock of SG-HDRL, and the
+humans' true next states for CrowdNav's query_env lookahead."""
 
 from __future__ import annotations
 
@@ -104,3 +105,35 @@ class OptionClock(Transform):
             self.num_subgoals, shape=action_spec.shape, dtype=torch.long, device=action_spec.device
         )
         return action_spec
+
+
+class NextHumanStates(Transform):
+    """Adds ``human_next_states`` [B, N, 5]: the humans after the coming step, from the simulator itself.
+
+    CrowdNav's ``query_env`` lookahead: the humans' ORCA velocities for the current state, applied for
+    one step (positions + v dt, velocities v). With an invisible robot they do not depend on the robot's
+    action; a visible robot is refused, since the humans' reaction would differ per action.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(in_keys=[], out_keys=["human_next_states"])
+
+    def _next_humans(self, out: TensorDictBase) -> TensorDictBase:
+        base = self.parent.base_env
+        if base.robot_visible:
+            raise ValueError("NextHumanStates (query_env) needs an invisible robot: humans react to a visible one")
+        humans = out["human_states"]
+        vel = base.human_velocities().to(humans.dtype)
+        pos = humans[..., 0:2] + vel * base.cfg.time_step
+        out.set("human_next_states", torch.cat((pos, vel, humans[..., 4:5]), -1))
+        return out
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._next_humans(tensordict_reset)
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        return self._next_humans(next_tensordict)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        observation_spec["human_next_states"] = observation_spec["human_states"].clone()
+        return observation_spec

@@ -21,6 +21,8 @@ COLUMNS = (
     "loss_high",
     "frames_per_s",
     "val_success",
+    "imitation_epoch",
+    "loss_imitation",
 )
 BACKENDS = ("csv", "wandb", "none")
 

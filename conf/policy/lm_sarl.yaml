@@ -1,0 +1,23 @@
+# LM-SARL (CrowdNav's OM-SARL): SARL's value network plus a local map around each human; one-step lookahead.
+name: lm_sarl
+safety_space: null
+history: null
+option_period: null
+subgoal_distance: null
+embed_dim: null
+hidden_dim: null
+head_sizes: null
+value_net:                 # CrowdNav policy.config [sarl]
+  mlp1: [150, 100]         # pair embedding e (ReLU after the last layer)
+  mlp2: [100, 50]          # pair feature f
+  attention: [100, 100]    # score MLP on [e, mean e], then one output
+  mlp3: [150, 100, 100]    # value MLP on [self state, attended f], then one output
+  global_state: true
+local_map:
+  cells: 4                 # 4 x 4 grid around each human
+  cell_size: 1.0           # m
+  channels: 3              # occupied, mean vx, mean vy
+lookahead:
+  gamma: 0.9               # per second at v_pref: one step discounts by gamma^(dt * v_pref)
+  reward_scale: 0.1        # values in CrowdNav's reward units (paper Eq. 8 / 10), so its learning rates apply
+  query_env: false         # true: the simulator's true next human states instead of constant velocity

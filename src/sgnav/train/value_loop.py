@@ -1,0 +1,236 @@
+"""Training of LM-SARL and SARL as CrowdNav does: imitation pretraining, then TD learning of V(s).
+
+The robot acts by one-step lookahead on the value network being trained (epsilon-greedy over the 81
+actions); transitions (s, r, s') go to a replay buffer that starts with the demonstrations; each
+update regresses V(s) on r + gamma_bar * V_target(s') (0 after success or collision) with SGD and
+momentum, and the target network is a copy refreshed every ``target_update_frames``. Read top to bottom.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import math
+import random
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from torch import nn
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from tqdm import tqdm
+
+from sgnav.envs.factory import base_env, make_env
+from sgnav.eval.evaluate import run_episodes
+from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
+from sgnav.sim.rewards import Outcome
+from sgnav.train.checkpoint import load_checkpoint, save_checkpoint
+from sgnav.train.imitation import imitation_stage
+from sgnav.train.logger import RunLogger
+from sgnav.train.loop import TRAIN_SEED_OFFSET, finished_returns, linear_schedule
+
+log = logging.getLogger("sgnav.train")
+
+TRANSITION_KEYS = [
+    "robot_state",
+    "human_states",
+    *(("next", k) for k in ("robot_state", "human_states", "reward", "terminated")),
+]
+
+
+def td_update(
+    value: nn.Module, target: nn.Module, opt: torch.optim.Optimizer, batch, discount: float, grad_clip: float
+) -> float:
+    """One MSE step of V(s) towards r + discount * V_target(s') * (1 - terminated); returns the loss."""
+    nxt = batch["next"]
+    with torch.no_grad():
+        v_next = target(nxt["robot_state"], nxt["human_states"])
+        y = nxt["reward"] + discount * v_next * (~nxt["terminated"])
+    loss = nn.functional.mse_loss(value(batch["robot_state"], batch["human_states"]), y)
+    opt.zero_grad()
+    loss.backward()
+    nn.utils.clip_grad_norm_(value.parameters(), grad_clip)
+    opt.step()
+    return loss.item()
+
+
+def train_value(cfg: DictConfig) -> Path:
+    """Train ``cfg.policy`` (lm_sarl or sarl); returns the final checkpoint path."""
+    name = cfg.policy.name
+    if name not in VALUE_POLICIES:
+        raise ValueError(f"train_value trains {', '.join(VALUE_POLICIES)}; got policy={name!r}")
+    tc, vc, la = cfg.train, cfg.train.value, cfg.policy.lookahead
+    if tc.threads is not None:
+        torch.set_num_threads(int(tc.threads))
+    random.seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    torch.manual_seed(cfg.seed)
+    out = Path(tc.out)
+    total_frames = int(vc.total_frames)
+    dt, v_pref = float(cfg.env.time_step), float(cfg.env.robot_v_pref)
+    discount = float(la.gamma) ** (dt * v_pref)
+
+    value = build_value(cfg.policy)
+    target = copy.deepcopy(value).requires_grad_(False)
+    opt = torch.optim.SGD(value.parameters(), lr=float(vc.lr), momentum=float(vc.momentum))
+    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
+    counters = {
+        "frames": 0,
+        "episodes": 0,
+        "successes": 0,
+        "updates": 0,
+        "wall_s": 0.0,
+        "imitation_states": 0,
+        "next_train_seed": TRAIN_SEED_OFFSET,
+        "best_val_success": -1.0,
+        "last_target_frames": 0,
+    }
+    logger = RunLogger(out, cfg)
+    start = time.perf_counter()
+    if tc.resume is not None:
+        ckpt = load_checkpoint(tc.resume, expected_policy=name)
+        ckpt.load_nets({"value": value, "target": target})
+        st = ckpt.state
+        opt.load_state_dict(st["opt"])
+        counters.update(st["counters"])
+        torch.set_rng_state(st["rng"]["torch"])
+        np.random.set_state(st["rng"]["numpy"])
+        random.setstate(st["rng"]["python"])
+        buffers = Path(tc.resume).with_suffix(".buffers")
+        if buffers.is_dir():
+            rb.loads(buffers / "transitions")
+        log.info("resumed %s at %d frames from %s", name, counters["frames"], tc.resume)
+        start -= counters["wall_s"]
+    else:
+        # Imitation on the first training scenarios; RL continues with the scenarios after them.
+        demos, il_losses = imitation_stage(value, cfg, counters["next_train_seed"])
+        target.load_state_dict(value.state_dict())
+        rb.extend(demos.select(*TRANSITION_KEYS))
+        counters["imitation_states"] = demos.shape[0]
+        counters["next_train_seed"] += int(tc.imitation.episodes)
+        counters["wall_s"] = time.perf_counter() - start
+        for epoch, loss in enumerate(il_losses):
+            logger.log(
+                {"frames": 0, "wall_min": counters["wall_s"] / 60, "imitation_epoch": epoch + 1, "loss_low": loss}
+            )
+
+    env = make_env(cfg.env, int(tc.num_envs), counters["next_train_seed"], transforms=env_transforms(cfg.policy))
+    val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
+    sim = base_env(env)
+    explore, egreedy = lookahead_policy(value, cfg.policy, sim.cfg, explore=True)
+    greedy, _ = lookahead_policy(value, cfg.policy, sim.cfg)
+    collector = Collector(
+        env,
+        explore,
+        frames_per_batch=int(tc.num_envs) * int(tc.steps_per_batch),
+        total_frames=-1,
+        auto_register_policy_transforms=False,
+    )
+
+    def epsilon(frames: int) -> float:
+        return linear_schedule(tc.eps_start, tc.eps_end, float(vc.eps_fraction) * total_frames, frames)
+
+    def save(path: Path) -> Path:
+        counters["next_train_seed"] = sim.next_scenario_seed
+        state = {
+            "nets": {"value": value.state_dict(), "target": target.state_dict()},
+            "opt": opt.state_dict(),
+            "counters": dict(counters),
+            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()},
+        }
+        if tc.save_buffers:
+            buffers = path.with_suffix(".buffers")
+            buffers.mkdir(parents=True, exist_ok=True)
+            rb.dumps(buffers / "transitions")
+        return save_checkpoint(path, name, cfg, state)
+
+    def validate() -> float:
+        val_env.set_seed(0)
+        rec = run_episodes(val_env, greedy, int(tc.val_episodes))
+        return float((rec.outcome == Outcome.SUCCESS).mean())
+
+    next_val = counters["frames"] + int(vc.val_interval_frames)
+    recent: list[int] = []
+    recent_returns: list[float] = []
+    partial_return = torch.zeros(int(tc.num_envs), dtype=torch.float64)
+    loss = math.nan
+    bar = tqdm(total=total_frames, initial=counters["frames"], desc=name, unit="frame", disable=not tc.progress)
+    for data in collector:
+        counters["frames"] += data.numel()
+        eps = epsilon(counters["frames"])
+        egreedy.eps.fill_(eps)
+        batch = data.select(*TRANSITION_KEYS).reshape(-1)
+        batch.set(("next", "reward"), batch["next", "reward"] * float(la.reward_scale))
+        rb.extend(batch)
+
+        done = data["next", "done"].squeeze(-1)
+        outcomes = data["next", "outcome"].squeeze(-1)[done].tolist()
+        counters["episodes"] += len(outcomes)
+        counters["successes"] += sum(o == Outcome.SUCCESS for o in outcomes)
+        recent = (recent + outcomes)[-int(tc.success_window) :]
+        recent_returns = (recent_returns + finished_returns(partial_return, data["next", "reward"].squeeze(-1), done))[
+            -int(tc.success_window) :
+        ]
+
+        for _ in range(int(vc.updates_per_batch)):
+            loss = td_update(value, target, opt, rb.sample(), discount, float(tc.grad_clip))
+            counters["updates"] += 1
+        if counters["frames"] - counters["last_target_frames"] >= int(vc.target_update_frames):
+            target.load_state_dict(value.state_dict())
+            counters["last_target_frames"] = counters["frames"]
+        collector.update_policy_weights_()
+
+        counters["wall_s"] = time.perf_counter() - start
+        row = {
+            "frames": counters["frames"],
+            "wall_min": counters["wall_s"] / 60,
+            "episodes": counters["episodes"],
+            "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
+            "train_collision": sum(o == Outcome.COLLISION for o in recent) / max(len(recent), 1),
+            "train_return": sum(recent_returns) / len(recent_returns) if recent_returns else math.nan,
+            "epsilon": eps,
+            "lr": float(vc.lr),
+            "loss_low": loss,
+            "frames_per_s": counters["frames"] / max(counters["wall_s"], 1e-9),
+        }
+        if counters["frames"] >= next_val:
+            row["val_success"] = validate()
+            next_val += int(vc.val_interval_frames)
+            if row["val_success"] >= counters["best_val_success"]:
+                counters["best_val_success"] = row["val_success"]
+                save(out / "best.pt")
+            last = save(out / "last.pt")
+            if tc.snapshots:
+                snapshots = out / "snapshots"
+                snapshots.mkdir(exist_ok=True)
+                shutil.copyfile(last, snapshots / f"frames_{counters['frames']:09d}.pt")
+        logger.log(row)
+        bar.update(data.numel())
+        bar.set_postfix(
+            success=f"{row['train_success']:.2f}",
+            eps=f"{eps:.2f}",
+            loss=f"{loss:.4f}",
+            fps=f"{row['frames_per_s']:.0f}",
+            val=row.get("val_success", ""),
+        )
+        over_budget = tc.time_budget_min is not None and counters["wall_s"] >= 60 * tc.time_budget_min
+        if counters["frames"] >= total_frames or over_budget:
+            break
+    bar.close()
+    collector.shutdown()
+    final = save(out / "last.pt")
+    logger.close()
+    log.info(
+        "%s: %d imitation states, %d frames, %d episodes in %.1f min; checkpoint %s",
+        name,
+        counters["imitation_states"],
+        counters["frames"],
+        counters["episodes"],
+        counters["wall_s"] / 60,
+        final,
+    )
+    return final
