@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo sil faults clean
+.PHONY: install test lint train eval bench demo table1 table2 sil faults clean
 
 install: $(STAMP)
 
@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip
 	# CPU wheel first: an unpinned torch would pull a multi-GB CUDA build.
 	$(PY) -m pip install -q "$(TORCH)"
-	$(PY) -m pip install -q -e ".[dev]"
+	$(PY) -m pip install -q -e ".[dev,sweep]"
 	touch $(STAMP)
 
 test: $(STAMP)
@@ -29,6 +29,15 @@ train: $(STAMP)
 
 eval: $(STAMP)
 	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5
+
+# Table 1: evaluate the shipped checkpoints of every method (Hydra multirun), then build the table.
+table1: $(STAMP)
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl table1.seed=1,2
+	$(PY) -m sgnav.report table1
+
+table2: $(STAMP)
+	$(PY) -m sgnav.report table2
 
 demo: $(STAMP)
 	$(PY) -m sgnav.report demo --episodes 100 --out experiments/results/demo

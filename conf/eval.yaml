@@ -14,6 +14,7 @@ eval:
   gamma: 0.9        # CrowdNav's discount for return_mean: sum gamma^(t * dt * v_pref) r_t
   out: outputs/eval
   progress: true
+  threads: null    # torch threads (null: torch's default); 1 per job in parallel sweeps
 
 hydra:
   output_subdir: null

@@ -6,6 +6,7 @@
     python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
+    python -m sgnav.report table1 [--results experiments/results/table1] [--out experiments/results] [--notes FILE]
     python -m sgnav.report table2 [--checkpoint CKPT] [--humans 2 4 5 6 8] [--episodes 500] [--out experiments/results]
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
@@ -85,6 +86,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1000, help="first test seed; the figures use this episode")
     p.add_argument("--checkpoints", type=Path, default=SHIPPED, help="folder with <policy>_circle5.pt")
     p.add_argument("--out", type=Path, default=Path("experiments/results/demo"))
+    p = add("table1", "Table 1 from the evaluations of the table1 sweep (experiments/sweeps/table1.yaml)")
+    p.add_argument("--results", type=Path, default=Path("experiments/results/table1"), help="one folder per run")
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p.add_argument("--notes", type=Path, default=Path("experiments/sweeps/table1_notes.md"), help="appended if present")
     p = add("table2", "SG-HDRL trained on 5 humans, tested on other crowd sizes and square crossing")
     p.add_argument("--checkpoint", type=Path, default=SHIPPED / "sg_hdrl_circle5.pt")
     p.add_argument("--humans", type=int, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
@@ -171,6 +176,11 @@ def run(args: argparse.Namespace) -> list[Path]:
         }
         result = run_demo(cfgs, checkpoints, args.out, args.seed)
         written += list(result["paths"].values())
+    elif args.command == "table1":
+        from sgnav.eval.report import table1
+
+        notes = args.notes.read_text() if args.notes.is_file() else ""
+        written += [table1(args.results, args.out, notes), args.out / "table1.csv"]
     elif args.command == "table2":
         from sgnav.eval.report import table2
 

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import csv
+import json
+
 import numpy as np
 import pytest
 
-from sgnav.eval.report import bootstrap_interval, outcome_intervals, table2_markdown
+from sgnav.eval.report import bootstrap_interval, collect_table1, outcome_intervals, table1, table2_markdown
 
 
 def metrics(success, collision, timeout, **kw):
@@ -54,3 +57,100 @@ def test_table2_markdown_from_fixture_metrics():
     assert "| time to goal avg / p75 / p90 (s) | 10.50 / 11.00 / 11.75 | 10.50 / 11.00 / n/a |" in md
     assert "| danger frequency % | 3.1 | 3.1 |" in md and "| avg. min distance in danger (m) | 0.123 |" in md
     assert "4 test episodes per column (scenario seeds 1000..)" in md
+
+
+def write_run(folder, policy, outcomes, times, returns, **kw):
+    """A fixture evaluation folder: metrics.json + episodes.csv consistent with the given episodes."""
+    folder.mkdir(parents=True)
+    n = len(outcomes)
+    success = [t for o, t in zip(outcomes, times, strict=True) if o == "success"]
+    m = (
+        metrics(
+            outcomes.count("success") / n,
+            outcomes.count("collision") / n,
+            outcomes.count("timeout") / n,
+            policy=policy,
+            episodes=n,
+            scenario="circle_crossing",
+            num_humans=5,
+            time_to_goal_mean=float(np.mean(success)),
+            return_undiscounted_mean=float(np.mean(returns)),
+        )
+        | kw
+    )
+    (folder / "metrics.json").write_text(json.dumps(m))
+    rows = ["seed,outcome,time,return,return_undiscounted,danger_steps,min_dmin,path_length"]
+    rows += [
+        f"{1000 + i},{o},{t},0.0,{r},0,0.5,9.0"
+        for i, (o, t, r) in enumerate(zip(outcomes, times, returns, strict=True))
+    ]
+    (folder / "episodes.csv").write_text("\n".join(rows) + "\n")
+
+
+def test_table1_from_fixture_runs(tmp_path):
+    results = tmp_path / "table1"
+    # SG-HDRL: three seeds -> mean ± sample std over seeds.
+    write_run(results / "sg_hdrl_circle5", "sg_hdrl", ["success"] * 4, [10, 10, 11, 11], [10, 10, 10, 10])
+    write_run(
+        results / "sg_hdrl_circle5_seed1",
+        "sg_hdrl",
+        ["success"] * 3 + ["collision"],
+        [10, 12, 12, 3],
+        [10] * 3 + [-2.5],
+    )
+    write_run(
+        results / "sg_hdrl_circle5_seed2",
+        "sg_hdrl",
+        ["success"] * 2 + ["timeout"] * 2,
+        [11, 11, 25, 25],
+        [10, 10, 0, 0],
+    )
+    # ORCA: one run -> bootstrap intervals over episodes.
+    write_run(results / "orca_circle5", "orca", ["success", "collision"] * 2, [9, 2, 9, 2], [10, -2.5, 10, -2.5])
+
+    summaries = collect_table1(results)
+    sg = summaries["sg_hdrl"]
+    assert sg["kind"] == "std" and sg["seeds"] == 3
+    failures = [0.0, 25.0, 50.0]
+    assert sg["value"]["failures"] == pytest.approx(25.0)
+    assert sg["spread"]["failures"] == pytest.approx(np.std(failures, ddof=1))
+    assert sg["value"]["return"] == pytest.approx(np.mean([10.0, (30 - 2.5) / 4, 5.0]))
+    assert sg["value"]["time_avg"] == pytest.approx(np.mean([10.5, 34 / 3, 11.0]))
+    orca = summaries["orca"]
+    assert orca["kind"] == "ci" and orca["value"]["failures"] == pytest.approx(50.0)
+    lo, hi = orca["spread"]["failures"]
+    assert 0.0 <= lo < 50.0 < hi <= 100.0
+    assert orca["spread"]["time_avg"] == (9.0, 9.0)  # both successes took 9 s
+
+    out = tmp_path / "out"
+    out.mkdir()
+    md = table1(results, out, notes="Our words on the gaps.").read_text()
+    std = np.std(failures, ddof=1)
+    assert f"| SG-HDRL | sgnav (3 seeds, ± std) | 25.0 ± {std:.1f} (" in md
+    assert "| | paper | 1.0 ± 1.0 (1.0 / 0.0) | 10.56 ± 0.25 / 11.00 ± 0.23 / 11.75 ± 0.14 | 5.98 ± 0.18 |" in md
+    assert "| ORCA | sgnav (1 seed, [95% CI]) | 50.0 [" in md
+    assert "LM-SARL" not in md  # no evaluation of it under results: no row
+    assert "4 test episodes per evaluation (scenario seeds 1000..1003)" in md
+    # SG-HDRL's 25 ± 25 % failures and 7.29 ± 2.53 return overlap the paper's 1 ± 1 % and 5.98 ± 0.18; its
+    # 0.123 ± 0 m min. distance does not reach 0.15 ± 0.01, nor ORCA's 9 s [9, 9] time 10.93 ± 1.82.
+    assert "- sg_hdrl failures" not in md and "- sg_hdrl return" not in md
+    assert "- sg_hdrl min_dist: ours 0.123 vs paper 0.15 ± 0.01" in md and "- orca time_avg: ours 9 vs" in md
+    assert md.rstrip().endswith("Our words on the gaps.")
+    rows = list(csv.DictReader((out / "table1.csv").open()))
+    assert [(r["method"], r["source"]) for r in rows] == [
+        ("orca", "sgnav"),
+        ("orca", "paper"),
+        ("lm_sarl", "paper"),
+        ("sg_hdrl_l", "paper"),
+        ("sg_hdrl", "sgnav"),
+        ("sg_hdrl", "paper"),
+    ]
+    assert float(rows[4]["failures"]) == pytest.approx(25.0) and rows[4]["interval"] == "std"
+
+
+def test_table1_refuses_other_scenarios_and_empty_folders(tmp_path):
+    with pytest.raises(ValueError, match="run the table1 sweep first"):
+        collect_table1(tmp_path)
+    write_run(tmp_path / "x", "sg_hdrl", ["success"], [10], [10], num_humans=8)
+    with pytest.raises(ValueError, match="circle crossing with 5 humans"):
+        collect_table1(tmp_path)

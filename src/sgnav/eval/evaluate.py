@@ -116,6 +116,8 @@ def evaluate(cfg: DictConfig) -> dict:
     if entry.needs_checkpoint and cfg.checkpoint is None:
         raise ValueError(f"policy {entry.name!r} needs checkpoint=PATH")
     episodes = cfg.eval.episodes
+    if cfg.eval.get("threads") is not None:
+        torch.set_num_threads(int(cfg.eval.threads))
     env = make_env(
         cfg.env,
         min(int(cfg.eval.num_envs), int(episodes)),

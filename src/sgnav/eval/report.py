@@ -4,6 +4,7 @@ over episodes for the rates."""
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -110,4 +111,230 @@ def table2(cfgs: dict[str, DictConfig], out: str | Path) -> Path:
         w.writerow(["column", *CSV_KEYS, "success_ci_lo", "success_ci_hi"])
         for name, (m, ci) in columns.items():
             w.writerow([name, *[m[k] for k in CSV_KEYS], *ci["success"]])
+    return md
+
+
+TABLE1_METHODS = (
+    ("orca", "ORCA"),
+    ("lm_sarl", "LM-SARL"),
+    ("sarl", "SARL"),
+    ("sg_hdrl_l", "RN-ST-GANet (SG-HDRL-L)"),
+    ("sg_hdrl", "SG-HDRL"),
+)
+PAPER_TABLE1 = {
+    # Paper Table 1 (mean ± its spread): failures %, (collisions %, time-outs %), time to goal avg/p75/p90 (s),
+    # average undiscounted return, danger frequency %, average minimum distance (m).
+    "orca": {
+        "failures": (57.0, 3.0),
+        "split": (56.6, 0.4),
+        "time": ((10.93, 1.82), (11.75, 1.63), (13.00, 0.94)),
+        "return": (0.81, 0.12),
+        "danger": (30.0, 6.0),
+        "min_dist": (0.08, 0.02),
+    },
+    "lm_sarl": {
+        "failures": (7.0, 2.0),
+        "split": (7.0, 1.0),
+        "time": ((10.98, 0.24), (11.50, 0.34), (12.25, 0.36)),
+        "return": (5.35, 0.18),
+        "danger": (14.0, 3.0),
+        "min_dist": (0.16, 0.00),
+    },
+    "sg_hdrl_l": {
+        "failures": (3.0, 1.0),
+        "split": (3.0, 0.0),
+        "time": ((11.26, 0.34), (12.00, 0.38), (12.75, 0.38)),
+        "return": (5.68, 0.19),
+        "danger": (3.0, 2.0),
+        "min_dist": (0.14, 0.01),
+    },
+    "sg_hdrl": {
+        "failures": (1.0, 1.0),
+        "split": (1.0, 0.0),
+        "time": ((10.56, 0.25), (11.00, 0.23), (11.75, 0.14)),
+        "return": (5.98, 0.18),
+        "danger": (4.0, 1.0),
+        "min_dist": (0.15, 0.01),
+    },
+}
+TABLE1_KEYS = {
+    "failures": lambda m: 100 * (1 - m["success_rate"]),
+    "collisions": lambda m: 100 * m["collision_rate"],
+    "timeouts": lambda m: 100 * m["timeout_rate"],
+    "time_avg": lambda m: m["time_to_goal_mean"],
+    "time_p75": lambda m: m["time_to_goal_p75"],
+    "time_p90": lambda m: m["time_to_goal_p90"],
+    "return": lambda m: m["return_undiscounted_mean"],
+    "danger": lambda m: 100 * m["danger_frequency"],
+    "min_dist": lambda m: m["min_dist_mean"],
+    "path_length": lambda m: m["path_length_mean"],
+}
+
+
+def _episode_bootstrap(episodes_csv: Path) -> dict[str, tuple[float, float]]:
+    """95% bootstrap intervals over the episodes of one evaluation: failures %, time to goal avg, return."""
+    with episodes_csv.open() as f:
+        rows = list(csv.DictReader(f))
+    outcome = np.array([r["outcome"] for r in rows])
+    ci = {"failures": tuple(100 * x for x in bootstrap_interval(outcome != "success"))}
+    times = np.array([float(r["time"]) for r in rows])[outcome == "success"]
+    if times.size:
+        ci["time_avg"] = bootstrap_interval(times)
+    ci["return"] = bootstrap_interval(np.array([float(r["return_undiscounted"]) for r in rows]))
+    return ci
+
+
+def table1_summary(runs: list[tuple[dict, Path]]) -> dict:
+    """One method's figures from its evaluations ``[(metrics.json dict, episodes.csv path)]``, one per seed.
+
+    With two or more seeds: ``value`` is the mean and ``spread`` the sample standard deviation over them
+    (``kind`` "std"); with one: the value and 95% bootstrap intervals over episodes (``kind`` "ci").
+    """
+    sets = {(m["episodes"], m["first_seed"]) for m, _ in runs}
+    if len(sets) != 1:
+        raise ValueError(f"{runs[0][0]['policy']}: evaluations on different episode sets {sorted(sets)}")
+    values = {k: [f(m) for m, _ in runs] for k, f in TABLE1_KEYS.items()}
+    mean = {k: (None if any(x is None for x in v) else float(np.mean(v))) for k, v in values.items()}
+    if len(runs) >= 2:
+        spread = {k: (None if mean[k] is None else float(np.std(v, ddof=1))) for k, v in values.items()}
+        return {"value": mean, "spread": spread, "kind": "std", "seeds": len(runs), "episodes": sets.pop()}
+    return {"value": mean, "spread": _episode_bootstrap(runs[0][1]), "kind": "ci", "seeds": 1, "episodes": sets.pop()}
+
+
+def _fmt(x: float | None, spread, kind: str, digits: int) -> str:
+    if x is None:
+        return "n/a"
+    if spread is None:
+        return f"{x:.{digits}f}"
+    if kind == "std":
+        return f"{x:.{digits}f} ± {spread:.{digits}f}"
+    return f"{x:.{digits}f} [{spread[0]:.{digits}f}, {spread[1]:.{digits}f}]"
+
+
+def _ours_row(label: str, s: dict) -> str:
+    v, sp, kind = s["value"], s["spread"], s["kind"]
+    cell = lambda k, d: _fmt(v[k], sp.get(k), kind, d)  # noqa: E731
+    times = " / ".join(
+        _fmt(v[k], sp.get(k) if k == "time_avg" or kind == "std" else None, kind, 2)
+        for k in ("time_avg", "time_p75", "time_p90")
+    )
+    failures = f"{cell('failures', 1)} ({v['collisions']:.1f} / {v['timeouts']:.1f})"
+    seeds = f"{s['seeds']} seeds, ± std" if kind == "std" else "1 seed, [95% CI]"
+    return (
+        f"| {label} | sgnav ({seeds}) | {failures} | {times} | {cell('return', 2)} | {cell('danger', 1)} | "
+        f"{cell('min_dist', 3)} | {cell('path_length', 2)} |"
+    )
+
+
+def _paper_row(p: dict) -> str:
+    pm = lambda t, d: f"{t[0]:.{d}f} ± {t[1]:.{d}f}"  # noqa: E731
+    times = " / ".join(pm(t, 2) for t in p["time"])
+    failures = f"{pm(p['failures'], 1)} ({p['split'][0]:.1f} / {p['split'][1]:.1f})"
+    return (
+        f"| | paper | {failures} | {times} | {pm(p['return'], 2)} | {pm(p['danger'], 1)} | "
+        f"{pm(p['min_dist'], 2)} | n/a |"
+    )
+
+
+def table1_gaps(summaries: dict[str, dict]) -> list[str]:
+    """Metrics whose interval (our ± std or 95% CI) does not overlap the paper's mean ± spread."""
+    pairs = {"failures": "failures", "time_avg": "time", "return": "return", "danger": "danger", "min_dist": "min_dist"}
+    gaps = []
+    for name, s in summaries.items():
+        if name not in PAPER_TABLE1:
+            continue
+        for key, pkey in pairs.items():
+            ours = s["value"][key]
+            if ours is None:
+                continue
+            sp = s["spread"].get(key)
+            lo, hi = (ours, ours) if sp is None else ((ours - sp, ours + sp) if s["kind"] == "std" else sp)
+            paper = PAPER_TABLE1[name][pkey] if pkey != "time" else PAPER_TABLE1[name]["time"][0]
+            p_mean, p_sd = paper
+            if hi < p_mean - p_sd or lo > p_mean + p_sd:
+                gaps.append(f"{name} {key}: ours {ours:.3g} vs paper {p_mean:.3g} ± {p_sd:.3g}")
+    return gaps
+
+
+def table1_markdown(summaries: dict[str, dict], notes: str = "") -> str:
+    """Table 1 in the paper's columns, our row (sgnav) above the paper's for each method."""
+    lines = [
+        "| method | source | failures % (collision / time-out) | time to goal avg / p75 / p90 (s) | "
+        "avg. return | danger frequency % | avg. min distance (m) | path length (m) |",
+        "|---" * 8 + "|",
+    ]
+    for name, label in TABLE1_METHODS:
+        if name in summaries:
+            lines.append(_ours_row(label, summaries[name]))
+            if name in PAPER_TABLE1:
+                lines.append(_paper_row(PAPER_TABLE1[name]))
+    gaps = table1_gaps(summaries)
+    sets = {s["episodes"] for s in summaries.values()}
+    if len(sets) != 1:
+        raise ValueError(f"Table 1 rows were evaluated on different episode sets {sorted(sets)}")
+    episodes, first = sets.pop()
+    text = (
+        "# Table 1: circle crossing, 5 humans\n\n" + "\n".join(lines) + "\n\n"
+        f"{episodes} test episodes per evaluation (scenario seeds {first}..{first + episodes - 1}). "
+        "Return: the average undiscounted sum of R_E (paper Eq. 8: +10 goal, -2.5 collision, discomfort "
+        "penalty), as the paper's column. Time to goal: "
+        "successful episodes. Danger frequency: danger steps / all steps (time-outs counted to the limit); "
+        "avg. min distance: mean d_min over danger steps (CrowdNav's definitions). ± : sample standard "
+        "deviation over training seeds where several were evaluated; [lo, hi]: 95% percentile bootstrap over "
+        f"the episodes of one seed ({BOOTSTRAP_SAMPLES} resamples; failures, time avg. and return). SARL is "
+        "CrowdNav's SARL, not in the paper.\n\n"
+        "Metrics outside the paper's interval (our interval and the paper's mean ± spread do not overlap):\n\n"
+        + ("\n".join(f"- {g}" for g in gaps) if gaps else "- none")
+        + "\n"
+    )
+    return text + (f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else "")
+
+
+def collect_table1(results: str | Path) -> dict[str, dict]:
+    """Summaries of every method under ``results`` (one folder per evaluated run, as the sweep writes)."""
+    runs: dict[str, list[tuple[dict, Path]]] = {}
+    for metrics_file in sorted(Path(results).glob("*/metrics.json")):
+        m = json.loads(metrics_file.read_text())
+        if m.get("scenario") != "circle_crossing" or m.get("num_humans") != 5:
+            raise ValueError(
+                f"{metrics_file}: Table 1 is circle crossing with 5 humans, found {m.get('scenario')} "
+                f"with {m.get('num_humans')}"
+            )
+        runs.setdefault(m["policy"], []).append((m, metrics_file.with_name("episodes.csv")))
+    if not runs:
+        raise ValueError(f"no evaluations (*/metrics.json) under {results}: run the table1 sweep first")
+    return {name: table1_summary(r) for name, r in runs.items()}
+
+
+def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
+    """Write ``out/table1.md`` and ``out/table1.csv`` from the evaluations under ``results``."""
+    out = Path(out)
+    summaries = collect_table1(results)
+    md = out / "table1.md"
+    md.write_text(table1_markdown(summaries, notes))
+    with (out / "table1.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "source", "seeds", "interval", *TABLE1_KEYS, *(f"{k}_spread" for k in TABLE1_KEYS)])
+        for name, _ in TABLE1_METHODS:
+            if name in summaries:
+                s = summaries[name]
+                spreads = [s["spread"].get(k) for k in TABLE1_KEYS]
+                w.writerow([name, "sgnav", s["seeds"], s["kind"], *(s["value"][k] for k in TABLE1_KEYS), *spreads])
+            if name in PAPER_TABLE1:
+                p = PAPER_TABLE1[name]
+                row = {
+                    "failures": p["failures"],
+                    "collisions": (p["split"][0], None),
+                    "timeouts": (p["split"][1], None),
+                    "time_avg": p["time"][0],
+                    "time_p75": p["time"][1],
+                    "time_p90": p["time"][2],
+                    "return": p["return"],
+                    "danger": p["danger"],
+                    "min_dist": p["min_dist"],
+                    "path_length": (None, None),
+                }
+                w.writerow(
+                    [name, "paper", "", "paper ±", *(row[k][0] for k in TABLE1_KEYS), *(row[k][1] for k in TABLE1_KEYS)]
+                )
     return md
