@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from sgnav.envs.factory import make_env
 from sgnav.eval.evaluate import run_episodes
-from sgnav.eval.trace import low_level_net
+from sgnav.eval.trace import attention_reader, record_episodes
 from sgnav.policies import get_policy
+from sgnav.policies.lm_sarl import build_value, lookahead_policy
 from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
@@ -44,8 +46,20 @@ def test_orca_trace_has_no_values(orca_trace):
     assert orca_trace.outcome == Outcome.COLLISION
 
 
-def test_low_level_net_is_found_only_where_there_is_one():
+def test_attention_is_read_only_where_there_is_some():
     cfg = eval_cfg("policy=orca")
     entry = get_policy("orca")
     env = make_env(cfg.env, 1, 0, action_type=entry.action_type)
-    assert low_level_net(entry.build(cfg.policy, env.cfg, None)) is None
+    assert attention_reader(entry.build(cfg.policy, env.cfg, None)) is None
+
+
+def test_lm_sarl_trace_has_lookahead_values_and_attention():
+    torch.manual_seed(0)
+    cfg = eval_cfg("policy=lm_sarl")
+    env = make_env(cfg.env, 2, 1000)
+    policy, _ = lookahead_policy(build_value(cfg.policy), cfg.policy, env.cfg)
+    for t in record_episodes(env, policy, "lm_sarl"):
+        assert t.action_value.shape == (t.steps, 81)
+        assert np.array_equal(t.action, t.action_value.argmax(-1))
+        assert t.attention.shape == (t.steps, 5)
+        np.testing.assert_allclose(t.attention.sum(-1), 1.0, rtol=1e-5)  # SARL pools over the humans only

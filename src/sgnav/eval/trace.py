@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 from omegaconf import DictConfig
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import step_mdp
@@ -14,6 +16,7 @@ from torchrl.envs.utils import step_mdp
 from sgnav.envs.factory import base_env, make_env
 from sgnav.models import STGANetQ
 from sgnav.policies import get_policy
+from sgnav.policies.lm_sarl import OneStepLookahead
 from sgnav.sim.rewards import Outcome
 
 
@@ -58,11 +61,21 @@ class EpisodeTrace:
         return np.arange(self.steps + 1) * self.time_step
 
 
-def low_level_net(policy: TensorDictModuleBase) -> STGANetQ | None:
-    """The ST-GANet Q-network that writes the policy's ``action_value`` (None for policies without one)."""
+def attention_reader(policy: TensorDictModuleBase) -> Callable[[TensorDictBase], torch.Tensor] | None:
+    """A function giving the robot's attention over the humans [B, N] for an observation: the current-slice
+    weights of the ST-GANet Q-network that writes ``action_value``, or SARL's attention pooling in the
+    current state for a lookahead policy; None for policies without attention (ORCA)."""
     for m in policy.modules():
         if isinstance(m, TensorDictModule) and isinstance(m.module, STGANetQ) and "action_value" in m.out_keys:
-            return m.module
+            net = m.module
+            return lambda td: net.attention(td["robot_state"], td["human_history"])[..., -1, 1:]
+        if isinstance(m, OneStepLookahead):
+
+            def sarl_attention(td: TensorDictBase, value=m.value) -> torch.Tensor:
+                humans = td["human_states"]
+                return value.net.value_and_attention(td["robot_state"], humans, value.maps(humans))[1]
+
+            return sarl_attention
     return None
 
 
@@ -74,7 +87,7 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     """
     base = base_env(env)
     cfg = base.cfg
-    net = low_level_net(policy)
+    attention = attention_reader(policy)
     max_steps = int(round(cfg.time_limit / cfg.time_step)) + 1
     td = env.reset()
     seeds = td["scenario_seed"].cpu().numpy().copy()
@@ -90,8 +103,8 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
                 step[key] = td[key]
         if "option_step" in td.keys():
             step["decision"] = td["option_step"].squeeze(-1) == 0
-        if net is not None:
-            step["attention"] = net.attention(td["robot_state"], td["human_history"])[..., -1, 1:]
+        if attention is not None:
+            step["attention"] = attention(td)
         td = env.step(td)
         nxt = td["next"]
         step["reward"] = nxt["reward"].squeeze(-1)
