@@ -19,7 +19,7 @@ bench:
   threads: null             # torch threads; null keeps torch's default (all cores)
   profile: true             # also emit ms per step in each ORCA phase (torch.profiler; inflates small ops)
   profile_steps: 10
-  policies: [sg_hdrl, sg_hdrl_l]   # greedy decisions/s, batch-1 latency and training throughput
+  policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput
   policy_batches: [64, 1024]
   latency_repeats: 200
   train_minutes: 0.5        # length of the training-throughput run per policy (0: skip)

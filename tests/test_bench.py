@@ -18,7 +18,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.reference_seconds=0.05",
         "bench.warmup_steps=1",
         "bench.profile_steps=2",
-        "bench.policies=[sg_hdrl_l]",
+        "bench.policies=[sg_hdrl_l,sarl]",
         "bench.policy_batches=[2]",
         "bench.latency_repeats=5",
         "bench.train_minutes=0.02",
@@ -32,8 +32,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     prof = [r for r in records if r["name"] == "crowdnav_env_profile"]
     assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3] and len(prof) == 2
     names = [r["name"] for r in records]
-    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates", "bridge_cmd_latency"):
-        assert names.count(name) == 1
+    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates"):
+        assert [r["policy"] for r in records if r["name"] == name] == ["sg_hdrl_l", "sarl"]
+    assert names.count("bridge_cmd_latency") == 1
     latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
     assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]
     for r in prof:

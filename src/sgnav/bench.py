@@ -22,9 +22,12 @@ from torch.profiler import ProfilerActivity, profile, record_function
 from sgnav._conf import CONF_DIR
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.factory import crowdnav_config, make_env
-from sgnav.policies.sg_hdrl import build_modules, env_transforms
+from sgnav.policies import get_policy
+from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
+from sgnav.policies.sg_hdrl import build_modules
 from sgnav.train.checkpoint import load_checkpoint
 from sgnav.train.loop import train
+from sgnav.train.value_loop import train_value
 
 
 def _emit(record: dict) -> None:
@@ -94,11 +97,21 @@ def _train_config(policy: str, overrides: list[str]) -> DictConfig:
     return compose(config_name="config", overrides=[f"policy={policy}", *overrides])
 
 
+def _fresh_greedy(policy: str, batch: int):
+    """An env of ``batch`` rows with the transforms ``policy`` reads, and its greedy policy with fresh weights."""
+    cfg = _train_config(policy, [])
+    entry = get_policy(policy)
+    env = make_env(cfg.env, batch, 1000, transforms=entry.transforms(cfg.policy) if entry.transforms else None)
+    if policy in VALUE_POLICIES:
+        greedy = lookahead_policy(build_value(cfg.policy), cfg.policy, crowdnav_config(cfg.env))[0]
+    else:
+        greedy = build_modules(cfg.policy).policy(explore=False)
+    return env, greedy
+
+
 def policy_decisions_per_s(policy: str, batch: int, seconds: float) -> float:
     """Greedy decisions per second of ``policy`` (fresh weights: the cost does not depend on them)."""
-    cfg = _train_config(policy, [])
-    env = make_env(cfg.env, batch, 1000, transforms=env_transforms(cfg.policy))
-    greedy = build_modules(cfg.policy).policy(explore=False)
+    env, greedy = _fresh_greedy(policy, batch)
     td = env.reset()
     greedy(td.clone())
     calls, start = 0, time.perf_counter()
@@ -113,9 +126,7 @@ def policy_latency_ms(policy: str, repeats: int) -> float:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        cfg = _train_config(policy, [])
-        env = make_env(cfg.env, 1, 1000, transforms=env_transforms(cfg.policy))
-        greedy = build_modules(cfg.policy).policy(explore=False)
+        env, greedy = _fresh_greedy(policy, 1)
         td = env.reset()
         times = []
         for _ in range(repeats):
@@ -128,7 +139,8 @@ def policy_latency_ms(policy: str, repeats: int) -> float:
 
 
 def training_throughput(policy: str, minutes: float) -> dict[str, float]:
-    """Env frames/s and gradient updates/s of the default training loop, over a short real run."""
+    """Env frames/s and gradient updates/s of the default training loop, over a short real run (for lm_sarl /
+    sarl: of the TD stage, after a short imitation stage that is not counted)."""
     with tempfile.TemporaryDirectory() as out:
         cfg = _train_config(
             policy,
@@ -138,14 +150,15 @@ def training_throughput(policy: str, minutes: float) -> dict[str, float]:
                 "logger=none",
                 "train.progress=false",
                 "train.val_interval_frames=100000000",
+                "train.value.val_interval_frames=100000000",
+                "train.imitation.episodes=100",
+                "train.imitation.epochs=1",
             ],
         )
         with torch.enable_grad():
-            counters = load_checkpoint(train(cfg)).state["counters"]
-    return {
-        "frames_per_s": counters["frames"] / counters["wall_s"],
-        "updates_per_s": counters["updates"] / counters["wall_s"],
-    }
+            counters = load_checkpoint((train_value if policy in VALUE_POLICIES else train)(cfg)).state["counters"]
+    wall = counters["wall_s"] - counters.get("imitation_s", 0.0)
+    return {"frames_per_s": counters["frames"] / wall, "updates_per_s": counters["updates"] / wall}
 
 
 @hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")

@@ -17,7 +17,7 @@ from sgnav.policies import get_policy
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("name", ["sg_hdrl", "sg_hdrl_l", "orca"])
+@pytest.mark.parametrize("name", ["sg_hdrl", "sg_hdrl_l", "lm_sarl", "sarl", "orca"])
 def test_stepper_matches_the_policy_in_the_env(name):
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("bridge", [f"policy={name}"])
@@ -46,3 +46,10 @@ def test_stepper_matches_the_policy_in_the_env(name):
             break
         td = step_mdp(td)
     assert stepper.steps >= 10
+
+
+def test_stepper_refuses_query_env():
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("bridge", ["policy=sarl", "policy.lookahead.query_env=true"])
+    with pytest.raises(ValueError, match="query_env=false"):
+        PolicyStepper(cfg.policy, cfg.env, str(ROOT / "experiments" / "checkpoints" / "sarl_circle5.pt"))

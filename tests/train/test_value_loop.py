@@ -73,7 +73,9 @@ def test_train_imitation_then_td_writes_a_checkpoint_that_eval_loads(tmp_path, p
     run("sgnav.train", f"policy={policy}", f"train.out={out}", "train.value.total_frames=64", *TINY)
     rows = list(csv.DictReader((out / "log.csv").open()))
     imitation = [r for r in rows if r["imitation_epoch"]]
-    assert [int(r["imitation_epoch"]) for r in imitation] == [1, 2]
+    assert [int(r["imitation_epoch"]) for r in imitation] == [1, 2] and all(
+        float(r["loss_imitation"]) > 0 for r in imitation
+    )
     td_rows = [r for r in rows if not r["imitation_epoch"]]
     assert [int(r["frames"]) for r in td_rows] == [16, 32, 48, 64]
     assert [r["val_success"] != "" for r in td_rows] == [False, True, False, True]

@@ -14,6 +14,9 @@ from sgnav.envs.factory import crowdnav_config
 from sgnav.policies import get_policy
 from sgnav.sim.kinematics import action_velocities, subgoal_offsets
 
+OBSERVABLE = ("robot_state", "human_states", "human_history", "option_step", "subgoal_prev", "subgoal_prev_pos")
+"""What a car can hand its policy: its own and the humans' states, their history, SG-HDRL's option state."""
+
 
 class PolicyStepper:
     """Feed one observation per policy step (``step``); get the robot's velocity (m/s, world frame).
@@ -28,6 +31,12 @@ class PolicyStepper:
         self.entry = get_policy(policy_cfg.name)
         self.cfg = crowdnav_config(env_cfg)
         self.policy = self.entry.build(policy_cfg, self.cfg, checkpoint)
+        unobservable = set(self.policy.in_keys) - set(OBSERVABLE)
+        if unobservable:
+            raise ValueError(
+                f"policy {policy_cfg.name!r} reads {sorted(unobservable)}, which a car cannot observe "
+                "(query_env asks the simulator for the humans' next states): set policy.lookahead.query_env=false"
+            )
         history, period = policy_cfg.get("history"), policy_cfg.get("option_period")
         self.frames = 1 if history is None else int(history) + 1
         self.period = None if period is None else int(period)

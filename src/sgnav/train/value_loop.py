@@ -85,6 +85,7 @@ def train_value(cfg: DictConfig) -> Path:
         "updates": 0,
         "wall_s": 0.0,
         "imitation_states": 0,
+        "imitation_s": 0.0,
         "next_train_seed": TRAIN_SEED_OFFSET,
         "best_val_success": -1.0,
         "last_target_frames": 0,
@@ -112,10 +113,10 @@ def train_value(cfg: DictConfig) -> Path:
         rb.extend(demos.select(*TRANSITION_KEYS))
         counters["imitation_states"] = demos.shape[0]
         counters["next_train_seed"] += int(tc.imitation.episodes)
-        counters["wall_s"] = time.perf_counter() - start
+        counters["wall_s"] = counters["imitation_s"] = time.perf_counter() - start
         for epoch, loss in enumerate(il_losses):
             logger.log(
-                {"frames": 0, "wall_min": counters["wall_s"] / 60, "imitation_epoch": epoch + 1, "loss_low": loss}
+                {"frames": 0, "wall_min": counters["wall_s"] / 60, "imitation_epoch": epoch + 1, "loss_imitation": loss}
             )
 
     env = make_env(cfg.env, int(tc.num_envs), counters["next_train_seed"], transforms=env_transforms(cfg.policy))
