@@ -11,7 +11,8 @@ import pytest
 import torch
 
 from sgnav.train.checkpoint import load_checkpoint
-from sgnav.train.loop import finished_returns, linear_schedule
+from sgnav.train.loop import linear_schedule
+from sgnav.train.tracker import finished_returns
 
 TINY = [
     "train.num_envs=4",

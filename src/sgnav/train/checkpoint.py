@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import random
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from torch import nn
@@ -40,6 +42,27 @@ class Checkpoint:
                         f"found {tuple(value.shape)}"
                     )
             net.load_state_dict(saved)
+
+
+def seed_all(seed: int, threads: int | None = None) -> None:
+    """Seed the Python, numpy and torch RNGs, and set torch's thread count when given."""
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def rng_state() -> dict[str, Any]:
+    """The torch, numpy and Python RNG states, for exact resumption."""
+    return {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()}
+
+
+def restore_rng(state: dict[str, Any]) -> None:
+    """Restore what :func:`rng_state` returned."""
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])
 
 
 def save_checkpoint(path: str | Path, policy: str, config: DictConfig, state: dict[str, Any]) -> Path:

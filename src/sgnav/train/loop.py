@@ -11,27 +11,21 @@ from __future__ import annotations
 
 import logging
 import math
-import random
-import shutil
-import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import DQNLoss, SoftUpdate
-from tqdm import tqdm
 
 from sgnav.envs.factory import make_env
-from sgnav.eval.evaluate import run_episodes
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
-from sgnav.sim.rewards import Outcome
-from sgnav.train.checkpoint import load_checkpoint, save_checkpoint
+from sgnav.train.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.train.logger import RunLogger
 from sgnav.train.option_buffer import OptionTransitions
+from sgnav.train.tracker import TrainingTracker, validation_success
 
 log = logging.getLogger("sgnav.train")
 
@@ -44,20 +38,6 @@ def linear_schedule(start: float, end: float, duration: float, t: float) -> floa
     if duration <= 0:
         return end
     return start + min(t / duration, 1.0) * (end - start)
-
-
-def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Tensor) -> list[float]:
-    """Undiscounted returns of the episodes that end in a collector batch.
-
-    ``partial`` [E] holds each env's return so far and is updated in place; ``reward`` and ``done`` are
-    [E, S] (time last, as the Collector lays out a batched env's frames).
-    """
-    finished: list[float] = []
-    for t in range(reward.shape[-1]):
-        partial.add_(reward[:, t].double())
-        finished += partial[done[:, t]].tolist()
-        partial.masked_fill_(done[:, t], 0.0)
-    return finished
 
 
 def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, SoftUpdate]:
@@ -100,11 +80,7 @@ def train(cfg: DictConfig) -> Path:
     if name not in POLICIES:
         raise ValueError(f"sgnav.train trains {', '.join(POLICIES)}; got policy={name!r}")
     tc = cfg.train
-    if tc.threads is not None:
-        torch.set_num_threads(int(tc.threads))
-    random.seed(cfg.seed)
-    np.random.seed(cfg.seed)
-    torch.manual_seed(cfg.seed)
+    seed_all(int(cfg.seed), tc.threads)
     hier = hierarchical(cfg.policy)
     out = Path(tc.out)
 
@@ -149,9 +125,7 @@ def train(cfg: DictConfig) -> Path:
             high_opt.load_state_dict(st["high_opt"])
             options.load_state_dict(st["options"])
         counters.update(st["counters"])
-        torch.set_rng_state(st["rng"]["torch"])
-        np.random.set_state(st["rng"]["numpy"])
-        random.setstate(st["rng"]["python"])
+        restore_rng(st["rng"])
         buffers = Path(tc.resume).with_suffix(".buffers")
         if buffers.is_dir():
             low_rb.loads(buffers / "low")
@@ -193,7 +167,7 @@ def train(cfg: DictConfig) -> Path:
             "low_loss": low_loss.state_dict(),
             "low_opt": low_opt.state_dict(),
             "counters": dict(counters),
-            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()},
+            "rng": rng_state(),
         }
         if hier:
             state.update(high_loss=high_loss.state_dict(), high_opt=high_opt.state_dict(), options=options.state_dict())
@@ -206,19 +180,14 @@ def train(cfg: DictConfig) -> Path:
         return save_checkpoint(path, name, cfg, state)
 
     def validate() -> float:
-        val_env.set_seed(0)
-        rec = run_episodes(val_env, greedy, int(tc.val_episodes))
-        return float((rec.outcome == Outcome.SUCCESS).mean())
+        return validation_success(val_env, greedy, int(tc.val_episodes))
 
-    start = time.perf_counter() - counters["wall_s"]
-    next_val = counters["frames"] + int(tc.val_interval_frames)
-    recent: list[int] = []
-    recent_returns: list[float] = []
-    partial_return = torch.zeros(int(tc.num_envs), dtype=torch.float64)
+    tracker = TrainingTracker(
+        name, counters, tc, int(tc.total_frames), int(tc.val_interval_frames), out, logger, validate, save
+    )
     loss_l = loss_h = math.nan
-    bar = tqdm(total=int(tc.total_frames), initial=counters["frames"], desc=name, unit="frame", disable=not tc.progress)
     for data in collector:
-        counters["frames"] += data.numel()
+        tracker.record(data)
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)
@@ -230,15 +199,6 @@ def train(cfg: DictConfig) -> Path:
             if decisions.numel():
                 high_rb.extend(decisions)
 
-        done = data["next", "done"].squeeze(-1)
-        outcomes = data["next", "outcome"].squeeze(-1)[done].tolist()
-        counters["episodes"] += len(outcomes)
-        counters["successes"] += sum(o == Outcome.SUCCESS for o in outcomes)
-        recent = (recent + outcomes)[-int(tc.success_window) :]
-        recent_returns = (recent_returns + finished_returns(partial_return, data["next", "reward"].squeeze(-1), done))[
-            -int(tc.success_window) :
-        ]
-
         if counters["frames"] >= tc.warmup_frames:
             for _ in range(int(tc.updates_per_batch)):
                 loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip)
@@ -247,44 +207,9 @@ def train(cfg: DictConfig) -> Path:
                 counters["updates"] += 1
             collector.update_policy_weights_()
 
-        counters["wall_s"] = time.perf_counter() - start
-        row = {
-            "frames": counters["frames"],
-            "wall_min": counters["wall_s"] / 60,
-            "episodes": counters["episodes"],
-            "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
-            "train_collision": sum(o == Outcome.COLLISION for o in recent) / max(len(recent), 1),
-            "train_return": sum(recent_returns) / len(recent_returns) if recent_returns else math.nan,
-            "epsilon": eps,
-            "lr": lr,
-            "loss_low": loss_l,
-            "loss_high": loss_h,
-            "frames_per_s": counters["frames"] / max(counters["wall_s"], 1e-9),
-        }
-        if counters["frames"] >= next_val:
-            row["val_success"] = validate()
-            next_val += int(tc.val_interval_frames)
-            if row["val_success"] >= counters["best_val_success"]:
-                counters["best_val_success"] = row["val_success"]
-                save(out / "best.pt")
-            last = save(out / "last.pt")
-            if tc.snapshots:
-                snapshots = out / "snapshots"
-                snapshots.mkdir(exist_ok=True)
-                shutil.copyfile(last, snapshots / f"frames_{counters['frames']:09d}.pt")
-        logger.log(row)
-        bar.update(data.numel())
-        bar.set_postfix(
-            success=f"{row['train_success']:.2f}",
-            eps=f"{eps:.2f}",
-            loss=f"{loss_l:.3f}",
-            fps=f"{row['frames_per_s']:.0f}",
-            val=row.get("val_success", ""),
-        )
-        over_budget = tc.time_budget_min is not None and counters["wall_s"] >= 60 * tc.time_budget_min
-        if counters["frames"] >= tc.total_frames or over_budget:
+        if tracker.finish_batch(data.numel(), eps, lr, loss_l, loss_h):
             break
-    bar.close()
+    tracker.close()
     collector.shutdown()
     final = save(out / "last.pt")
     logger.close()

@@ -11,27 +11,22 @@ from __future__ import annotations
 import copy
 import logging
 import math
-import random
-import shutil
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from omegaconf import DictConfig
 from torch import nn
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from tqdm import tqdm
 
 from sgnav.envs.factory import base_env, make_env
-from sgnav.eval.evaluate import run_episodes
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
-from sgnav.sim.rewards import Outcome
-from sgnav.train.checkpoint import load_checkpoint, save_checkpoint
+from sgnav.train.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
-from sgnav.train.loop import TRAIN_SEED_OFFSET, finished_returns, linear_schedule
+from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule
+from sgnav.train.tracker import TrainingTracker, validation_success
 
 log = logging.getLogger("sgnav.train")
 
@@ -64,11 +59,7 @@ def train_value(cfg: DictConfig) -> Path:
     if name not in VALUE_POLICIES:
         raise ValueError(f"train_value trains {', '.join(VALUE_POLICIES)}; got policy={name!r}")
     tc, vc, la = cfg.train, cfg.train.value, cfg.policy.lookahead
-    if tc.threads is not None:
-        torch.set_num_threads(int(tc.threads))
-    random.seed(cfg.seed)
-    np.random.seed(cfg.seed)
-    torch.manual_seed(cfg.seed)
+    seed_all(int(cfg.seed), tc.threads)
     out = Path(tc.out)
     total_frames = int(vc.total_frames)
     dt, v_pref = float(cfg.env.time_step), float(cfg.env.robot_v_pref)
@@ -91,23 +82,20 @@ def train_value(cfg: DictConfig) -> Path:
         "last_target_frames": 0,
     }
     logger = RunLogger(out, cfg)
-    start = time.perf_counter()
     if tc.resume is not None:
         ckpt = load_checkpoint(tc.resume, expected_policy=name)
         ckpt.load_nets({"value": value, "target": target})
         st = ckpt.state
         opt.load_state_dict(st["opt"])
         counters.update(st["counters"])
-        torch.set_rng_state(st["rng"]["torch"])
-        np.random.set_state(st["rng"]["numpy"])
-        random.setstate(st["rng"]["python"])
+        restore_rng(st["rng"])
         buffers = Path(tc.resume).with_suffix(".buffers")
         if buffers.is_dir():
             rb.loads(buffers / "transitions")
         log.info("resumed %s at %d frames from %s", name, counters["frames"], tc.resume)
-        start -= counters["wall_s"]
     else:
         # Imitation on the first training scenarios; RL continues with the scenarios after them.
+        start = time.perf_counter()
         demos, il_losses = imitation_stage(value, cfg, counters["next_train_seed"])
         target.load_state_dict(value.state_dict())
         rb.extend(demos.select(*TRANSITION_KEYS))
@@ -141,7 +129,7 @@ def train_value(cfg: DictConfig) -> Path:
             "nets": {"value": value.state_dict(), "target": target.state_dict()},
             "opt": opt.state_dict(),
             "counters": dict(counters),
-            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()},
+            "rng": rng_state(),
         }
         if tc.save_buffers:
             buffers = path.with_suffix(".buffers")
@@ -150,32 +138,19 @@ def train_value(cfg: DictConfig) -> Path:
         return save_checkpoint(path, name, cfg, state)
 
     def validate() -> float:
-        val_env.set_seed(0)
-        rec = run_episodes(val_env, greedy, int(tc.val_episodes))
-        return float((rec.outcome == Outcome.SUCCESS).mean())
+        return validation_success(val_env, greedy, int(tc.val_episodes))
 
-    next_val = counters["frames"] + int(vc.val_interval_frames)
-    recent: list[int] = []
-    recent_returns: list[float] = []
-    partial_return = torch.zeros(int(tc.num_envs), dtype=torch.float64)
+    tracker = TrainingTracker(
+        name, counters, tc, total_frames, int(vc.val_interval_frames), out, logger, validate, save
+    )
     loss = math.nan
-    bar = tqdm(total=total_frames, initial=counters["frames"], desc=name, unit="frame", disable=not tc.progress)
     for data in collector:
-        counters["frames"] += data.numel()
+        tracker.record(data)
         eps = epsilon(counters["frames"])
         egreedy.eps.fill_(eps)
         batch = data.select(*TRANSITION_KEYS).reshape(-1)
         batch.set(("next", "reward"), batch["next", "reward"] * float(la.reward_scale))
         rb.extend(batch)
-
-        done = data["next", "done"].squeeze(-1)
-        outcomes = data["next", "outcome"].squeeze(-1)[done].tolist()
-        counters["episodes"] += len(outcomes)
-        counters["successes"] += sum(o == Outcome.SUCCESS for o in outcomes)
-        recent = (recent + outcomes)[-int(tc.success_window) :]
-        recent_returns = (recent_returns + finished_returns(partial_return, data["next", "reward"].squeeze(-1), done))[
-            -int(tc.success_window) :
-        ]
 
         for _ in range(int(vc.updates_per_batch)):
             loss = td_update(value, target, opt, rb.sample(), discount, float(tc.grad_clip))
@@ -185,43 +160,9 @@ def train_value(cfg: DictConfig) -> Path:
             counters["last_target_frames"] = counters["frames"]
         collector.update_policy_weights_()
 
-        counters["wall_s"] = time.perf_counter() - start
-        row = {
-            "frames": counters["frames"],
-            "wall_min": counters["wall_s"] / 60,
-            "episodes": counters["episodes"],
-            "train_success": sum(o == Outcome.SUCCESS for o in recent) / max(len(recent), 1),
-            "train_collision": sum(o == Outcome.COLLISION for o in recent) / max(len(recent), 1),
-            "train_return": sum(recent_returns) / len(recent_returns) if recent_returns else math.nan,
-            "epsilon": eps,
-            "lr": float(vc.lr),
-            "loss_low": loss,
-            "frames_per_s": counters["frames"] / max(counters["wall_s"], 1e-9),
-        }
-        if counters["frames"] >= next_val:
-            row["val_success"] = validate()
-            next_val += int(vc.val_interval_frames)
-            if row["val_success"] >= counters["best_val_success"]:
-                counters["best_val_success"] = row["val_success"]
-                save(out / "best.pt")
-            last = save(out / "last.pt")
-            if tc.snapshots:
-                snapshots = out / "snapshots"
-                snapshots.mkdir(exist_ok=True)
-                shutil.copyfile(last, snapshots / f"frames_{counters['frames']:09d}.pt")
-        logger.log(row)
-        bar.update(data.numel())
-        bar.set_postfix(
-            success=f"{row['train_success']:.2f}",
-            eps=f"{eps:.2f}",
-            loss=f"{loss:.4f}",
-            fps=f"{row['frames_per_s']:.0f}",
-            val=row.get("val_success", ""),
-        )
-        over_budget = tc.time_budget_min is not None and counters["wall_s"] >= 60 * tc.time_budget_min
-        if counters["frames"] >= total_frames or over_budget:
+        if tracker.finish_batch(data.numel(), eps, float(vc.lr), loss):
             break
-    bar.close()
+    tracker.close()
     collector.shutdown()
     final = save(out / "last.pt")
     logger.close()
