@@ -129,6 +129,7 @@ def test_table1_from_fixture_runs(tmp_path):
     assert f"| SG-HDRL | sgnav (3 seeds, ± std) | 25.0 ± {std:.1f} (" in md
     assert "| | paper | 1.0 ± 1.0 (1.0 / 0.0) | 10.56 ± 0.25 / 11.00 ± 0.23 / 11.75 ± 0.14 | 5.98 ± 0.18 |" in md
     assert "| ORCA | sgnav (1 seed, [95% CI]) | 50.0 [" in md
+    assert orca["spread"]["return_discounted"] == (0.0, 0.0)  # the fixture's discounted returns are all 0
     assert "LM-SARL" not in md  # no evaluation of it under results: no row
     assert "4 test episodes per evaluation (scenario seeds 1000..1003)" in md
     # SG-HDRL's 25 ± 25 % failures and 7.29 ± 2.53 return overlap the paper's 1 ± 1 % and 5.98 ± 0.18; its

@@ -165,6 +165,7 @@ TABLE1_KEYS = {
     "time_p75": lambda m: m["time_to_goal_p75"],
     "time_p90": lambda m: m["time_to_goal_p90"],
     "return": lambda m: m["return_undiscounted_mean"],
+    "return_discounted": lambda m: m["return_mean"],
     "danger": lambda m: 100 * m["danger_frequency"],
     "min_dist": lambda m: m["min_dist_mean"],
     "path_length": lambda m: m["path_length_mean"],
@@ -172,7 +173,7 @@ TABLE1_KEYS = {
 
 
 def _episode_bootstrap(episodes_csv: Path) -> dict[str, tuple[float, float]]:
-    """95% bootstrap intervals over the episodes of one evaluation: failures %, time to goal avg, return."""
+    """95% bootstrap intervals over the episodes of one evaluation: failures %, time to goal avg, returns."""
     with episodes_csv.open() as f:
         rows = list(csv.DictReader(f))
     outcome = np.array([r["outcome"] for r in rows])
@@ -181,6 +182,7 @@ def _episode_bootstrap(episodes_csv: Path) -> dict[str, tuple[float, float]]:
     if times.size:
         ci["time_avg"] = bootstrap_interval(times)
     ci["return"] = bootstrap_interval(np.array([float(r["return_undiscounted"]) for r in rows]))
+    ci["return_discounted"] = bootstrap_interval(np.array([float(r["return"]) for r in rows]))
     return ci
 
 
@@ -221,8 +223,8 @@ def _ours_row(label: str, s: dict) -> str:
     failures = f"{cell('failures', 1)} ({v['collisions']:.1f} / {v['timeouts']:.1f})"
     seeds = f"{s['seeds']} seeds, ± std" if kind == "std" else "1 seed, [95% CI]"
     return (
-        f"| {label} | sgnav ({seeds}) | {failures} | {times} | {cell('return', 2)} | {cell('danger', 1)} | "
-        f"{cell('min_dist', 3)} | {cell('path_length', 2)} |"
+        f"| {label} | sgnav ({seeds}) | {failures} | {times} | {cell('return', 2)} | {cell('return_discounted', 2)} | "
+        f"{cell('danger', 1)} | {cell('min_dist', 3)} | {cell('path_length', 2)} |"
     )
 
 
@@ -231,7 +233,7 @@ def _paper_row(p: dict) -> str:
     times = " / ".join(pm(t, 2) for t in p["time"])
     failures = f"{pm(p['failures'], 1)} ({p['split'][0]:.1f} / {p['split'][1]:.1f})"
     return (
-        f"| | paper | {failures} | {times} | {pm(p['return'], 2)} | {pm(p['danger'], 1)} | "
+        f"| | paper | {failures} | {times} | {pm(p['return'], 2)} | n/a | {pm(p['danger'], 1)} | "
         f"{pm(p['min_dist'], 2)} | n/a |"
     )
 
@@ -260,8 +262,8 @@ def table1_markdown(summaries: dict[str, dict], notes: str = "") -> str:
     """Table 1 in the paper's columns, our row (sgnav) above the paper's for each method."""
     lines = [
         "| method | source | failures % (collision / time-out) | time to goal avg / p75 / p90 (s) | "
-        "avg. return | danger frequency % | avg. min distance (m) | path length (m) |",
-        "|---" * 8 + "|",
+        "avg. return | discounted return | danger frequency % | avg. min distance (m) | path length (m) |",
+        "|---" * 9 + "|",
     ]
     for name, label in TABLE1_METHODS:
         if name in summaries:
@@ -277,11 +279,12 @@ def table1_markdown(summaries: dict[str, dict], notes: str = "") -> str:
         "# Table 1: circle crossing, 5 humans\n\n" + "\n".join(lines) + "\n\n"
         f"{episodes} test episodes per evaluation (scenario seeds {first}..{first + episodes - 1}). "
         "Return: the average undiscounted sum of R_E (paper Eq. 8: +10 goal, -2.5 collision, discomfort "
-        "penalty), as the paper's column. Time to goal: "
+        "penalty), as the paper's caption defines its column; discounted return: CrowdNav's sum_t "
+        "0.9^(t dt v_pref) r_t at the same reward scale (ours only). Time to goal: "
         "successful episodes. Danger frequency: danger steps / all steps (time-outs counted to the limit); "
         "avg. min distance: mean d_min over danger steps (CrowdNav's definitions). ± : sample standard "
         "deviation over training seeds where several were evaluated; [lo, hi]: 95% percentile bootstrap over "
-        f"the episodes of one seed ({BOOTSTRAP_SAMPLES} resamples; failures, time avg. and return). SARL is "
+        f"the episodes of one seed ({BOOTSTRAP_SAMPLES} resamples; failures, time avg. and returns). SARL is "
         "CrowdNav's SARL, not in the paper.\n\n"
         "Metrics outside the paper's interval (our interval and the paper's mean ± spread do not overlap):\n\n"
         + ("\n".join(f"- {g}" for g in gaps) if gaps else "- none")
@@ -330,6 +333,7 @@ def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
                     "time_p75": p["time"][1],
                     "time_p90": p["time"][2],
                     "return": p["return"],
+                    "return_discounted": (None, None),
                     "danger": p["danger"],
                     "min_dist": p["min_dist"],
                     "path_length": (None, None),
