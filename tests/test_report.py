@@ -39,7 +39,7 @@ def test_demo_cli_writes_table_figures_and_gif(tmp_path):
 
 
 def test_demo_names_a_missing_checkpoint(tmp_path):
-    with pytest.raises(SystemExit, match="sg_hdrl_l_circle5.pt"):
+    with pytest.raises(SystemExit, match="lm_sarl_circle5.pt"):
         main(["demo", "--checkpoints", str(tmp_path), "--out", str(tmp_path / "o")])
 
 

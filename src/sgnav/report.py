@@ -28,7 +28,7 @@ from sgnav._conf import CONF_DIR
 log = logging.getLogger("sgnav.report")
 
 SHIPPED = Path("experiments/checkpoints")
-DEMO_POLICIES = ("orca", "sg_hdrl_l", "sg_hdrl")
+DEMO_POLICIES = ("orca", "lm_sarl", "sg_hdrl_l", "sg_hdrl")  # the methods of the paper's Fig. 6
 
 
 def parse_policy(spec: str) -> tuple[str, str | None]:

@@ -31,6 +31,9 @@ policy:
   head_sizes:
   - 150
   - 100
+  value_net: null
+  local_map: null
+  lookahead: null
 checkpoint: experiments/checkpoints/sg_hdrl_circle5.pt
 device: cpu
 eval:
@@ -40,3 +43,4 @@ eval:
   gamma: 0.9
   out: experiments/results/demo
   progress: false
+  threads: null

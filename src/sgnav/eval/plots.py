@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from sgnav.eval.trace import EpisodeTrace, outcome_name
+from sgnav.policies.lm_sarl import VALUE_POLICIES
 from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
@@ -123,9 +124,12 @@ def draw_action_values(ax, trace: EpisodeTrace, step: int) -> None:
     ax.set_ylim(0, r_edges[-1])
     ax.set_yticks(speed.round(2))
     ax.tick_params(labelsize=6)
-    ax.figure.colorbar(mesh, ax=ax, fraction=0.046, pad=0.1, label="Q_L")
+    lookahead = trace.policy in VALUE_POLICIES
+    label = "r + gamma_bar V(s')" if lookahead else "Q_L"
+    ax.figure.colorbar(mesh, ax=ax, fraction=0.046, pad=0.1, label=label)
     ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.15), fontsize=7)
-    ax.set_title(f"low-level Q at t = {step * trace.time_step:.2f} s", fontsize=9)
+    what = "one-step lookahead values" if lookahead else "low-level Q"
+    ax.set_title(f"{what} at t = {step * trace.time_step:.2f} s", fontsize=9)
 
 
 def draw_subgoal_values(ax, trace: EpisodeTrace, step: int) -> None:
