@@ -33,7 +33,7 @@ eval: $(STAMP)
 # Table 1: evaluate the shipped checkpoints of every method (Hydra multirun), then build the table.
 table1: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl table1.seed=1,2
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl,lm_sarl table1.seed=1,2
 	$(PY) -m sgnav.report table1
 
 table2: $(STAMP)

@@ -155,8 +155,12 @@ def training_throughput(policy: str, minutes: float) -> dict[str, float]:
                 "train.imitation.epochs=1",
             ],
         )
-        with torch.enable_grad():
-            counters = load_checkpoint((train_value if policy in VALUE_POLICIES else train)(cfg)).state["counters"]
+        threads = torch.get_num_threads()  # training sets its own (train.threads); later measurements keep ours
+        try:
+            with torch.enable_grad():
+                counters = load_checkpoint((train_value if policy in VALUE_POLICIES else train)(cfg)).state["counters"]
+        finally:
+            torch.set_num_threads(threads)
     wall = counters["wall_s"] - counters.get("imitation_s", 0.0)
     return {"frames_per_s": counters["frames"] / wall, "updates_per_s": counters["updates"] / wall}
 
