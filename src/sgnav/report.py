@@ -179,6 +179,9 @@ def run(args: argparse.Namespace) -> list[Path]:
     elif args.command == "table1":
         from sgnav.eval.report import table1
 
+        if args.overrides:
+            raise SystemExit(f"table1 reads finished evaluations and takes no Hydra overrides, got {args.overrides}")
+
         notes = args.notes.read_text() if args.notes.is_file() else ""
         written += [table1(args.results, args.out, notes), args.out / "table1.csv"]
     elif args.command == "table2":

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sgnav.eval.report import bootstrap_interval, collect_table1, outcome_intervals, table1, table2_markdown
+from sgnav.report import main
 
 
 def metrics(success, collision, timeout, **kw):
@@ -155,3 +156,8 @@ def test_table1_refuses_other_scenarios_and_empty_folders(tmp_path):
     write_run(tmp_path / "x", "sg_hdrl", ["success"], [10], [10], num_humans=8)
     with pytest.raises(ValueError, match="circle crossing with 5 humans"):
         collect_table1(tmp_path)
+
+
+def test_table1_cli_refuses_overrides(tmp_path):
+    with pytest.raises(SystemExit, match="takes no Hydra overrides"):
+        main(["table1", "--results", str(tmp_path), "--out", str(tmp_path), "env.num_humans=8"])

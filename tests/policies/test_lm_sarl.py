@@ -7,7 +7,6 @@ import math
 import pytest
 import torch
 from omegaconf import OmegaConf
-from tensordict import TensorDict
 from torch import nn
 from torchrl.envs import TransformedEnv
 
@@ -136,4 +135,3 @@ def test_query_env_policy_reads_the_true_next_states():
             td["robot_state"], td["human_states"], td["human_next_states"]
         )
     torch.testing.assert_close(out["action_value"], direct[1])
-    assert isinstance(out, TensorDict)

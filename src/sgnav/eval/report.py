@@ -121,42 +121,43 @@ TABLE1_METHODS = (
     ("sg_hdrl_l", "RN-ST-GANet (SG-HDRL-L)"),
     ("sg_hdrl", "SG-HDRL"),
 )
+
+
+def _paper_row_values(failures, collisions, timeouts, times, ret, danger, min_dist) -> dict[str, tuple]:
+    """One row of the paper's Table 1 keyed as :data:`TABLE1_KEYS`: (mean, spread), spread None where the
+    paper gives none; metrics it does not report are absent."""
+    avg, p75, p90 = times
+    return {
+        "failures": failures,
+        "collisions": (collisions, None),
+        "timeouts": (timeouts, None),
+        "time_avg": avg,
+        "time_p75": p75,
+        "time_p90": p90,
+        "return": ret,
+        "danger": danger,
+        "min_dist": min_dist,
+    }
+
+
 PAPER_TABLE1 = {
-    # Paper Table 1 (mean ± its spread): failures %, (collisions %, time-outs %), time to goal avg/p75/p90 (s),
-    # average undiscounted return, danger frequency %, average minimum distance (m).
-    "orca": {
-        "failures": (57.0, 3.0),
-        "split": (56.6, 0.4),
-        "time": ((10.93, 1.82), (11.75, 1.63), (13.00, 0.94)),
-        "return": (0.81, 0.12),
-        "danger": (30.0, 6.0),
-        "min_dist": (0.08, 0.02),
-    },
-    "lm_sarl": {
-        "failures": (7.0, 2.0),
-        "split": (7.0, 1.0),
-        "time": ((10.98, 0.24), (11.50, 0.34), (12.25, 0.36)),
-        "return": (5.35, 0.18),
-        "danger": (14.0, 3.0),
-        "min_dist": (0.16, 0.00),
-    },
-    "sg_hdrl_l": {
-        "failures": (3.0, 1.0),
-        "split": (3.0, 0.0),
-        "time": ((11.26, 0.34), (12.00, 0.38), (12.75, 0.38)),
-        "return": (5.68, 0.19),
-        "danger": (3.0, 2.0),
-        "min_dist": (0.14, 0.01),
-    },
-    "sg_hdrl": {
-        "failures": (1.0, 1.0),
-        "split": (1.0, 0.0),
-        "time": ((10.56, 0.25), (11.00, 0.23), (11.75, 0.14)),
-        "return": (5.98, 0.18),
-        "danger": (4.0, 1.0),
-        "min_dist": (0.15, 0.01),
-    },
+    # Paper Table 1 (mean ± its spread): failures %, collisions %, time-outs %, time to goal avg/p75/p90 (s),
+    # average return, danger frequency %, average minimum distance (m).
+    "orca": _paper_row_values(
+        (57.0, 3.0), 56.6, 0.4, ((10.93, 1.82), (11.75, 1.63), (13.00, 0.94)), (0.81, 0.12), (30.0, 6.0), (0.08, 0.02)
+    ),
+    "lm_sarl": _paper_row_values(
+        (7.0, 2.0), 7.0, 1.0, ((10.98, 0.24), (11.50, 0.34), (12.25, 0.36)), (5.35, 0.18), (14.0, 3.0), (0.16, 0.00)
+    ),
+    "sg_hdrl_l": _paper_row_values(
+        (3.0, 1.0), 3.0, 0.0, ((11.26, 0.34), (12.00, 0.38), (12.75, 0.38)), (5.68, 0.19), (3.0, 2.0), (0.14, 0.01)
+    ),
+    "sg_hdrl": _paper_row_values(
+        (1.0, 1.0), 1.0, 0.0, ((10.56, 0.25), (11.00, 0.23), (11.75, 0.14)), (5.98, 0.18), (4.0, 1.0), (0.15, 0.01)
+    ),
 }
+TABLE1_GAP_KEYS = ("failures", "time_avg", "return", "danger", "min_dist")
+"""The metrics compared with the paper's for the list of gaps under the table."""
 TABLE1_KEYS = {
     "failures": lambda m: 100 * (1 - m["success_rate"]),
     "collisions": lambda m: 100 * m["collision_rate"],
@@ -216,10 +217,7 @@ def _fmt(x: float | None, spread, kind: str, digits: int) -> str:
 def _ours_row(label: str, s: dict) -> str:
     v, sp, kind = s["value"], s["spread"], s["kind"]
     cell = lambda k, d: _fmt(v[k], sp.get(k), kind, d)  # noqa: E731
-    times = " / ".join(
-        _fmt(v[k], sp.get(k) if k == "time_avg" or kind == "std" else None, kind, 2)
-        for k in ("time_avg", "time_p75", "time_p90")
-    )
+    times = " / ".join(cell(k, 2) for k in ("time_avg", "time_p75", "time_p90"))
     failures = f"{cell('failures', 1)} ({v['collisions']:.1f} / {v['timeouts']:.1f})"
     seeds = f"{s['seeds']} seeds, ± std" if kind == "std" else "1 seed, [95% CI]"
     return (
@@ -229,30 +227,27 @@ def _ours_row(label: str, s: dict) -> str:
 
 
 def _paper_row(p: dict) -> str:
-    pm = lambda t, d: f"{t[0]:.{d}f} ± {t[1]:.{d}f}"  # noqa: E731
-    times = " / ".join(pm(t, 2) for t in p["time"])
-    failures = f"{pm(p['failures'], 1)} ({p['split'][0]:.1f} / {p['split'][1]:.1f})"
+    pm = lambda k, d: f"{p[k][0]:.{d}f} ± {p[k][1]:.{d}f}"  # noqa: E731
+    times = " / ".join(pm(k, 2) for k in ("time_avg", "time_p75", "time_p90"))
+    failures = f"{pm('failures', 1)} ({p['collisions'][0]:.1f} / {p['timeouts'][0]:.1f})"
     return (
-        f"| | paper | {failures} | {times} | {pm(p['return'], 2)} | n/a | {pm(p['danger'], 1)} | "
-        f"{pm(p['min_dist'], 2)} | n/a |"
+        f"| | paper | {failures} | {times} | {pm('return', 2)} | n/a | {pm('danger', 1)} | {pm('min_dist', 2)} | n/a |"
     )
 
 
 def table1_gaps(summaries: dict[str, dict]) -> list[str]:
     """Metrics whose interval (our ± std or 95% CI) does not overlap the paper's mean ± spread."""
-    pairs = {"failures": "failures", "time_avg": "time", "return": "return", "danger": "danger", "min_dist": "min_dist"}
     gaps = []
     for name, s in summaries.items():
         if name not in PAPER_TABLE1:
             continue
-        for key, pkey in pairs.items():
+        for key in TABLE1_GAP_KEYS:
             ours = s["value"][key]
             if ours is None:
                 continue
             sp = s["spread"].get(key)
             lo, hi = (ours, ours) if sp is None else ((ours - sp, ours + sp) if s["kind"] == "std" else sp)
-            paper = PAPER_TABLE1[name][pkey] if pkey != "time" else PAPER_TABLE1[name]["time"][0]
-            p_mean, p_sd = paper
+            p_mean, p_sd = PAPER_TABLE1[name][key]
             if hi < p_mean - p_sd or lo > p_mean + p_sd:
                 gaps.append(f"{name} {key}: ours {ours:.3g} vs paper {p_mean:.3g} ± {p_sd:.3g}")
     return gaps
@@ -325,20 +320,6 @@ def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
                 w.writerow([name, "sgnav", s["seeds"], s["kind"], *(s["value"][k] for k in TABLE1_KEYS), *spreads])
             if name in PAPER_TABLE1:
                 p = PAPER_TABLE1[name]
-                row = {
-                    "failures": p["failures"],
-                    "collisions": (p["split"][0], None),
-                    "timeouts": (p["split"][1], None),
-                    "time_avg": p["time"][0],
-                    "time_p75": p["time"][1],
-                    "time_p90": p["time"][2],
-                    "return": p["return"],
-                    "return_discounted": (None, None),
-                    "danger": p["danger"],
-                    "min_dist": p["min_dist"],
-                    "path_length": (None, None),
-                }
-                w.writerow(
-                    [name, "paper", "", "paper ±", *(row[k][0] for k in TABLE1_KEYS), *(row[k][1] for k in TABLE1_KEYS)]
-                )
+                means = [p.get(k, (None, None))[0] for k in TABLE1_KEYS]
+                w.writerow([name, "paper", "", "paper ±", *means, *(p.get(k, (None, None))[1] for k in TABLE1_KEYS)])
     return md
