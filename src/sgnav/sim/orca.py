@@ -20,6 +20,8 @@ parity matters.
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
 from torch.profiler import record_function
@@ -66,12 +68,12 @@ def _check_inputs(
             raise ValueError(f"orca_velocities: {name} is {t.dtype} on {t.device}, pos is {pos.dtype} on {pos.device}")
 
 
-def _neighbors(pos: Tensor, sees: Tensor | None, neighbor_dist: float, k: int) -> tuple[Tensor, Tensor]:
-    """Indices [M, N, k] of each agent's k nearest visible neighbours and their validity mask."""
+def _neighbors(pos: Tensor, sees: Tensor | None, neighbor_dist: Tensor, k: int) -> tuple[Tensor, Tensor]:
+    """Indices [M, N, k] of each agent's k nearest visible neighbours (``neighbor_dist`` [M, N]) and their mask."""
     n = pos.shape[-2]
     diff = pos.unsqueeze(-3) - pos.unsqueeze(-2)
     dist_sq = diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1]
-    candidate = dist_sq < neighbor_dist * neighbor_dist
+    candidate = dist_sq < (neighbor_dist * neighbor_dist).unsqueeze(-1)
     candidate &= ~torch.eye(n, dtype=torch.bool, device=pos.device)
     if sees is not None:
         candidate &= sees
@@ -254,6 +256,62 @@ def _linear_program3(
     return torch.stack((rx, ry), dim=-1)
 
 
+def _per_agent(name: str, value: float | Tensor, pos: Tensor) -> Tensor:
+    """``value`` as a tensor [..., N] in the agents' dtype (a float applies to every agent)."""
+    shape = pos.shape[:-1]
+    if isinstance(value, Tensor):
+        if value.shape != shape:
+            raise ValueError(
+                f"orca_velocities: {name} must be a float or have shape {tuple(shape)} ([..., N]), "
+                f"got {tuple(value.shape)}"
+            )
+        t = value.to(device=pos.device, dtype=pos.dtype)
+    else:
+        t = torch.full(shape, float(value), dtype=pos.dtype, device=pos.device)
+    if not bool(torch.isfinite(t).all()) or bool((t <= 0).any()):
+        raise ValueError(f"orca_velocities: {name} must be finite and > 0 for every agent")
+    return t
+
+
+def _kernel_velocities(
+    pos: Tensor,
+    vel: Tensor,
+    radius: Tensor,
+    pref_vel: Tensor,
+    max_speed: Tensor,
+    neighbor_dist: Tensor,
+    time_horizon: Tensor,
+    time_step: float,
+    max_neighbors: int,
+    sees: Tensor | None,
+) -> Tensor:
+    from sgnav.sim.orca_kernel import orca_kernel
+
+    n = pos.shape[-2]
+    m = pos.shape[:-2].numel()
+
+    def arr(t: Tensor, *tail: int):
+        return t.detach().reshape(m, n, *tail).contiguous().numpy()
+
+    new_vel = orca_kernel(
+        arr(pos, 2),
+        arr(vel, 2),
+        arr(radius),
+        arr(pref_vel, 2),
+        arr(max_speed),
+        arr(neighbor_dist),
+        arr(time_horizon),
+        time_step,
+        max_neighbors,
+        None if sees is None else arr(sees, n),
+        torch.get_num_threads(),
+    )
+    return torch.from_numpy(new_vel).reshape(pos.shape)
+
+
+BACKENDS = ("numba", "torch")
+
+
 def orca_velocities(
     pos: Tensor,
     vel: Tensor,
@@ -262,10 +320,11 @@ def orca_velocities(
     max_speed: Tensor,
     *,
     time_step: float,
-    time_horizon: float = 5.0,
-    neighbor_dist: float = 10.0,
+    time_horizon: float | Tensor = 5.0,
+    neighbor_dist: float | Tensor = 10.0,
     max_neighbors: int = 10,
     sees: Tensor | None = None,
+    backend: str | None = None,
 ) -> Tensor:
     """New ORCA velocities of all agents, equal to RVO2's ``doStep`` velocities.
 
@@ -276,10 +335,12 @@ def orca_velocities(
         pref_vel: preferred velocities [..., N, 2] (m/s).
         max_speed: speed limits [..., N] (m/s).
         time_step: simulator time step (s), used when two agents already overlap.
-        time_horizon: ORCA time horizon (s).
-        neighbor_dist: agents at this distance (m) or farther are ignored.
+        time_horizon: ORCA time horizon (s), one for all agents or one per agent [..., N].
+        neighbor_dist: agents at this distance (m) or farther are ignored; a float or [..., N].
         max_neighbors: how many of the nearest agents each agent takes into account.
         sees: optional bool [..., N, N]; ``sees[..., i, j]`` says agent i takes agent j into account.
+        backend: "numba" (the compiled CPU kernel, ``sgnav.sim.orca_kernel``), "torch" (this module's
+            tensor version, any device), or None: numba for CPU tensors, torch otherwise.
 
     Returns:
         new velocities [..., N, 2] (m/s), same dtype and device as ``pos``.
@@ -287,10 +348,21 @@ def orca_velocities(
     _check_inputs(pos, vel, radius, pref_vel, max_speed, sees)
     if isinstance(max_neighbors, bool) or not isinstance(max_neighbors, int) or max_neighbors < 0:
         raise ValueError(f"orca_velocities: max_neighbors must be a non-negative int, got {max_neighbors!r}")
-    if not time_step > 0 or not time_horizon > 0:
-        raise ValueError(
-            f"orca_velocities: time_step and time_horizon must be > 0, got {time_step!r} and {time_horizon!r}"
-        )
+    if not time_step > 0 or not math.isfinite(time_step):
+        raise ValueError(f"orca_velocities: time_step must be finite and > 0, got {time_step!r}")
+    if backend is None:
+        backend = "numba" if pos.device.type == "cpu" else "torch"
+    if backend not in BACKENDS:
+        raise ValueError(f"orca_velocities: unknown backend {backend!r}; expected one of {', '.join(BACKENDS)} or None")
+    time_horizon = _per_agent("time_horizon", time_horizon, pos)
+    neighbor_dist = _per_agent("neighbor_dist", neighbor_dist, pos)
+    if backend == "numba":
+        if pos.device.type != "cpu":
+            raise ValueError(f"orca_velocities: the numba backend runs on CPU tensors, got {pos.device}")
+        with record_function("orca.kernel"):
+            return _kernel_velocities(
+                pos, vel, radius, pref_vel, max_speed, neighbor_dist, time_horizon, time_step, max_neighbors, sees
+            )
     batch_shape, n = pos.shape[:-2], pos.shape[-2]
     m = batch_shape.numel()
     p = pos.reshape(m, n, 2)
@@ -305,11 +377,12 @@ def orca_velocities(
 
     # The phases are labelled for torch.profiler (``python -m sgnav.bench bench.profile=true``).
     with record_function("orca.neighbors"):
-        idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), neighbor_dist, k)
+        nd = neighbor_dist.reshape(m, n)
+        idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), nd, k)
     with record_function("orca.half_planes"):
         # RVO2 computes the reciprocals in the agents' precision.
-        one = p.new_ones(())
-        inv_th, inv_dt = one / time_horizon, one / time_step
+        inv_th = (1.0 / time_horizon).reshape(m, n, 1)
+        inv_dt = p.new_ones(()) / time_step
         ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
         # Line-major [k, M*N]: the incremental programs walk the lines in order, each one contiguous.
         ptx, pty, dx, dy, valid = (t.reshape(m * n, k).t().contiguous() for t in (ptx, pty, dx, dy, valid))
