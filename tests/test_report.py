@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 from sgnav.report import main, parse_policy
-from sgnav.train.checkpoint import load_checkpoint
+from sgnav.checkpoint import load_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"

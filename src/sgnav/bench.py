@@ -20,12 +20,12 @@ from omegaconf import DictConfig, OmegaConf
 from torch.profiler import ProfilerActivity, profile, record_function
 
 from sgnav._conf import CONF_DIR
+from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.factory import crowdnav_config, make_env
 from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
 from sgnav.policies.sg_hdrl import build_modules
-from sgnav.train.checkpoint import load_checkpoint
 from sgnav.train.loop import train
 from sgnav.train.value_loop import train_value
 

@@ -8,7 +8,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from sgnav.envs import CrowdNavConfig
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.policies import available_policies, get_policy
 from sgnav.policies.orca_robot import LinearRobot, OrcaRobot
 

@@ -10,7 +10,7 @@ import sys
 import pytest
 import torch
 
-from sgnav.train.checkpoint import load_checkpoint
+from sgnav.checkpoint import load_checkpoint
 from sgnav.train.loop import linear_schedule
 from sgnav.train.tracker import finished_returns
 

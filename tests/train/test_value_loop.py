@@ -12,7 +12,7 @@ import torch
 from tensordict import TensorDict
 from torch import nn
 
-from sgnav.train.checkpoint import load_checkpoint
+from sgnav.checkpoint import load_checkpoint
 from sgnav.train.value_loop import td_update
 
 TINY = [

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from sgnav.envs.crowd_env import CrowdNavConfig, CrowdNavEnv, OrcaConfig
+from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.gym import register_gym_env
 from sgnav.envs.transforms import human_history
+from sgnav.sim.config import CrowdNavConfig, OrcaConfig
 
 register_gym_env()
 

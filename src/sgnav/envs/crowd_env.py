@@ -2,64 +2,34 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity
-from sgnav.sim.orca import orca_velocities
-from sgnav.sim.rewards import Outcome, RewardConfig, outcome_and_reward
-from sgnav.sim.scenarios import SCENARIOS, ScenarioConfig, check_num_humans, generate_scenes
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.crowd_sim import STATE_DTYPE, CrowdSim
+from sgnav.sim.kinematics import action_velocities
+from sgnav.sim.rewards import Outcome
 
 ACTION_TYPES = ("discrete", "velocity")
-STATE_DTYPE = torch.float64
-"""Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
-ORCA_DTYPE = torch.float32
-"""Precision of the humans' ORCA: RVO2 computes in float32 (and is matched bit for bit in it)."""
-
-
-@dataclass(frozen=True)
-class OrcaConfig:
-    """ORCA parameters of the humans (CrowdNav hard-codes these; lengths m, times s)."""
-
-    neighbor_dist: float = 10.0
-    max_neighbors: int = 10
-    time_horizon: float = 5.0
-    radius_margin: float = 0.01
-
-
-@dataclass(frozen=True)
-class CrowdNavConfig:
-    """Everything that defines the simulated task; defaults are CrowdNav's env.config and paper Eq. 8."""
-
-    time_step: float = 0.25
-    time_limit: float = 25.0
-    robot_v_pref: float = 1.0
-    speed_samples: int = 5
-    rotation_samples: int = 16
-    scene: ScenarioConfig = field(default_factory=ScenarioConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    orca: OrcaConfig = field(default_factory=OrcaConfig)
 
 
 class CrowdNavEnv(EnvBase):
     """A robot crossing a crowd of ORCA humans; ``num_envs`` independent episodes stepped together.
 
-    Faithful to CrowdNav's CrowdSim: each human runs ORCA (RVO2 semantics) towards the antipode of its
-    start, seeing the other humans and the robot only when ``robot_visible``; humans stay at their goal
-    and keep taking part in ORCA. Collisions and ``d_min`` use the continuous closest approach over the
-    step with the humans' velocities before the step. Checks: time-out (a step that starts at
-    ``time_limit - 1`` s or later, CrowdNav's rule: at most 97 steps), collision, goal, discomfort.
+    The TorchRL view of :class:`sgnav.sim.crowd_sim.CrowdSim` (CrowdNav's CrowdSim: ORCA humans that see
+    the robot only when ``robot_visible``, continuous collision checks, CrowdNav's check order and its
+    time-out rule, at most 97 steps). ``backend`` picks the simulator's implementation: None (the
+    compiled CPU step on CPU, tensor operations elsewhere), "numba" or "torch"; both give the same episodes.
 
     Episode i after ``set_seed(s)`` (or the ``seed`` argument) is scenario seed ``s + i``, handed out in
     reset order, so scenario seed k always yields the same scene whatever the batch size.
 
     The state is simulated in float64 as CrowdSim does with Python floats, the humans' ORCA in float32
-    as RVO2 does; observations and rewards are given in ``dtype`` (float32 by default).
+    as RVO2 does; observations and rewards are given in ``dtype`` (float32 by default). With
+    ``config.diversity`` the humans' radius, v_pref and ORCA parameters vary per episode and human.
 
     Specs:
         robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s).
@@ -92,37 +62,24 @@ class CrowdNavEnv(EnvBase):
         action_type: str = "discrete",
         config: CrowdNavConfig | None = None,
         dtype: torch.dtype = torch.float32,
+        backend: str | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        check_num_humans(num_humans)
-        if scenario not in SCENARIOS:
-            raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"unknown action_type {action_type!r}; expected one of {', '.join(ACTION_TYPES)}")
+        sim = CrowdSim(num_envs, num_humans, scenario, robot_visible, config, device, backend)
         super().__init__(device=device, batch_size=torch.Size([int(num_envs)]))
-        self.cfg = config or CrowdNavConfig()
-        self.num_envs, self.num_humans, self.scenario = int(num_envs), int(num_humans), scenario
-        self.robot_visible, self.action_type, self.dtype = robot_visible, action_type, dtype
+        self.sim, self.cfg = sim, sim.cfg
+        self.num_envs, self.num_humans, self.scenario = sim.num_envs, sim.num_humans, scenario
+        self.robot_visible, self.action_type, self.dtype = sim.robot_visible, action_type, dtype
         self.actions = action_velocities(
             self.cfg.robot_v_pref, self.cfg.speed_samples, self.cfg.rotation_samples, dtype=STATE_DTYPE
         ).to(self.device)
-        b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}
-        scene = self.cfg.scene
-        self._robot_start = torch.tensor(scene.robot_start, **kw)
-        self._robot_goal = torch.tensor(scene.robot_goal, **kw)
-        self._robot_pos = torch.zeros(b, 2, **kw)
-        self._robot_vel = torch.zeros(b, 2, **kw)
-        self._human_pos = torch.zeros(b, n, 2, **kw)
-        self._human_vel = torch.zeros(b, n, 2, **kw)
-        self._human_goal = torch.zeros(b, n, 2, **kw)
-        self._human_radius = torch.full((b, n), scene.human_radius, **kw)
-        self._human_v_pref = torch.full((b, n), scene.human_v_pref, **kw)
-        self._steps = torch.zeros(b, dtype=torch.long, device=self.device)
-        self._scenario_seed = torch.zeros(b, dtype=torch.long, device=self.device)
-        self._d_min = torch.full((b, 1), torch.inf, **kw)
-        self._outcome = torch.zeros(b, 1, dtype=torch.long, device=self.device)
-        self._block_start, self._block = 0, None
+        b, kw = self.num_envs, {"device": self.device}
+        self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
+        self._d_min = torch.full((b, 1), torch.inf, dtype=STATE_DTYPE, **kw)
+        self._outcome = torch.zeros(b, 1, dtype=torch.long, **kw)
         self._make_specs()
         self._set_seed(seed)
 
@@ -162,32 +119,10 @@ class CrowdNavEnv(EnvBase):
         """The scenario seed the next reset row will get."""
         return self._seed_offset + self._episodes_started
 
-    def _scenes(self, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Human starts and goals for consecutive seeds, generated ahead in blocks to amortise the cost."""
-        lo, hi = int(seeds[0]), int(seeds[-1]) + 1
-        if self._block is None or lo < self._block_start or hi > self._block_start + len(self._block.human_pos):
-            count = max(hi - lo, self.num_envs, 64)
-            self._block_start = lo
-            self._block = generate_scenes(self.scenario, range(lo, lo + count), self.num_humans, self.cfg.scene)
-        rows = seeds - self._block_start
-        return self._block.human_pos[rows], self._block.human_goal[rows]
-
-    def _observation(self) -> TensorDict:
-        b = self.num_envs
-        robot_state = torch.cat(
-            (
-                self._robot_goal.expand(b, 2),
-                self._robot_pos.new_full((b, 1), self.cfg.robot_v_pref),
-                self._robot_pos,
-                self._robot_vel,
-                self._robot_pos.new_full((b, 1), self.cfg.scene.robot_radius),
-            ),
-            dim=-1,
-        )
-        human_states = torch.cat((self._human_pos, self._human_vel, self._human_radius.unsqueeze(-1)), dim=-1)
+    def _observation(self, robot_state: torch.Tensor, human_states: torch.Tensor) -> TensorDict:
         return TensorDict(
-            robot_state=robot_state.to(self.dtype),
-            human_states=human_states.to(self.dtype),
+            robot_state=robot_state,
+            human_states=human_states,
             scenario_seed=self._scenario_seed.clone(),
             d_min=self._d_min.to(self.dtype),
             outcome=self._outcome.clone(),
@@ -205,18 +140,11 @@ class CrowdNavEnv(EnvBase):
         if count:
             seeds = np.arange(count, dtype=np.int64) + self._seed_offset + self._episodes_started
             self._episodes_started += count
-            pos, goal = self._scenes(seeds)
-            kw = {"device": self.device, "dtype": STATE_DTYPE}
-            self._human_pos[rows] = torch.as_tensor(pos, **kw)
-            self._human_goal[rows] = torch.as_tensor(goal, **kw)
-            self._human_vel[rows] = 0
-            self._robot_pos[rows] = self._robot_start
-            self._robot_vel[rows] = 0
-            self._steps[rows] = 0
+            self.sim.reset_rows(rows, seeds)
             self._scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
             self._d_min[rows] = torch.inf
             self._outcome[rows] = Outcome.RUNNING
-        out = self._observation()
+        out = self._observation(*self.sim.observation(self.dtype))
         out.update(self.full_done_spec.zero())
         return out
 
@@ -233,21 +161,10 @@ class CrowdNavEnv(EnvBase):
         For hand-made scenes and for mirroring a real fleet; the episode clock and seeds are kept.
         Returns the new observation.
         """
-        b, n = self.num_envs, self.num_humans
-        given = {
-            "human_pos": (human_pos, (b, n, 2)),
-            "human_vel": (human_vel, (b, n, 2)),
-            "human_goal": (human_goal, (b, n, 2)),
-            "robot_pos": (robot_pos, (b, 2)),
-            "robot_vel": (robot_vel, (b, 2)),
-        }
-        for name, (value, shape) in given.items():
-            if value is None:
-                continue
-            if tuple(value.shape) != shape:
-                raise ValueError(f"set_state: {name} must have shape {shape}, got {tuple(value.shape)}")
-            setattr(self, f"_{name}", value.to(device=self.device, dtype=STATE_DTYPE).clone())
-        return self._observation()
+        self.sim.set_state(
+            human_pos=human_pos, human_vel=human_vel, human_goal=human_goal, robot_pos=robot_pos, robot_vel=robot_vel
+        )
+        return self._observation(*self.sim.observation(self.dtype))
 
     def robot_velocity(self, action: torch.Tensor) -> torch.Tensor:
         """The robot's velocity [B, 2] (m/s) for an action of this env's action spec."""
@@ -260,56 +177,16 @@ class CrowdNavEnv(EnvBase):
 
     def human_velocities(self) -> torch.Tensor:
         """The humans' ORCA velocities [B, N, 2] (m/s) for the current state."""
-        cfg, orca = self.cfg, self.cfg.orca
-        pos, vel = self._human_pos, self._human_vel
-        radius = self._human_radius + orca.radius_margin
-        pref = preferred_velocity(pos, self._human_goal)
-        speed = self._human_v_pref
-        if self.robot_visible:
-            # The robot joins as one more agent; its own ORCA row is computed and discarded.
-            b = self.num_envs
-            pos = torch.cat((pos, self._robot_pos.unsqueeze(1)), 1)
-            vel = torch.cat((vel, self._robot_vel.unsqueeze(1)), 1)
-            radius = torch.cat((radius, radius.new_full((b, 1), cfg.scene.robot_radius + orca.radius_margin)), 1)
-            pref = torch.cat((pref, pref.new_zeros(b, 1, 2)), 1)
-            speed = torch.cat((speed, speed.new_full((b, 1), cfg.robot_v_pref)), 1)
-        f32 = (t.to(ORCA_DTYPE) for t in (pos, vel, radius, pref, speed))
-        new_vel = orca_velocities(
-            *f32,
-            time_step=cfg.time_step,
-            time_horizon=orca.time_horizon,
-            neighbor_dist=orca.neighbor_dist,
-            max_neighbors=orca.max_neighbors,
-        )
-        return new_vel[:, : self.num_humans].to(STATE_DTYPE)
+        return self.sim.human_velocities()
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        cfg, dt = self.cfg, self.cfg.time_step
-        robot_vel = self.robot_velocity(tensordict["action"])
-        human_vel = self.human_velocities()
-
-        rel_pos = self._human_pos - self._robot_pos.unsqueeze(1)
-        rel_vel = self._human_vel - robot_vel.unsqueeze(1)
-        surface = closest_approach(rel_pos, rel_vel, dt) - self._human_radius - cfg.scene.robot_radius
-        d_min = surface.amin(-1) if self.num_humans else surface.new_full((self.num_envs,), torch.inf)
-        collision = d_min < 0
-        end = self._robot_pos + robot_vel * dt
-        reached = torch.linalg.vector_norm(end - self._robot_goal, dim=-1) < cfg.scene.robot_radius
-        timeout = self._steps * dt >= cfg.time_limit - 1
-        outcome, reward = outcome_and_reward(timeout, collision, reached, d_min, dt, cfg.reward)
-
-        self._robot_pos = end
-        self._robot_vel = robot_vel
-        self._human_pos = self._human_pos + human_vel * dt
-        self._human_vel = human_vel
-        self._steps = self._steps + 1
-        self._d_min = d_min.unsqueeze(-1)
-        self._outcome = outcome.unsqueeze(-1)
-
-        out = self._observation()
-        terminated = ((outcome == Outcome.SUCCESS) | (outcome == Outcome.COLLISION)).unsqueeze(-1)
-        truncated = (outcome == Outcome.TIMEOUT).unsqueeze(-1)
-        out.set("reward", reward.unsqueeze(-1).to(self.dtype))
+        res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
+        self._d_min = res.d_min.unsqueeze(-1)
+        self._outcome = res.outcome.unsqueeze(-1)
+        out = self._observation(res.robot_state, res.human_states)
+        terminated = ((res.outcome == Outcome.SUCCESS) | (res.outcome == Outcome.COLLISION)).unsqueeze(-1)
+        truncated = (res.outcome == Outcome.TIMEOUT).unsqueeze(-1)
+        out.set("reward", res.reward.unsqueeze(-1).to(self.dtype))
         out.set("terminated", terminated)
         out.set("truncated", truncated)
         out.set("done", terminated | truncated)

@@ -6,7 +6,8 @@ import torch
 from omegaconf import DictConfig
 from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
-from sgnav.envs.crowd_env import CrowdNavConfig, CrowdNavEnv, OrcaConfig
+from sgnav.envs.crowd_env import CrowdNavEnv
+from sgnav.sim.config import CrowdNavConfig, OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 

@@ -11,11 +11,11 @@ import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 from omegaconf import DictConfig
 
+from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
 from sgnav.policies import get_policy
-from sgnav.train.checkpoint import load_checkpoint
 
 log = logging.getLogger("sgnav.report")
 

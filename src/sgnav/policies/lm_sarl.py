@@ -17,13 +17,13 @@ from torchrl.data import Categorical
 from torchrl.envs import Transform
 from torchrl.modules import EGreedyModule
 
-from sgnav.envs.crowd_env import CrowdNavConfig
+from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.transforms import NextHumanStates
 from sgnav.models.sarl import SARLValue, local_maps
 from sgnav.policies.registry import register_policy
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import action_velocities, closest_approach
 from sgnav.sim.rewards import Outcome, outcome_and_reward
-from sgnav.train.checkpoint import load_checkpoint
 
 VALUE_POLICIES = ("lm_sarl", "sarl")
 STATE_KEYS = ["robot_state", "human_states"]

@@ -7,8 +7,8 @@ from omegaconf import DictConfig
 from tensordict.nn import TensorDictModule
 from torch import Tensor, nn
 
-from sgnav.envs.crowd_env import CrowdNavConfig
 from sgnav.policies.registry import register_policy
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import preferred_velocity
 from sgnav.sim.orca import orca_velocities
 

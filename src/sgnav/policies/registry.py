@@ -9,7 +9,7 @@ from omegaconf import DictConfig
 from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import Transform
 
-from sgnav.envs.crowd_env import CrowdNavConfig
+from sgnav.sim.config import CrowdNavConfig
 
 Builder = Callable[[DictConfig, CrowdNavConfig, "str | None"], TensorDictModuleBase]
 Transforms = Callable[[DictConfig], list[Transform]]

@@ -12,12 +12,12 @@ from torchrl.data import Categorical
 from torchrl.envs import Transform
 from torchrl.modules import EGreedyModule, QValueModule
 
-from sgnav.envs.crowd_env import CrowdNavConfig
+from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.transforms import OptionClock, held_subgoal, human_history
 from sgnav.models import STGANetQ
 from sgnav.policies.registry import register_policy
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import subgoal_offsets
-from sgnav.train.checkpoint import load_checkpoint
 
 NUM_ACTIONS = 81
 OBS_KEYS = ["robot_state", "human_history"]

@@ -22,7 +22,7 @@ HALF = np.float32(0.5)
 ONE = np.float32(1.0)
 INF = np.float32(np.inf)
 
-_MIN_AGENTS_PER_THREAD = 256
+MIN_AGENTS_PER_THREAD = 256
 """Below this many agents in one call the kernel runs on the calling thread (a parallel launch costs more)."""
 
 
@@ -124,7 +124,7 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
 
 
 @numba.njit(cache=True)
-def _agent_velocity(
+def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, out, nb_idx, nb_dsq, lines, proj
 ):
     """New velocity of agent i of scene s, written to ``out`` [2]; the other arrays are scratch."""
@@ -214,7 +214,7 @@ def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees
     out = np.empty(4, pos.dtype)
     for s in range(lo, hi):
         for i in range(n):
-            _agent_velocity(
+            agent_velocity(
                 pos,
                 vel,
                 radius,
@@ -276,7 +276,7 @@ def orca_kernel(
     use_sees = sees is not None
     mask = sees if use_sees else np.ones((1, 1, 1), np.bool_)
     new_vel = np.empty_like(pos)
-    chunks = min(threads, m * n // _MIN_AGENTS_PER_THREAD)
+    chunks = min(threads, m * n // MIN_AGENTS_PER_THREAD)
     args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, max(k, 0), eps)
     if chunks <= 1:
         _scenes(*args, 0, m, new_vel)

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from sgnav.envs.crowd_env import CrowdNavConfig
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import generate_scenes
 

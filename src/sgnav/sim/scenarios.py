@@ -17,6 +17,8 @@ from functools import partial
 
 import numpy as np
 
+from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
+
 SCENARIOS = ("circle_crossing", "square_crossing")
 
 _CANDIDATES_PER_ROUND = 8
@@ -39,10 +41,15 @@ class ScenarioConfig:
 
 @dataclass(frozen=True)
 class Scenes:
-    """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64."""
+    """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64, and their attributes."""
 
     human_pos: np.ndarray
     human_goal: np.ndarray
+    attributes: HumanAttributes
+
+    def take(self, rows: np.ndarray) -> Scenes:
+        """The episodes ``rows`` of these scenes."""
+        return Scenes(self.human_pos[rows], self.human_goal[rows], self.attributes.take(rows))
 
 
 class _Streams:
@@ -72,10 +79,10 @@ class _Streams:
 
 
 def _clear_of(cand: np.ndarray, others: np.ndarray, min_dist: np.ndarray) -> np.ndarray:
-    """Whether candidates [E, C, 2] keep at least ``min_dist`` [K] from every point of others [E, K, 2]."""
+    """Whether candidates [E, C, 2] keep at least ``min_dist`` [E, K] from every point of others [E, K, 2]."""
     d = cand[:, :, None, :] - others[:, None, :, :]
     dist = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
-    return ~(dist < min_dist).any(-1)
+    return ~(dist < min_dist[:, None, :]).any(-1)
 
 
 def _accept_first(
@@ -87,7 +94,7 @@ def _accept_first(
     what: str,
     cfg: ScenarioConfig,
 ) -> np.ndarray:
-    """Consume candidates (``draws`` uniforms each) until the first one that keeps ``min_dist`` [K] from
+    """Consume candidates (``draws`` uniforms each) until the first one that keeps ``min_dist`` [E, K] from
     every point of each array of ``keep_clear_of`` ([E, K, 2]), as CrowdNav's rejection loop.
 
     ``make(u, rows)`` turns uniforms [R, C, draws] of the episodes ``rows`` into candidates [R, C, 2].
@@ -102,7 +109,7 @@ def _accept_first(
     while rows.size:
         u = streams.peek(draws * per_round, rows).reshape(rows.size, per_round, draws)
         cand = make(u, rows)
-        ok = np.logical_and.reduce([_clear_of(cand, others[rows], min_dist) for others in keep_clear_of])
+        ok = np.logical_and.reduce([_clear_of(cand, others[rows], min_dist[rows]) for others in keep_clear_of])
         hit = ok.any(-1)
         first = ok.argmax(-1)
         out[rows[hit]] = cand[hit, first[hit]]
@@ -119,11 +126,11 @@ def _accept_first(
     return out
 
 
-def _circle_candidates(u: np.ndarray, rows: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
-    # CrowdNav: angle = random() * pi * 2, then one noise draw per coordinate.
+def _circle_candidates(u: np.ndarray, rows: np.ndarray, v_pref: np.ndarray, cfg: ScenarioConfig) -> np.ndarray:
+    # CrowdNav: angle = random() * pi * 2, then one noise draw per coordinate, scaled by the human's v_pref.
     angle = u[..., 0] * np.pi * 2
-    px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * cfg.human_v_pref
-    py = cfg.circle_radius * np.sin(angle) + (u[..., 2] - 0.5) * cfg.human_v_pref
+    px = cfg.circle_radius * np.cos(angle) + (u[..., 1] - 0.5) * v_pref[rows, None]
+    py = cfg.circle_radius * np.sin(angle) + (u[..., 2] - 0.5) * v_pref[rows, None]
     return np.stack([px, py], -1)
 
 
@@ -133,7 +140,12 @@ def _square_candidates(u: np.ndarray, rows: np.ndarray, side: np.ndarray, cfg: S
 
 
 def generate_scenes(
-    scenario: str, seeds: Sequence[int], num_humans: int, cfg: ScenarioConfig = ScenarioConfig()
+    scenario: str,
+    seeds: Sequence[int],
+    num_humans: int,
+    cfg: ScenarioConfig = ScenarioConfig(),
+    diversity: DiversityConfig = DiversityConfig(),
+    orca: tuple[float, float] = (5.0, 10.0),
 ) -> Scenes:
     """Sample the humans of one episode per seed exactly as CrowdNav's CrowdSim does.
 
@@ -142,9 +154,14 @@ def generate_scenes(
         seeds: one scenario seed per episode (CrowdNav: val 0 + i, test 1000 + i, train 2000 + i).
         num_humans: humans per episode (>= 0).
         cfg: geometry of the scene.
+        diversity: how the humans' attributes vary. ``uniform`` draws v_pref and radius from the episode's
+            stream before each human is placed, as CrowdNav's ``randomize_attributes``; ``gaussian`` draws
+            them from their own per-seed stream (``sgnav.sim.humans``). Placement uses each human's own
+            radius (spacing) and v_pref (start noise), as CrowdNav does.
+        orca: the humans' (time_horizon, neighbor_dist) when ``diversity`` does not draw them (s, m).
 
     Returns:
-        human start and goal positions [E, num_humans, 2] (m).
+        human start and goal positions [E, num_humans, 2] (m) and the humans' attributes [E, num_humans].
     """
     check_num_humans(num_humans)
     if scenario not in SCENARIOS:
@@ -154,25 +171,34 @@ def generate_scenes(
     goal = np.zeros((e, 1 + num_humans, 2))
     pos[:, 0] = cfg.robot_start
     goal[:, 0] = cfg.robot_goal
-    radii = np.concatenate([[cfg.robot_radius], np.full(num_humans, cfg.human_radius)])
+    attrs = human_attributes(seeds, num_humans, diversity, cfg.human_v_pref, cfg.human_radius, *orca)
+    radii = np.concatenate([np.full((e, 1), cfg.robot_radius), attrs.radius], axis=1)
     # Enough uniforms for every human to be accepted within one round of candidates.
-    streams = _Streams(seeds, expected=(1 + 4 * _CANDIDATES_PER_ROUND) * max(num_humans, 1))
+    streams = _Streams(seeds, expected=(3 + 4 * _CANDIDATES_PER_ROUND) * max(num_humans, 1))
+    everyone = np.arange(e)
     for h in range(num_humans):
         k = 1 + h
-        min_dist = cfg.human_radius + radii[:k] + cfg.discomfort_dist
+        if diversity.mode == "uniform":
+            # CrowdNav's sample_random_attributes: np.random.uniform(0.5, 1.5), then uniform(0.3, 0.5).
+            u = streams.peek(2, everyone)
+            streams.cursor += 2
+            attrs.v_pref[:, h] = UNIFORM_V_PREF[0] + (UNIFORM_V_PREF[1] - UNIFORM_V_PREF[0]) * u[:, 0]
+            attrs.radius[:, h] = UNIFORM_RADIUS[0] + (UNIFORM_RADIUS[1] - UNIFORM_RADIUS[0]) * u[:, 1]
+            radii[:, k] = attrs.radius[:, h]
+        min_dist = radii[:, k : k + 1] + radii[:, :k] + cfg.discomfort_dist
         what = f"human {h + 1} of num_humans={num_humans} in {scenario}"
         if scenario == "circle_crossing":
-            make = partial(_circle_candidates, cfg=cfg)
+            make = partial(_circle_candidates, v_pref=attrs.v_pref[:, h], cfg=cfg)
             start = _accept_first(streams, 3, make, [pos[:, :k], goal[:, :k]], min_dist, what, cfg)
             pos[:, k], goal[:, k] = start, -start
         else:
-            side = np.where(streams.peek(1, np.arange(e))[:, 0] > 0.5, -1.0, 1.0)
+            side = np.where(streams.peek(1, everyone)[:, 0] > 0.5, -1.0, 1.0)
             streams.cursor += 1
             make_start = partial(_square_candidates, side=side, cfg=cfg)
             make_goal = partial(_square_candidates, side=-side, cfg=cfg)
             pos[:, k] = _accept_first(streams, 2, make_start, [pos[:, :k]], min_dist, what, cfg)
             goal[:, k] = _accept_first(streams, 2, make_goal, [goal[:, :k]], min_dist, what, cfg)
-    return Scenes(human_pos=pos[:, 1:], human_goal=goal[:, 1:])
+    return Scenes(human_pos=pos[:, 1:], human_goal=goal[:, 1:], attributes=attrs)
 
 
 def check_num_humans(num_humans: object) -> int:

@@ -20,9 +20,9 @@ from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import DQNLoss, SoftUpdate
 
+from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
-from sgnav.train.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.train.logger import RunLogger
 from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_success

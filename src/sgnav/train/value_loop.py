@@ -20,9 +20,9 @@ from torch import nn
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
+from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
-from sgnav.train.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
 from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule

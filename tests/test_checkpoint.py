@@ -7,7 +7,7 @@ import torch
 from omegaconf import OmegaConf
 from torch import nn
 
-from sgnav.train.checkpoint import load_checkpoint, save_checkpoint
+from sgnav.checkpoint import load_checkpoint, save_checkpoint
 
 
 def test_round_trip_and_atomic_write(tmp_path):

@@ -1,0 +1,267 @@
+"""CrowdSim: the batched simulator state and its step, without any RL interface around it.
+
+Faithful to CrowdNav's CrowdSim: each human runs ORCA (RVO2 semantics, float32 as RVO2) towards the
+antipode of its start, seeing the other humans and the robot only when ``robot_visible``; humans stay
+at their goal and keep taking part in ORCA. Collisions and ``d_min`` use the continuous closest
+approach over the step with the humans' velocities before the step. Checks: time-out (a step that
+starts at ``time_limit - 1`` s or later, CrowdNav's rule), collision, goal, discomfort. The state is
+float64, as CrowdSim's Python floats.
+
+On the CPU one step is one compiled pass over the scenes (``sgnav.sim.step_kernel``); elsewhere, or
+with ``backend="torch"``, the same arithmetic runs as tensor operations. Both give the same episodes.
+``sgnav.envs.CrowdNavEnv`` (TorchRL) and ``sgnav.envs.gym`` (gymnasium) are views of this class.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.kinematics import closest_approach, preferred_velocity
+from sgnav.sim.orca import BACKENDS, orca_velocities
+from sgnav.sim.rewards import outcome_and_reward
+from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
+
+STATE_DTYPE = torch.float64
+"""Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
+ORCA_DTYPE = torch.float32
+"""Precision of the humans' ORCA: RVO2 computes in float32 (and is matched bit for bit in it)."""
+
+_SCENE_BLOCK = 64
+"""Scenes are generated ahead in blocks of at least this many seeds (generation has a per-call cost)."""
+
+
+@dataclass
+class StepResult:
+    """What one step returns, all [B] except the observations: outcome codes (``Outcome``), rewards,
+    d_min (m, smallest robot-human surface distance during the step), robot_state [B, 8], human_states [B, N, 5]."""
+
+    outcome: Tensor
+    reward: Tensor
+    d_min: Tensor
+    robot_state: Tensor
+    human_states: Tensor
+
+
+class CrowdSim:
+    """``num_envs`` independent CrowdNav episodes of ``num_humans`` humans, stepped together.
+
+    State (float64, [B, ...], on ``device``): ``human_pos``, ``human_vel``, ``human_goal`` [B, N, 2];
+    per-human ``human_radius``, ``human_v_pref``, ``human_time_horizon``, ``human_neighbor_dist`` [B, N];
+    ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64). The tensors are updated in place.
+
+    Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius;
+    ``human_states`` [B, N, 5] = position (2), velocity (2), radius (m, m/s).
+    """
+
+    def __init__(
+        self,
+        num_envs: int,
+        num_humans: int = 5,
+        scenario: str = "circle_crossing",
+        robot_visible: bool = False,
+        config: CrowdNavConfig | None = None,
+        device: str | torch.device = "cpu",
+        backend: str | None = None,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        check_num_humans(num_humans)
+        if scenario not in SCENARIOS:
+            raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+        self.device = torch.device(device)
+        if backend is None:
+            backend = "numba" if self.device.type == "cpu" else "torch"
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; expected one of {', '.join(BACKENDS)} or None")
+        if backend == "numba" and self.device.type != "cpu":
+            raise ValueError(f"the numba backend runs on the CPU, not on {self.device}")
+        self.cfg = config or CrowdNavConfig()
+        self.num_envs, self.num_humans, self.scenario = int(num_envs), int(num_humans), scenario
+        self.robot_visible, self.backend = bool(robot_visible), backend
+        b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}
+        cfg, scene = self.cfg, self.cfg.scene
+        self.robot_start = torch.tensor(scene.robot_start, **kw)
+        self.robot_goal = torch.tensor(scene.robot_goal, **kw)
+        self.human_pos = torch.zeros(b, n, 2, **kw)
+        self.human_vel = torch.zeros(b, n, 2, **kw)
+        self.human_goal = torch.zeros(b, n, 2, **kw)
+        self.human_radius = torch.full((b, n), scene.human_radius, **kw)
+        self.human_v_pref = torch.full((b, n), scene.human_v_pref, **kw)
+        self.human_time_horizon = torch.full((b, n), cfg.orca.time_horizon, **kw)
+        self.human_neighbor_dist = torch.full((b, n), cfg.orca.neighbor_dist, **kw)
+        self.robot_pos = self.robot_start.expand(b, 2).clone()
+        self.robot_vel = torch.zeros(b, 2, **kw)
+        self.steps = torch.zeros(b, dtype=torch.long, device=self.device)
+        self._block_start, self._block = 0, None
+        rw = cfg.reward
+        self._params = np.array(
+            [
+                cfg.time_step,
+                cfg.time_limit,
+                cfg.orca.radius_margin,
+                scene.robot_radius,
+                cfg.robot_v_pref,
+                *scene.robot_goal,
+                rw.success_reward,
+                rw.collision_penalty,
+                rw.discomfort_dist,
+                rw.discomfort_penalty_factor,
+            ],
+            dtype=np.float64,
+        )
+        self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
+        self._state_np = None
+        if backend == "numba":
+            self._state_np = tuple(t.numpy() for t in self._state())
+
+    def _state(self) -> tuple[Tensor, ...]:
+        return (
+            self.human_pos,
+            self.human_vel,
+            self.human_goal,
+            self.human_radius,
+            self.human_v_pref,
+            self.human_time_horizon,
+            self.human_neighbor_dist,
+            self.robot_pos,
+            self.robot_vel,
+            self.steps,
+        )
+
+    def scenes(self, seeds: np.ndarray) -> Scenes:
+        """The scenes of consecutive scenario seeds, generated ahead in blocks to amortise the cost."""
+        lo, hi = int(seeds[0]), int(seeds[-1]) + 1
+        if self._block is None or lo < self._block_start or hi > self._block_start + len(self._block.human_pos):
+            count = max(hi - lo, self.num_envs, _SCENE_BLOCK)
+            self._block_start = lo
+            cfg = self.cfg
+            orca = (cfg.orca.time_horizon, cfg.orca.neighbor_dist)
+            self._block = generate_scenes(
+                self.scenario, range(lo, lo + count), self.num_humans, cfg.scene, cfg.diversity, orca
+            )
+        return self._block.take(seeds - self._block_start)
+
+    def reset_rows(self, rows: Tensor, seeds: np.ndarray) -> None:
+        """Start scenario ``seeds[i]`` in row ``rows[i]`` (consecutive seeds; rows [R] int64)."""
+        sc = self.scenes(seeds)
+        kw = {"device": self.device, "dtype": STATE_DTYPE}
+        attrs = sc.attributes
+        for dst, src in (
+            (self.human_pos, sc.human_pos),
+            (self.human_goal, sc.human_goal),
+            (self.human_radius, attrs.radius),
+            (self.human_v_pref, attrs.v_pref),
+            (self.human_time_horizon, attrs.time_horizon),
+            (self.human_neighbor_dist, attrs.neighbor_dist),
+        ):
+            dst[rows] = torch.as_tensor(src, **kw)
+        self.human_vel[rows] = 0
+        self.robot_pos[rows] = self.robot_start
+        self.robot_vel[rows] = 0
+        self.steps[rows] = 0
+
+    def set_state(self, **values: Tensor | None) -> None:
+        """Overwrite parts of the running episodes' state (``human_pos=...``, ``robot_vel=...``; shapes as
+        the state's), copying into the state tensors; None values are skipped."""
+        for name, value in values.items():
+            if value is None:
+                continue
+            target = getattr(self, name)
+            if tuple(value.shape) != tuple(target.shape):
+                raise ValueError(f"set_state: {name} must have shape {tuple(target.shape)}, got {tuple(value.shape)}")
+            target.copy_(value.to(device=self.device, dtype=target.dtype))
+
+    def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
+        """``robot_state`` [B, 8] and ``human_states`` [B, N, 5] in ``dtype``."""
+        b = self.num_envs
+        robot_state = torch.cat(
+            (
+                self.robot_goal.expand(b, 2),
+                self.robot_pos.new_full((b, 1), self.cfg.robot_v_pref),
+                self.robot_pos,
+                self.robot_vel,
+                self.robot_pos.new_full((b, 1), self.cfg.scene.robot_radius),
+            ),
+            dim=-1,
+        )
+        human_states = torch.cat((self.human_pos, self.human_vel, self.human_radius.unsqueeze(-1)), dim=-1)
+        return robot_state.to(dtype), human_states.to(dtype)
+
+    def human_velocities(self) -> Tensor:
+        """The humans' ORCA velocities [B, N, 2] (m/s) for the current state."""
+        cfg, orca = self.cfg, self.cfg.orca
+        pos, vel = self.human_pos, self.human_vel
+        radius = self.human_radius + orca.radius_margin
+        pref = preferred_velocity(pos, self.human_goal)
+        speed, th, nd = self.human_v_pref, self.human_time_horizon, self.human_neighbor_dist
+        if self.robot_visible:
+            # The robot joins as one more agent; its own ORCA row is computed and discarded.
+            b = self.num_envs
+            pos = torch.cat((pos, self.robot_pos.unsqueeze(1)), 1)
+            vel = torch.cat((vel, self.robot_vel.unsqueeze(1)), 1)
+            radius = torch.cat((radius, radius.new_full((b, 1), cfg.scene.robot_radius + orca.radius_margin)), 1)
+            pref = torch.cat((pref, pref.new_zeros(b, 1, 2)), 1)
+            speed = torch.cat((speed, speed.new_full((b, 1), cfg.robot_v_pref)), 1)
+            th = torch.cat((th, th.new_ones(b, 1)), 1)
+            nd = torch.cat((nd, nd.new_ones(b, 1)), 1)
+        f32 = (t.to(ORCA_DTYPE) for t in (pos, vel, radius, pref, speed))
+        new_vel = orca_velocities(
+            *f32,
+            time_step=cfg.time_step,
+            time_horizon=th.to(ORCA_DTYPE),
+            neighbor_dist=nd.to(ORCA_DTYPE),
+            max_neighbors=orca.max_neighbors,
+            backend=self.backend,
+        )
+        return new_vel[:, : self.num_humans].to(STATE_DTYPE)
+
+    def step(self, robot_vel: Tensor, dtype: torch.dtype = torch.float32) -> StepResult:
+        """Move every episode one step with the robot at ``robot_vel`` [B, 2] (m/s); observations in ``dtype``."""
+        robot_vel = robot_vel.to(device=self.device, dtype=STATE_DTYPE)
+        if self._state_np is not None:
+            return self._step_kernel(robot_vel, dtype)
+        return self._step_torch(robot_vel, dtype)
+
+    def _step_kernel(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
+        from sgnav.sim.step_kernel import step_scenes
+
+        b, n = self.num_envs, self.num_humans
+        d_min = torch.empty(b, dtype=STATE_DTYPE)
+        outcome = torch.empty(b, dtype=torch.long)
+        reward = torch.empty(b, dtype=STATE_DTYPE)
+        robot_state = torch.empty(b, 8, dtype=dtype)
+        human_states = torch.empty(b, n, 5, dtype=dtype)
+        step_scenes(
+            self._state_np,
+            robot_vel.contiguous().numpy(),
+            self._params,
+            self._ints,
+            (d_min.numpy(), outcome.numpy(), reward.numpy()),
+            (robot_state.numpy(), human_states.numpy()),
+            torch.get_num_threads(),
+        )
+        return StepResult(outcome, reward, d_min, robot_state, human_states)
+
+    def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
+        cfg, dt = self.cfg, self.cfg.time_step
+        human_vel = self.human_velocities()
+        rel_pos = self.human_pos - self.robot_pos.unsqueeze(1)
+        rel_vel = self.human_vel - robot_vel.unsqueeze(1)
+        surface = closest_approach(rel_pos, rel_vel, dt) - self.human_radius - cfg.scene.robot_radius
+        d_min = surface.amin(-1) if self.num_humans else surface.new_full((self.num_envs,), torch.inf)
+        collision = d_min < 0
+        end = self.robot_pos + robot_vel * dt
+        reached = torch.linalg.vector_norm(end - self.robot_goal, dim=-1) < cfg.scene.robot_radius
+        timeout = self.steps.to(STATE_DTYPE) * dt >= cfg.time_limit - 1
+        outcome, reward = outcome_and_reward(timeout, collision, reached, d_min, dt, cfg.reward)
+        self.robot_pos.copy_(end)
+        self.robot_vel.copy_(robot_vel)
+        self.human_pos.add_(human_vel * dt)
+        self.human_vel.copy_(human_vel)
+        self.steps.add_(1)
+        return StepResult(outcome, reward, d_min, *self.observation(dtype))

@@ -1,0 +1,123 @@
+"""Per-human attributes: CrowdNav's identical humans, its ``randomize_attributes``, or the paper's
+"parameters sampled from a Gaussian distribution to produce behavioral diversity" (truncated Gaussians).
+
+Every draw is a pure function of the scenario seed, so scenario k has the same humans whatever the
+batch. The Gaussian draws come from their own stream (``numpy`` ``SeedSequence((seed, SALT))``, one
+uniform per attribute and human, turned into the truncated Gaussian by the inverse CDF), so they never
+shift CrowdNav's placement stream; the uniform draws are CrowdNav's own and are made by the scene
+generator in CrowdNav's order (``sgnav.sim.scenarios``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+DIVERSITY_MODES = ("none", "uniform", "gaussian")
+"""How the humans' attributes vary: ``none`` (CrowdNav's default), ``uniform`` (CrowdNav's
+``randomize_attributes``) and ``gaussian`` (truncated Gaussians, the paper's wording)."""
+
+UNIFORM_V_PREF = (0.5, 1.5)
+UNIFORM_RADIUS = (0.3, 0.5)
+"""CrowdNav's ``Agent.sample_random_attributes`` ranges (m/s, m)."""
+
+SALT = 0x5D1E
+"""Second word of the Gaussian draws' seed sequence, so they are independent of CrowdNav's stream."""
+
+ATTRIBUTES = ("v_pref", "radius", "time_horizon", "neighbor_dist")
+
+
+@dataclass(frozen=True)
+class TruncatedGaussian:
+    """A Gaussian (mean, std) truncated to [low, high]; std 0 gives the mean."""
+
+    mean: float
+    std: float
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        values = (self.mean, self.std, self.low, self.high)
+        if not all(math.isfinite(v) for v in values) or self.std < 0 or not self.low <= self.mean <= self.high:
+            raise ValueError(f"a truncated Gaussian needs finite std >= 0 and low <= mean <= high, got {self}")
+
+
+@dataclass(frozen=True)
+class DiversityConfig:
+    """Per-human attributes drawn per episode (a pure function of the scenario seed).
+
+    ``uniform`` is CrowdNav's ``randomize_attributes``: v_pref ~ U(0.5, 1.5) m/s and radius ~ U(0.3, 0.5) m
+    drawn from the episode's own stream before each human is placed. ``gaussian`` draws v_pref (m/s),
+    radius (m), time_horizon (s) and neighbor_dist (m) from these truncated Gaussians.
+    """
+
+    mode: str = "none"
+    v_pref: TruncatedGaussian = TruncatedGaussian(1.0, 0.0, 1.0, 1.0)
+    radius: TruncatedGaussian = TruncatedGaussian(0.3, 0.0, 0.3, 0.3)
+    time_horizon: TruncatedGaussian = TruncatedGaussian(5.0, 0.0, 5.0, 5.0)
+    neighbor_dist: TruncatedGaussian = TruncatedGaussian(10.0, 0.0, 10.0, 10.0)
+
+    def __post_init__(self) -> None:
+        if self.mode not in DIVERSITY_MODES:
+            raise ValueError(f"unknown diversity mode {self.mode!r}; expected one of {', '.join(DIVERSITY_MODES)}")
+        for name in ("radius", "time_horizon", "neighbor_dist", "v_pref"):
+            if getattr(self, name).low <= 0:
+                raise ValueError(f"diversity: {name} must stay > 0, got low={getattr(self, name).low}")
+
+
+@dataclass
+class HumanAttributes:
+    """Attributes of the humans of E episodes, each [E, N] float64: v_pref (m/s; ORCA's speed limit),
+    radius (m, the body; ORCA adds its margin), time_horizon (s) and neighbor_dist (m) of their ORCA."""
+
+    v_pref: np.ndarray
+    radius: np.ndarray
+    time_horizon: np.ndarray
+    neighbor_dist: np.ndarray
+
+    def take(self, rows: np.ndarray) -> HumanAttributes:
+        """The episodes ``rows``."""
+        return HumanAttributes(*(getattr(self, name)[rows] for name in ATTRIBUTES))
+
+
+def truncated_gaussian(u: np.ndarray, dist: TruncatedGaussian) -> np.ndarray:
+    """Inverse CDF of ``dist`` at uniforms ``u`` in [0, 1): the truncated Gaussian, same shape."""
+    if dist.std == 0:
+        return np.full(u.shape, dist.mean)
+
+    def cdf(x: float) -> float:
+        return 0.5 * (1.0 + math.erf((x - dist.mean) / (dist.std * math.sqrt(2.0))))
+
+    lo, hi = cdf(dist.low), cdf(dist.high)
+    z = torch.special.ndtri(torch.as_tensor(lo + u * (hi - lo), dtype=torch.float64)).numpy()
+    return np.clip(dist.mean + dist.std * z, dist.low, dist.high)
+
+
+def human_attributes(
+    seeds: Sequence[int],
+    num_humans: int,
+    cfg: DiversityConfig,
+    v_pref: float,
+    radius: float,
+    time_horizon: float,
+    neighbor_dist: float,
+) -> HumanAttributes:
+    """The humans' attributes [E, N] for episodes ``seeds``: the given constants, or (``gaussian``) draws.
+
+    ``uniform`` returns the constants: the scene generator overwrites v_pref and radius with CrowdNav's draws.
+    """
+    e = len(seeds)
+    consts = (v_pref, radius, time_horizon, neighbor_dist)
+    if cfg.mode != "gaussian":
+        return HumanAttributes(*(np.full((e, num_humans), float(c)) for c in consts))
+    u = np.stack(
+        [
+            np.random.default_rng(np.random.SeedSequence((int(s), SALT))).random((len(ATTRIBUTES), num_humans))
+            for s in seeds
+        ]
+    ).reshape(e, len(ATTRIBUTES), num_humans)
+    return HumanAttributes(*(truncated_gaussian(u[:, a], getattr(cfg, name)) for a, name in enumerate(ATTRIBUTES)))

@@ -1,0 +1,188 @@
+"""One whole CrowdSim step per scene, compiled with numba: the humans' ORCA, the robot's collision and
+goal checks, the reward, the Euler update and the next observation, scenes in parallel.
+
+It does in one pass what ``sgnav.sim.crowd_sim.CrowdSim`` does with tensor operations on other devices,
+with the same operations in the same order (float64 state, float32 ORCA as RVO2), so both give the
+same episodes. Everything is updated in place; the caller owns the arrays.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from sgnav.sim.orca_kernel import MIN_AGENTS_PER_THREAD, agent_velocity
+
+RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
+"""``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
+
+
+@numba.njit(cache=True)
+def _scene_steps(
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
+    d_min, outcome, reward, robot_obs, human_obs, lo, hi,
+):  # fmt: skip
+    (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor) = params
+    max_neighbors, visible = ints[0], ints[1] != 0
+    n = h_pos.shape[1]
+    a = n + 1 if visible else n
+    f32 = np.float32
+    pos = np.empty((1, a, 2), f32)
+    vel = np.empty((1, a, 2), f32)
+    pref = np.empty((1, a, 2), f32)
+    radius = np.empty((1, a), f32)
+    speed = np.empty((1, a), f32)
+    nd_sq = np.empty((1, a), f32)
+    inv_th = np.empty((1, a), f32)
+    k = min(max_neighbors, a - 1)
+    width = max(k, 1)
+    nb_idx = np.empty(width, np.int64)
+    nb_dsq = np.empty(width, f32)
+    lines = np.empty((4, width), f32)
+    proj = np.empty((4, width), f32)
+    out = np.empty(4, f32)
+    new_vel = np.empty((n, 2), np.float64)
+    inv_dt = f32(1.0) / f32(dt)
+    eps = f32(1e-5)
+    one = f32(1.0)
+    no_mask = np.ones((1, 1, 1), np.bool_)
+    for s in range(lo, hi):
+        for i in range(n):
+            pos[0, i, 0], pos[0, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
+            vel[0, i, 0], vel[0, i, 1] = f32(h_vel[s, i, 0]), f32(h_vel[s, i, 1])
+            ox, oy = h_goal[s, i, 0] - h_pos[s, i, 0], h_goal[s, i, 1] - h_pos[s, i, 1]
+            dist = np.sqrt(ox * ox + oy * oy)
+            if dist > 1.0:
+                ox, oy = ox / dist, oy / dist
+            pref[0, i, 0], pref[0, i, 1] = f32(ox), f32(oy)
+            radius[0, i] = f32(h_radius[s, i] + margin)
+            speed[0, i] = f32(h_v_pref[s, i])
+            nd = f32(h_nd[s, i])
+            nd_sq[0, i] = nd * nd
+            inv_th[0, i] = one / f32(h_th[s, i])
+        if visible:
+            # The robot joins as one more agent; its own ORCA row is never computed.
+            pos[0, n, 0], pos[0, n, 1] = f32(r_pos[s, 0]), f32(r_pos[s, 1])
+            vel[0, n, 0], vel[0, n, 1] = f32(r_vel[s, 0]), f32(r_vel[s, 1])
+            pref[0, n, 0], pref[0, n, 1] = f32(0.0), f32(0.0)
+            radius[0, n] = f32(r_radius + margin)
+            speed[0, n] = f32(r_v_pref)
+            nd_sq[0, n], inv_th[0, n] = f32(1.0), f32(1.0)
+        for i in range(n):
+            agent_velocity(
+                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, 0, i, out, nb_idx,
+                nb_dsq, lines, proj,
+            )  # fmt: skip
+            new_vel[i, 0], new_vel[i, 1] = np.float64(out[0]), np.float64(out[1])
+
+        cvx, cvy = r_cmd[s, 0], r_cmd[s, 1]
+        px, py = r_pos[s, 0], r_pos[s, 1]
+        closest = np.inf
+        for i in range(n):
+            rel_px, rel_py = h_pos[s, i, 0] - px, h_pos[s, i, 1] - py
+            sx, sy = (h_vel[s, i, 0] - cvx) * dt, (h_vel[s, i, 1] - cvy) * dt
+            seg_sq = sx * sx + sy * sy
+            u = 0.0
+            if seg_sq > 0:
+                u = -(rel_px * sx + rel_py * sy) / seg_sq
+                u = min(max(u, 0.0), 1.0)
+            cx, cy = rel_px + u * sx, rel_py + u * sy
+            surface = np.sqrt(cx * cx + cy * cy) - h_radius[s, i] - r_radius
+            closest = min(closest, surface)
+        ex, ey = px + cvx * dt, py + cvy * dt
+        gdx, gdy = ex - gx, ey - gy
+        reached = np.sqrt(gdx * gdx + gdy * gdy) < r_radius
+        if steps[s] * dt >= time_limit - 1:
+            code, rew = TIMEOUT, 0.0
+        elif closest < 0:
+            code, rew = COLLISION, collision
+        elif reached:
+            code, rew = SUCCESS, success
+        elif closest < discomfort:
+            code, rew = RUNNING, (closest - discomfort) * factor * dt
+        else:
+            code, rew = RUNNING, 0.0
+
+        r_pos[s, 0], r_pos[s, 1] = ex, ey
+        r_vel[s, 0], r_vel[s, 1] = cvx, cvy
+        for i in range(n):
+            h_pos[s, i, 0] = h_pos[s, i, 0] + new_vel[i, 0] * dt
+            h_pos[s, i, 1] = h_pos[s, i, 1] + new_vel[i, 1] * dt
+            h_vel[s, i, 0], h_vel[s, i, 1] = new_vel[i, 0], new_vel[i, 1]
+        steps[s] += 1
+        d_min[s], outcome[s], reward[s] = closest, code, rew
+        write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
+
+
+@numba.njit(cache=True, inline="always")
+def write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs):
+    """Row s of ``robot_state`` (goal, v_pref, position, velocity, radius) and ``human_states``."""
+    dt_ = robot_obs.dtype.type
+    robot_obs[s, 0], robot_obs[s, 1], robot_obs[s, 2] = dt_(params[5]), dt_(params[6]), dt_(params[4])
+    robot_obs[s, 3], robot_obs[s, 4] = dt_(r_pos[s, 0]), dt_(r_pos[s, 1])
+    robot_obs[s, 5], robot_obs[s, 6] = dt_(r_vel[s, 0]), dt_(r_vel[s, 1])
+    robot_obs[s, 7] = dt_(params[3])
+    for i in range(h_pos.shape[1]):
+        human_obs[s, i, 0], human_obs[s, i, 1] = dt_(h_pos[s, i, 0]), dt_(h_pos[s, i, 1])
+        human_obs[s, i, 2], human_obs[s, i, 3] = dt_(h_vel[s, i, 0]), dt_(h_vel[s, i, 1])
+        human_obs[s, i, 4] = dt_(h_radius[s, i])
+
+
+@numba.njit(cache=True, parallel=True)
+def _scene_steps_parallel(
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
+    d_min, outcome, reward, robot_obs, human_obs, chunks,
+):  # fmt: skip
+    m = h_pos.shape[0]
+    for c in numba.prange(chunks):
+        _scene_steps(
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
+            d_min, outcome, reward, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks,
+        )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs):
+    for s in range(h_pos.shape[0]):
+        write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
+
+
+def observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs) -> None:
+    """Fill ``robot_obs`` [B, 8] and ``human_obs`` [B, N, 5] from the state (see ``step_scenes``)."""
+    _observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs)
+
+
+def step_scenes(
+    state: tuple[np.ndarray, ...],
+    r_cmd: np.ndarray,
+    params: np.ndarray,
+    ints: np.ndarray,
+    results: tuple[np.ndarray, np.ndarray, np.ndarray],
+    obs: tuple[np.ndarray, np.ndarray],
+    threads: int,
+) -> None:
+    """Step every scene once, in place.
+
+    Args:
+        state: (h_pos [B, N, 2], h_vel [B, N, 2], h_goal [B, N, 2], h_radius, h_v_pref, h_time_horizon,
+            h_neighbor_dist [B, N], r_pos [B, 2], r_vel [B, 2], steps [B] int64); float64 (m, m/s, s).
+        r_cmd: the robot's velocity for this step [B, 2] (m/s).
+        params: float64 (dt, time_limit, radius_margin, robot_radius, robot_v_pref, goal_x, goal_y,
+            success, collision, discomfort_dist, discomfort_factor).
+        ints: int64 (max_neighbors, robot_visible).
+        results: (d_min [B] float64, outcome [B] int64, reward [B] float64), written.
+        obs: (robot_state [B, 8], human_states [B, N, 5]) in the observation dtype, written.
+        threads: the most worker threads to use.
+    """
+    b, n = state[0].shape[:2]
+    chunks = min(threads, b * max(n, 1) // MIN_AGENTS_PER_THREAD, numba.config.NUMBA_NUM_THREADS)
+    args = (*state, r_cmd, params, ints, *results, *obs)
+    if chunks <= 1:
+        _scene_steps(*args, 0, b)
+        return
+    previous = numba.get_num_threads()
+    numba.set_num_threads(chunks)
+    try:
+        _scene_steps_parallel(*args, chunks)
+    finally:
+        numba.set_num_threads(previous)
