@@ -183,11 +183,22 @@ class CrowdNavEnv(EnvBase):
         res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
         self._d_min = res.d_min.unsqueeze(-1)
         self._outcome = res.outcome.unsqueeze(-1)
-        out = self._observation(res.robot_state, res.human_states)
-        terminated = ((res.outcome == Outcome.SUCCESS) | (res.outcome == Outcome.COLLISION)).unsqueeze(-1)
-        truncated = (res.outcome == Outcome.TIMEOUT).unsqueeze(-1)
-        out.set("reward", res.reward.unsqueeze(-1).to(self.dtype))
-        out.set("terminated", terminated)
-        out.set("truncated", truncated)
-        out.set("done", terminated | truncated)
-        return out
+        terminated = (self._outcome == Outcome.SUCCESS) | (self._outcome == Outcome.COLLISION)
+        truncated = self._outcome == Outcome.TIMEOUT
+        # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
+        # and validating each one would cost more than the whole simulator step at batch 1.
+        return TensorDict._new_unsafe(
+            {
+                "robot_state": res.robot_state,
+                "human_states": res.human_states,
+                "scenario_seed": self._scenario_seed.clone(),
+                "d_min": self._d_min.to(self.dtype),
+                "outcome": self._outcome,
+                "reward": res.reward.unsqueeze(-1).to(self.dtype),
+                "terminated": terminated,
+                "truncated": truncated,
+                "done": terminated | truncated,
+            },
+            batch_size=self.batch_size,
+            device=self.device,
+        )

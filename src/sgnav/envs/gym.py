@@ -1,4 +1,4 @@
-"""Gymnasium wrapper of one CrowdNavEnv episode stream, registered as ``sgnav/CrowdNav-v0``."""
+"""Gymnasium view of one CrowdSim episode stream, registered as ``sgnav/CrowdNav-v0``."""
 
 from __future__ import annotations
 
@@ -9,62 +9,73 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from sgnav.envs.crowd_env import CrowdNavEnv
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.crowd_sim import STATE_DTYPE, CrowdSim
+from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
 ENV_ID = "sgnav/CrowdNav-v0"
 
 
 class CrowdNavGymEnv(gymnasium.Env):
-    """Single-environment gymnasium view of :class:`CrowdNavEnv` (81 discrete actions).
+    """Single-environment gymnasium env over :class:`sgnav.sim.crowd_sim.CrowdSim` (81 discrete actions).
 
+    The same simulator, seeds and action set as ``CrowdNavEnv(1, ...)``, stepped without TorchRL's
+    machinery (one episode at a time has no batch to amortise it over).
     ``reset(seed=s)`` starts scenario seed s (CrowdNav's test case k is s = 1000 + k); later resets
-    without a seed continue with s + 1, s + 2, ... Observations are a dict of float32 arrays
-    ``robot_state`` (8,) and ``human_states`` (N, 5); ``info`` carries ``outcome`` and ``d_min``.
+    without a seed continue with s + 1, s + 2, ... (from 0 if no seed was ever given). Observations are a
+    dict of float32 arrays ``robot_state`` (8,) and ``human_states`` (N, 5); ``info`` carries
+    ``outcome``, ``d_min`` (m) and ``scenario_seed``.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, num_humans: int = 5, scenario: str = "circle_crossing", robot_visible: bool = False) -> None:
-        self._env = CrowdNavEnv(1, num_humans, scenario, robot_visible, seed=0)
-        self._td = None
-        self.action_space = spaces.Discrete(self._env.actions.shape[0])
+    def __init__(
+        self,
+        num_humans: int = 5,
+        scenario: str = "circle_crossing",
+        robot_visible: bool = False,
+        config: CrowdNavConfig | None = None,
+    ) -> None:
+        self._sim = CrowdSim(1, num_humans, scenario, robot_visible, config)
+        cfg = self._sim.cfg
+        self._actions = action_velocities(cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples, dtype=STATE_DTYPE)
+        self._rows = torch.zeros(1, dtype=torch.long)
+        self._next_seed, self._scenario_seed = 0, None
+        self.action_space = spaces.Discrete(self._actions.shape[0])
         self.observation_space = spaces.Dict(
             robot_state=spaces.Box(-np.inf, np.inf, (8,), np.float32),
             human_states=spaces.Box(-np.inf, np.inf, (num_humans, 5), np.float32),
         )
 
-    def _obs(self, td) -> dict[str, np.ndarray]:
-        return {k: td[k][0].numpy().astype(np.float32) for k in ("robot_state", "human_states")}
+    @staticmethod
+    def _obs(robot_state: torch.Tensor, human_states: torch.Tensor) -> dict[str, np.ndarray]:
+        return {"robot_state": robot_state[0].numpy(), "human_states": human_states[0].numpy()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None:
-            self._env.set_seed(seed)
-        self._td = self._env.reset()
-        return self._obs(self._td), {"scenario_seed": int(self._td["scenario_seed"][0])}
+            if seed < 0:
+                raise ValueError(f"seed must be >= 0, got {seed}")
+            self._next_seed = int(seed)
+        self._scenario_seed = self._next_seed
+        self._next_seed += 1
+        self._sim.reset_rows(self._rows, np.array([self._scenario_seed], dtype=np.int64))
+        return self._obs(*self._sim.observation(torch.float32)), {"scenario_seed": self._scenario_seed}
 
     def step(self, action):
-        if self._td is None:
+        if self._scenario_seed is None:
             raise RuntimeError("call reset() before step()")
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an int in [0, {self.action_space.n}), got {action!r}")
-        td = self._td.clone()
-        td["action"] = torch.tensor([int(action)])
-        nxt = self._env.step(td)["next"]
-        self._td = nxt
-        info = {
-            "outcome": Outcome(int(nxt["outcome"][0, 0])).name.lower(),
-            "d_min": float(nxt["d_min"][0, 0]),
-            "scenario_seed": int(nxt["scenario_seed"][0]),
-        }
-        return (
-            self._obs(nxt),
-            float(nxt["reward"][0, 0]),
-            bool(nxt["terminated"][0, 0]),
-            bool(nxt["truncated"][0, 0]),
-            info,
-        )
+        a = int(action)
+        res = self._sim.step(self._actions[a : a + 1], torch.float32)
+        outcome = Outcome(int(res.outcome[0]))
+        info = {"outcome": outcome.name.lower(), "d_min": float(res.d_min[0]), "scenario_seed": self._scenario_seed}
+        terminated = outcome in (Outcome.SUCCESS, Outcome.COLLISION)
+        truncated = outcome == Outcome.TIMEOUT
+        reward = float(np.float32(res.reward[0]))
+        return self._obs(res.robot_state, res.human_states), reward, terminated, truncated, info
 
 
 def register_gym_env() -> None:

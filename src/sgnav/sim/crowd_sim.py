@@ -31,6 +31,9 @@ STATE_DTYPE = torch.float64
 ORCA_DTYPE = torch.float32
 """Precision of the humans' ORCA: RVO2 computes in float32 (and is matched bit for bit in it)."""
 
+NUMPY_DTYPES = {torch.float32: np.dtype(np.float32), torch.float64: np.dtype(np.float64)}
+"""Observation dtypes of the compiled step."""
+
 _SCENE_BLOCK = 64
 """Scenes are generated ahead in blocks of at least this many seeds (generation has a per-call cost)."""
 
@@ -115,7 +118,7 @@ class CrowdSim:
             dtype=np.float64,
         )
         self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
-        self._state_np = None
+        self._state_np, self._scratch = None, {}
         if backend == "numba":
             self._state_np = tuple(t.numpy() for t in self._state())
 
@@ -227,25 +230,37 @@ class CrowdSim:
             return self._step_kernel(robot_vel, dtype)
         return self._step_torch(robot_vel, dtype)
 
+    def _work(self) -> tuple[np.ndarray, ...]:
+        """The step kernel's working arrays for torch's current thread count (made once per count)."""
+        from sgnav.sim.step_kernel import step_scratch
+
+        threads = torch.get_num_threads()
+        if threads not in self._scratch:
+            n = self.num_humans
+            self._scratch[threads] = step_scratch(
+                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads
+            )
+        return self._scratch[threads]
+
     def _step_kernel(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         from sgnav.sim.step_kernel import step_scenes
 
         b, n = self.num_envs, self.num_humans
-        d_min = torch.empty(b, dtype=STATE_DTYPE)
-        outcome = torch.empty(b, dtype=torch.long)
-        reward = torch.empty(b, dtype=STATE_DTYPE)
-        robot_state = torch.empty(b, 8, dtype=dtype)
-        human_states = torch.empty(b, n, 5, dtype=dtype)
+        # numpy buffers wrapped without copies: allocating them is ~5x cheaper than torch.empty at batch 1.
+        obs_dtype = NUMPY_DTYPES[dtype]
+        d_min, reward = np.empty(b), np.empty(b)
+        outcome = np.empty(b, dtype=np.int64)
+        robot_state, human_states = np.empty((b, 8), obs_dtype), np.empty((b, n, 5), obs_dtype)
         step_scenes(
             self._state_np,
             robot_vel.contiguous().numpy(),
             self._params,
             self._ints,
-            (d_min.numpy(), outcome.numpy(), reward.numpy()),
-            (robot_state.numpy(), human_states.numpy()),
-            torch.get_num_threads(),
+            (d_min, outcome, reward),
+            (robot_state, human_states),
+            self._work(),
         )
-        return StepResult(outcome, reward, d_min, robot_state, human_states)
+        return StepResult(*(torch.from_numpy(a) for a in (outcome, reward, d_min, robot_state, human_states)))
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step

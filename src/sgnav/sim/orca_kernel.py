@@ -26,12 +26,12 @@ MIN_AGENTS_PER_THREAD = 256
 """Below this many agents in one call the kernel runs on the calling thread (a parallel launch costs more)."""
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _det(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _linear_program1(ptx, pty, dx, dy, line, speed, optx, opty, direction_opt, eps, out):
     """RVO2's ``linearProgram1`` on line ``line`` bounded by lines [0, line); writes ``out`` on success."""
     dot = ptx[line] * dx[line] + pty[line] * dy[line]
@@ -68,7 +68,7 @@ def _linear_program1(ptx, pty, dx, dy, line, speed, optx, opty, direction_opt, e
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _linear_program2(ptx, pty, dx, dy, n_lines, speed, optx, opty, direction_opt, eps, out):
     """RVO2's ``linearProgram2`` over lines [0, n_lines); returns the failing line (n_lines if none)."""
     if direction_opt:
@@ -92,7 +92,7 @@ def _linear_program2(ptx, pty, dx, dy, n_lines, speed, optx, opty, direction_opt
     return n_lines
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tmp):
     """RVO2's ``linearProgram3`` (no obstacle lines): the velocity that least violates lines [begin, n_lines)."""
     qx, qy, qdx, qdy = proj[0], proj[1], proj[2], proj[3]
@@ -123,7 +123,7 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
             distance = _det(dx[i], dy[i], ptx[i] - out[0], pty[i] - out[1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, out, nb_idx, nb_dsq, lines, proj
 ):
@@ -202,49 +202,60 @@ def agent_velocity(
         _linear_program3(ptx, pty, ldx, ldy, count, fail, sp, eps, out, proj, out[2:])
 
 
-@numba.njit(cache=True)
-def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel):
-    """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``; scratch allocated once."""
-    n = pos.shape[1]
+def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
+    """Working arrays of ``agent_velocity`` for ``chunks`` threads, for agents with up to k neighbours.
+
+    (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, K], proj [C, 4, K], out [C, 4]): the kernels run without
+    numba's reference counting (``_nrt=False``, which would otherwise cost more than the arithmetic of
+    a small crowd), so they cannot allocate and take these from the caller.
+    """
     width = max(k, 1)
-    nb_idx = np.empty(width, np.int64)
-    nb_dsq = np.empty(width, pos.dtype)
-    lines = np.empty((4, width), pos.dtype)
-    proj = np.empty((4, width), pos.dtype)
-    out = np.empty(4, pos.dtype)
+    return (
+        np.empty((chunks, width), np.int64),
+        np.empty((chunks, width), dtype),
+        np.empty((chunks, 4, width), dtype),
+        np.empty((chunks, 4, width), dtype),
+        np.empty((chunks, 4), dtype),
+    )
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c):
+    """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``, with the working arrays ``work[:][c]``."""
+    nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
     for s in range(lo, hi):
-        for i in range(n):
+        for i in range(pos.shape[1]):
             agent_velocity(
-                pos,
-                vel,
-                radius,
-                pref,
-                speed,
-                nd_sq,
-                inv_th,
-                inv_dt,
-                sees,
-                use_sees,
-                k,
-                eps,
-                s,
-                i,
-                out,
-                nb_idx,
-                nb_dsq,
-                lines,
-                proj,
-            )
+                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, out, nb_idx,
+                nb_dsq, lines, proj,
+            )  # fmt: skip
             new_vel[s, i, 0] = out[0]
             new_vel[s, i, 1] = out[1]
 
 
-@numba.njit(cache=True, parallel=True)
-def _scenes_parallel(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, chunks, new_vel):
-    m = pos.shape[0]
+@numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
+def _scenes_parallel(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, new_vel, work):
+    m, chunks = pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         lo, hi = c * m // chunks, (c + 1) * m // chunks
-        _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel)
+        _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c)
+
+
+def worker_threads(threads: int, agents: int) -> int:
+    """How many threads a call over ``agents`` agents uses: at most ``threads``, and a launch only pays
+    off with ``MIN_AGENTS_PER_THREAD`` agents per thread."""
+    return max(1, min(threads, agents // MIN_AGENTS_PER_THREAD, numba.config.NUMBA_NUM_THREADS))
+
+
+def run_parallel(kernel, *args) -> None:
+    """Call a ``parallel=True`` kernel on as many numba threads as its working arrays have chunks."""
+    chunks = args[-1][0].shape[0]
+    previous = numba.get_num_threads()
+    numba.set_num_threads(chunks)
+    try:
+        kernel(*args)
+    finally:
+        numba.set_num_threads(previous)
 
 
 def orca_kernel(
@@ -267,7 +278,7 @@ def orca_kernel(
     """
     dtype = pos.dtype.type
     m, n = pos.shape[:2]
-    k = min(max_neighbors, n - 1)
+    k = max(min(max_neighbors, n - 1), 0)
     # RVO2 squares the neighbour distance and inverts the horizons in the agents' precision.
     nd_sq = neighbor_dist * neighbor_dist
     inv_th = dtype(1.0) / time_horizon
@@ -276,15 +287,11 @@ def orca_kernel(
     use_sees = sees is not None
     mask = sees if use_sees else np.ones((1, 1, 1), np.bool_)
     new_vel = np.empty_like(pos)
-    chunks = min(threads, m * n // MIN_AGENTS_PER_THREAD)
-    args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, max(k, 0), eps)
-    if chunks <= 1:
-        _scenes(*args, 0, m, new_vel)
+    chunks = worker_threads(threads, m * n)
+    work = scratch(chunks, k, pos.dtype)
+    args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, k, eps)
+    if chunks == 1:
+        _scenes(*args, 0, m, new_vel, work, 0)
     else:
-        previous = numba.get_num_threads()
-        numba.set_num_threads(min(chunks, numba.config.NUMBA_NUM_THREADS))
-        try:
-            _scenes_parallel(*args, chunks, new_vel)
-        finally:
-            numba.set_num_threads(previous)
+        run_parallel(_scenes_parallel, *args, new_vel, work)
     return new_vel

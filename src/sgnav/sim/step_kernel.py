@@ -11,69 +11,58 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sgnav.sim.orca_kernel import MIN_AGENTS_PER_THREAD, agent_velocity
+from sgnav.sim.orca_kernel import agent_velocity, run_parallel, scratch, worker_threads
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 """``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _scene_steps(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, robot_obs, human_obs, lo, hi,
+    d_min, outcome, reward, robot_obs, human_obs, lo, hi, work, c,
 ):  # fmt: skip
     (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor) = params
     max_neighbors, visible = ints[0], ints[1] != 0
     n = h_pos.shape[1]
     a = n + 1 if visible else n
+    nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
+    # The scene's agents in float32 for ORCA, as row c of the per-thread arrays.
+    pos, vel, pref, radius, speed, nd_sq, inv_th, new_vel = work[5:13]
     f32 = np.float32
-    pos = np.empty((1, a, 2), f32)
-    vel = np.empty((1, a, 2), f32)
-    pref = np.empty((1, a, 2), f32)
-    radius = np.empty((1, a), f32)
-    speed = np.empty((1, a), f32)
-    nd_sq = np.empty((1, a), f32)
-    inv_th = np.empty((1, a), f32)
     k = min(max_neighbors, a - 1)
-    width = max(k, 1)
-    nb_idx = np.empty(width, np.int64)
-    nb_dsq = np.empty(width, f32)
-    lines = np.empty((4, width), f32)
-    proj = np.empty((4, width), f32)
-    out = np.empty(4, f32)
-    new_vel = np.empty((n, 2), np.float64)
     inv_dt = f32(1.0) / f32(dt)
     eps = f32(1e-5)
     one = f32(1.0)
-    no_mask = np.ones((1, 1, 1), np.bool_)
+    no_mask = work[13]
     for s in range(lo, hi):
         for i in range(n):
-            pos[0, i, 0], pos[0, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
-            vel[0, i, 0], vel[0, i, 1] = f32(h_vel[s, i, 0]), f32(h_vel[s, i, 1])
+            pos[c, i, 0], pos[c, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
+            vel[c, i, 0], vel[c, i, 1] = f32(h_vel[s, i, 0]), f32(h_vel[s, i, 1])
             ox, oy = h_goal[s, i, 0] - h_pos[s, i, 0], h_goal[s, i, 1] - h_pos[s, i, 1]
             dist = np.sqrt(ox * ox + oy * oy)
             if dist > 1.0:
                 ox, oy = ox / dist, oy / dist
-            pref[0, i, 0], pref[0, i, 1] = f32(ox), f32(oy)
-            radius[0, i] = f32(h_radius[s, i] + margin)
-            speed[0, i] = f32(h_v_pref[s, i])
+            pref[c, i, 0], pref[c, i, 1] = f32(ox), f32(oy)
+            radius[c, i] = f32(h_radius[s, i] + margin)
+            speed[c, i] = f32(h_v_pref[s, i])
             nd = f32(h_nd[s, i])
-            nd_sq[0, i] = nd * nd
-            inv_th[0, i] = one / f32(h_th[s, i])
+            nd_sq[c, i] = nd * nd
+            inv_th[c, i] = one / f32(h_th[s, i])
         if visible:
             # The robot joins as one more agent; its own ORCA row is never computed.
-            pos[0, n, 0], pos[0, n, 1] = f32(r_pos[s, 0]), f32(r_pos[s, 1])
-            vel[0, n, 0], vel[0, n, 1] = f32(r_vel[s, 0]), f32(r_vel[s, 1])
-            pref[0, n, 0], pref[0, n, 1] = f32(0.0), f32(0.0)
-            radius[0, n] = f32(r_radius + margin)
-            speed[0, n] = f32(r_v_pref)
-            nd_sq[0, n], inv_th[0, n] = f32(1.0), f32(1.0)
+            pos[c, n, 0], pos[c, n, 1] = f32(r_pos[s, 0]), f32(r_pos[s, 1])
+            vel[c, n, 0], vel[c, n, 1] = f32(r_vel[s, 0]), f32(r_vel[s, 1])
+            pref[c, n, 0], pref[c, n, 1] = f32(0.0), f32(0.0)
+            radius[c, n] = f32(r_radius + margin)
+            speed[c, n] = f32(r_v_pref)
+            nd_sq[c, n], inv_th[c, n] = one, one
         for i in range(n):
             agent_velocity(
-                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, 0, i, out, nb_idx,
+                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, out, nb_idx,
                 nb_dsq, lines, proj,
             )  # fmt: skip
-            new_vel[i, 0], new_vel[i, 1] = np.float64(out[0]), np.float64(out[1])
+            new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
 
         cvx, cvy = r_cmd[s, 0], r_cmd[s, 1]
         px, py = r_pos[s, 0], r_pos[s, 1]
@@ -106,15 +95,15 @@ def _scene_steps(
         r_pos[s, 0], r_pos[s, 1] = ex, ey
         r_vel[s, 0], r_vel[s, 1] = cvx, cvy
         for i in range(n):
-            h_pos[s, i, 0] = h_pos[s, i, 0] + new_vel[i, 0] * dt
-            h_pos[s, i, 1] = h_pos[s, i, 1] + new_vel[i, 1] * dt
-            h_vel[s, i, 0], h_vel[s, i, 1] = new_vel[i, 0], new_vel[i, 1]
+            h_pos[s, i, 0] = h_pos[s, i, 0] + new_vel[c, i, 0] * dt
+            h_pos[s, i, 1] = h_pos[s, i, 1] + new_vel[c, i, 1] * dt
+            h_vel[s, i, 0], h_vel[s, i, 1] = new_vel[c, i, 0], new_vel[c, i, 1]
         steps[s] += 1
         d_min[s], outcome[s], reward[s] = closest, code, rew
         write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs):
     """Row s of ``robot_state`` (goal, v_pref, position, velocity, radius) and ``human_states``."""
     dt_ = robot_obs.dtype.type
@@ -128,28 +117,34 @@ def write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs
         human_obs[s, i, 4] = dt_(h_radius[s, i])
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scene_steps_parallel(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, robot_obs, human_obs, chunks,
+    d_min, outcome, reward, robot_obs, human_obs, work,
 ):  # fmt: skip
-    m = h_pos.shape[0]
+    m, chunks = h_pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         _scene_steps(
             h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-            d_min, outcome, reward, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks,
+            d_min, outcome, reward, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks, work, c,
         )  # fmt: skip
 
 
-@numba.njit(cache=True)
-def _observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs):
-    for s in range(h_pos.shape[0]):
-        write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
-
-
-def observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs) -> None:
-    """Fill ``robot_obs`` [B, 8] and ``human_obs`` [B, N, 5] from the state (see ``step_scenes``)."""
-    _observations(h_pos, h_vel, h_radius, r_pos, r_vel, params, robot_obs, human_obs)
+def step_scratch(num_envs: int, num_humans: int, max_neighbors: int, robot_visible: bool, threads: int):
+    """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step."""
+    agents = num_humans + int(robot_visible)
+    chunks = worker_threads(threads, num_envs * max(num_humans, 1))
+    k = max(min(max_neighbors, agents - 1), 0)
+    f32 = np.float32
+    return (
+        *scratch(chunks, k, np.dtype(f32)),
+        np.empty((chunks, agents, 2), f32),
+        np.empty((chunks, agents, 2), f32),
+        np.empty((chunks, agents, 2), f32),
+        *(np.empty((chunks, agents), f32) for _ in range(4)),
+        np.empty((chunks, num_humans, 2), np.float64),
+        np.ones((1, 1, 1), np.bool_),
+    )
 
 
 def step_scenes(
@@ -159,9 +154,9 @@ def step_scenes(
     ints: np.ndarray,
     results: tuple[np.ndarray, np.ndarray, np.ndarray],
     obs: tuple[np.ndarray, np.ndarray],
-    threads: int,
+    work: tuple[np.ndarray, ...],
 ) -> None:
-    """Step every scene once, in place.
+    """Step every scene once, in place, on as many threads as ``work`` (``step_scratch``) has chunks.
 
     Args:
         state: (h_pos [B, N, 2], h_vel [B, N, 2], h_goal [B, N, 2], h_radius, h_v_pref, h_time_horizon,
@@ -172,17 +167,10 @@ def step_scenes(
         ints: int64 (max_neighbors, robot_visible).
         results: (d_min [B] float64, outcome [B] int64, reward [B] float64), written.
         obs: (robot_state [B, 8], human_states [B, N, 5]) in the observation dtype, written.
-        threads: the most worker threads to use.
+        work: the working arrays.
     """
-    b, n = state[0].shape[:2]
-    chunks = min(threads, b * max(n, 1) // MIN_AGENTS_PER_THREAD, numba.config.NUMBA_NUM_THREADS)
     args = (*state, r_cmd, params, ints, *results, *obs)
-    if chunks <= 1:
-        _scene_steps(*args, 0, b)
-        return
-    previous = numba.get_num_threads()
-    numba.set_num_threads(chunks)
-    try:
-        _scene_steps_parallel(*args, chunks)
-    finally:
-        numba.set_num_threads(previous)
+    if work[0].shape[0] == 1:
+        _scene_steps(*args, 0, state[0].shape[0], work, 0)
+    else:
+        run_parallel(_scene_steps_parallel, *args, work)
