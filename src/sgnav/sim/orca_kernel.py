@@ -22,6 +22,10 @@ HALF = np.float32(0.5)
 ONE = np.float32(1.0)
 INF = np.float32(np.inf)
 
+PAD = 16
+"""Unused elements after each thread's row of the working arrays (>= 64 bytes), so that two threads
+never write to one cache line (false sharing made the parallel step slower than the serial one)."""
+
 MIN_AGENTS_PER_THREAD = 256
 """Below this many agents in one call the kernel runs on the calling thread (a parallel launch costs more)."""
 
@@ -209,13 +213,13 @@ def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
     numba's reference counting (``_nrt=False``, which would otherwise cost more than the arithmetic of
     a small crowd), so they cannot allocate and take these from the caller.
     """
-    width = max(k, 1)
+    width = max(k, 1) + PAD
     return (
         np.empty((chunks, width), np.int64),
         np.empty((chunks, width), dtype),
         np.empty((chunks, 4, width), dtype),
         np.empty((chunks, 4, width), dtype),
-        np.empty((chunks, 4), dtype),
+        np.empty((chunks, 4 + PAD), dtype),
     )
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sgnav.sim.orca_kernel import agent_velocity, run_parallel, scratch, worker_threads
+from sgnav.sim.orca_kernel import PAD, agent_velocity, run_parallel, scratch, worker_threads
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 """``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
@@ -138,11 +138,9 @@ def step_scratch(num_envs: int, num_humans: int, max_neighbors: int, robot_visib
     f32 = np.float32
     return (
         *scratch(chunks, k, np.dtype(f32)),
-        np.empty((chunks, agents, 2), f32),
-        np.empty((chunks, agents, 2), f32),
-        np.empty((chunks, agents, 2), f32),
-        *(np.empty((chunks, agents), f32) for _ in range(4)),
-        np.empty((chunks, num_humans, 2), np.float64),
+        *(np.empty((chunks, agents + PAD, 2), f32) for _ in range(3)),
+        *(np.empty((chunks, agents + PAD), f32) for _ in range(4)),
+        np.empty((chunks, num_humans + PAD, 2), np.float64),
         np.ones((1, 1, 1), np.bool_),
     )
 
