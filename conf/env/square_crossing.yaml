@@ -20,3 +20,12 @@ orca:
   max_neighbors: 10
   time_horizon: 5.0
   radius_margin: 0.01
+# Per-human attributes drawn per episode (a pure function of the scenario seed): none (CrowdNav's
+# identical humans), uniform (CrowdNav's randomize_attributes: v_pref U(0.5, 1.5), radius U(0.3, 0.5)) or
+# gaussian (the truncated Gaussians below; see env/paper.yaml). The Gaussians are read only in gaussian mode.
+diversity:
+  mode: none
+  v_pref: {mean: 1.0, std: 0.0, low: 1.0, high: 1.0}
+  radius: {mean: 0.3, std: 0.0, low: 0.3, high: 0.3}
+  time_horizon: {mean: 5.0, std: 0.0, low: 5.0, high: 5.0}
+  neighbor_dist: {mean: 10.0, std: 0.0, low: 10.0, high: 10.0}

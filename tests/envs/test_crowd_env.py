@@ -234,3 +234,19 @@ def test_option_clock_specs_and_held_subgoals():
         torch.tensor([-1.75, -2.0, -0.25]),  # 2.02 m is clipped to 2
     )
     assert after["option_step"].squeeze(-1).tolist() == [0, 0, 0]
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
+    env = CrowdNavEnv(4, 5, seed=1000, dtype=dtype)
+    td, finished = env.reset(), 0
+    for _ in range(120):
+        td["action"] = torch.zeros(4, dtype=torch.long)
+        out, td = env.step_and_maybe_reset(td)
+        done = out["next", "done"].squeeze(-1)
+        if done.any():
+            finished += int(done.sum())
+            assert (out["next", "outcome"][done] != Outcome.RUNNING).all()
+            assert torch.isfinite(out["next", "d_min"][done]).all()
+            assert (td["outcome"][done] == Outcome.RUNNING).all()
+    assert finished >= 4

@@ -142,8 +142,9 @@ class CrowdNavEnv(EnvBase):
             self._episodes_started += count
             self.sim.reset_rows(rows, seeds)
             self._scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
-            self._d_min[rows] = torch.inf
-            self._outcome[rows] = Outcome.RUNNING
+            # New tensors, not in-place writes: the last step's output holds the old ones.
+            self._d_min = torch.where(mask.unsqueeze(-1), torch.inf, self._d_min)
+            self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
         out = self._observation(*self.sim.observation(self.dtype))
         out.update(self.full_done_spec.zero())
         return out

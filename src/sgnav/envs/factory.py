@@ -8,6 +8,7 @@ from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig, OrcaConfig
+from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 
@@ -38,6 +39,11 @@ def crowdnav_config(env_cfg: DictConfig) -> CrowdNavConfig:
         time_horizon=float(env_cfg.orca.time_horizon),
         radius_margin=float(env_cfg.orca.radius_margin),
     )
+    div = env_cfg.diversity
+    diversity = DiversityConfig(
+        mode=str(div.mode),
+        **{name: TruncatedGaussian(**{k: float(v) for k, v in div[name].items()}) for name in ATTRIBUTES},
+    )
     return CrowdNavConfig(
         time_step=float(env_cfg.time_step),
         time_limit=float(env_cfg.time_limit),
@@ -45,6 +51,7 @@ def crowdnav_config(env_cfg: DictConfig) -> CrowdNavConfig:
         scene=scene,
         reward=reward,
         orca=orca,
+        diversity=diversity,
     )
 
 

@@ -129,10 +129,10 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
-    pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, out, nb_idx, nb_dsq, lines, proj
-):
-    """New velocity of agent i of scene s, written to ``out`` [2]; the other arrays are scratch."""
-    n = pos.shape[1]
+    pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx, nb_dsq, lines,
+    proj,
+):  # fmt: skip
+    """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch."""
     px, py = pos[s, i, 0], pos[s, i, 1]
     count = 0
     range_sq = nd_sq[s, i]
@@ -227,10 +227,11 @@ def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
 def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c):
     """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``, with the working arrays ``work[:][c]``."""
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
+    n = pos.shape[1]
     for s in range(lo, hi):
-        for i in range(pos.shape[1]):
+        for i in range(n):
             agent_velocity(
-                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, out, nb_idx,
+                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx,
                 nb_dsq, lines, proj,
             )  # fmt: skip
             new_vel[s, i, 0] = out[0]

@@ -59,7 +59,7 @@ def _scene_steps(
             nd_sq[c, n], inv_th[c, n] = one, one
         for i in range(n):
             agent_velocity(
-                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, out, nb_idx,
+                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, a, out, nb_idx,
                 nb_dsq, lines, proj,
             )  # fmt: skip
             new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])

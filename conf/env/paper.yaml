@@ -1,0 +1,19 @@
+# The paper's conditions: CrowdNav's circle crossing with humans whose ORCA parameters "are sampled from a
+# Gaussian distribution to produce behavioral diversity" (SG-HDRL, simulation setup). The paper gives no
+# values; these are ours. Means are CrowdNav's own values, so the average human is CrowdNav's human;
+# every Gaussian is truncated at about 2 std, so no draw is unphysical and 5 humans always fit the 4 m circle.
+# - v_pref (ORCA's speed limit; the preferred velocity stays CrowdNav's unit vector to the goal, so slower
+#   humans walk slower and faster ones may speed up to avoid): 1.0 +- 0.15 m/s in [0.7, 1.3].
+# - radius (body; ORCA adds radius_margin): 0.3 +- 0.05 m in [0.2, 0.4], about shoulder half-widths.
+# - time_horizon, how early a human starts to avoid the others: 5 +- 1.5 s in [2, 8] (late to early reactors).
+# - neighbor_dist: 10 +- 2 m in [6, 14] (in a 4 m circle this rarely hides anyone).
+defaults:
+  - circle_crossing
+  - _self_
+
+diversity:
+  mode: gaussian
+  v_pref: {mean: 1.0, std: 0.15, low: 0.7, high: 1.3}
+  radius: {mean: 0.3, std: 0.05, low: 0.2, high: 0.4}
+  time_horizon: {mean: 5.0, std: 1.5, low: 2.0, high: 8.0}
+  neighbor_dist: {mean: 10.0, std: 2.0, low: 6.0, high: 14.0}
