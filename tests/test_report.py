@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-from sgnav.report import main, parse_policy
 from sgnav.checkpoint import load_checkpoint
+from sgnav.report import main, parse_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"

@@ -12,9 +12,9 @@ from torchrl.envs import TransformedEnv
 
 from sgnav import _conf
 from sgnav.envs.crowd_env import CrowdNavEnv
-from sgnav.sim.config import CrowdNavConfig
 from sgnav.envs.transforms import NextHumanStates
 from sgnav.policies.lm_sarl import OneStepLookahead, build_value, lookahead_policy
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import action_velocities
 
 CFG = CrowdNavConfig()

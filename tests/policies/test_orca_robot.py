@@ -8,9 +8,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from sgnav.sim.config import CrowdNavConfig
 from sgnav.policies import available_policies, get_policy
 from sgnav.policies.orca_robot import LinearRobot, OrcaRobot
+from sgnav.sim.config import CrowdNavConfig
 
 
 def crowdnav_orca_robot(robot, humans, safety_space):
