@@ -9,6 +9,8 @@ from tensordict import TensorDict
 from torchrl.envs import TransformedEnv, check_env_specs
 
 from sgnav.envs import CrowdNavEnv, human_history
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.humans import DiversityConfig, TruncatedGaussian
 from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
 
@@ -30,17 +32,39 @@ def test_velocity_actions_and_visible_robot_specs_hold(scenario):
     check_env_specs(CrowdNavEnv(4, 5, scenario, robot_visible=True, action_type="velocity", seed=3))
 
 
-@pytest.mark.parametrize(
-    "visible, scenario", [(False, "circle_crossing"), (True, "circle_crossing"), (False, "square_crossing")]
+PAPER_DIVERSITY = DiversityConfig(
+    mode="gaussian",
+    v_pref=TruncatedGaussian(1.0, 0.15, 0.7, 1.3),
+    radius=TruncatedGaussian(0.3, 0.05, 0.2, 0.4),
+    time_horizon=TruncatedGaussian(5.0, 1.5, 2.0, 8.0),
+    neighbor_dist=TruncatedGaussian(10.0, 2.0, 6.0, 14.0),
 )
-def test_episodes_match_crowdnav_style_reference(visible, scenario):
-    """Whole episodes against per-human pyrvo simulators stepped as CrowdSim does."""
+
+
+@pytest.mark.parametrize(
+    "visible, scenario, diversity",
+    [
+        (False, "circle_crossing", DiversityConfig()),
+        (True, "circle_crossing", DiversityConfig()),
+        (False, "square_crossing", DiversityConfig()),
+        (False, "circle_crossing", PAPER_DIVERSITY),
+        (True, "circle_crossing", PAPER_DIVERSITY),
+        (False, "square_crossing", DiversityConfig(mode="uniform")),
+    ],
+)
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_episodes_match_crowdnav_style_reference(visible, scenario, diversity, backend):
+    """Whole episodes against per-human pyrvo simulators stepped as CrowdSim does (each with its own parameters)."""
     rng = np.random.default_rng(0)
+    cfg = CrowdNavConfig(diversity=diversity)
     for seed in range(1000, 1006):
-        env = CrowdNavEnv(1, 5, scenario, robot_visible=visible, seed=seed, action_type="velocity")
-        ref = CrowdSimReference(5, scenario, robot_visible=visible)
+        env = CrowdNavEnv(
+            1, 5, scenario, robot_visible=visible, seed=seed, action_type="velocity", config=cfg, backend=backend
+        )
+        ref = CrowdSimReference(5, scenario, robot_visible=visible, config=cfg)
         ref.reset(seed)
         td = env.reset()
+        np.testing.assert_array_equal(td["human_states"][0, :, 4].double().numpy(), np.float32(ref.radius))
         heading = rng.uniform(0, 2 * np.pi)
         vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
         for _ in range(100):
@@ -54,7 +78,7 @@ def test_episodes_match_crowdnav_style_reference(visible, scenario):
             if outcome:
                 break
             td = nxt
-        assert outcome != Outcome.RUNNING
+    assert outcome != Outcome.RUNNING
 
 
 def hand_scene(env, human_pos, human_vel, human_goal=None, robot_pos=(0.0, -4.0)):

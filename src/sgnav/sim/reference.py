@@ -46,34 +46,38 @@ class CrowdSimReference:
         self._sims: list = []
 
     def reset(self, seed: int) -> None:
-        """Start scenario ``seed`` (the same scene as CrowdNavEnv's)."""
-        scene = self.cfg.scene
-        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene)
+        """Start scenario ``seed`` (the same scene and humans as CrowdNavEnv's)."""
+        cfg, scene = self.cfg, self.cfg.scene
+        orca = (cfg.orca.time_horizon, cfg.orca.neighbor_dist)
+        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene, cfg.diversity, orca)
         self.robot = [*scene.robot_start, 0.0, 0.0]
         self.humans = [[*sc.human_pos[0, i], 0.0, 0.0] for i in range(self.num_humans)]
         self.goals = [tuple(sc.human_goal[0, i]) for i in range(self.num_humans)]
+        attrs = sc.attributes
+        self.radius = [float(r) for r in attrs.radius[0]]
+        self.v_pref = [float(v) for v in attrs.v_pref[0]]
+        # RVO2 stores its parameters in float32, as the batched simulator passes them.
+        self.params = [
+            (float(np.float32(nd)), cfg.orca.max_neighbors, float(np.float32(th)), float(np.float32(th)))
+            for nd, th in zip(attrs.neighbor_dist[0], attrs.time_horizon[0], strict=True)
+        ]
         self.global_time = 0.0
         self._sims = [None] * self.num_humans
 
     def _human_action(self, i: int) -> tuple[float, float]:
         cfg, orca = self.cfg, self.cfg.orca
         others = [h for j, h in enumerate(self.humans) if j != i]
-        r_other = [cfg.scene.human_radius] * len(others)
+        r_other = [r for j, r in enumerate(self.radius) if j != i]
         if self.robot_visible:
             others.append(self.robot)
             r_other.append(cfg.scene.robot_radius)
-        params = (orca.neighbor_dist, orca.max_neighbors, orca.time_horizon, orca.time_horizon)
+        # Each human's own ORCA parameters; the others' only matter through their radius.
+        params = self.params[i]
         sim = self._sims[i]
         me = self.humans[i]
         if sim is None:
             sim = self._pyrvo.RVOSimulator(cfg.time_step, *params, cfg.scene.human_radius, 1.0)
-            sim.add_agent(
-                (me[0], me[1]),
-                *params,
-                cfg.scene.human_radius + orca.radius_margin,
-                cfg.scene.human_v_pref,
-                (me[2], me[3]),
-            )
+            sim.add_agent((me[0], me[1]), *params, self.radius[i] + orca.radius_margin, self.v_pref[i], (me[2], me[3]))
             for o, r in zip(others, r_other, strict=True):
                 sim.add_agent((o[0], o[1]), *params, r + orca.radius_margin, 1.0, (o[2], o[3]))
             self._sims[i] = sim
@@ -98,10 +102,10 @@ class CrowdSimReference:
         actions = [self._human_action(i) for i in range(self.num_humans)]
         d_min, collision = math.inf, False
         rx, ry = self.robot[0], self.robot[1]
-        for h in self.humans:
+        for h, radius in zip(self.humans, self.radius, strict=True):
             px, py = h[0] - rx, h[1] - ry
             ex, ey = px + (h[2] - vx) * dt, py + (h[3] - vy) * dt
-            dist = _point_to_segment_dist(px, py, ex, ey, 0.0, 0.0) - cfg.scene.human_radius - cfg.scene.robot_radius
+            dist = _point_to_segment_dist(px, py, ex, ey, 0.0, 0.0) - radius - cfg.scene.robot_radius
             if dist < 0:
                 collision = True
                 break
@@ -127,5 +131,5 @@ class CrowdSimReference:
         return reward, int(outcome), d_min
 
     def human_states(self) -> np.ndarray:
-        """Humans' (px, py, vx, vy) [N, 4]."""
+        """Humans' (px, py, vx, vy) [N, 4] (m, m/s)."""
         return np.array(self.humans, dtype=np.float64).reshape(self.num_humans, 4)

@@ -1,0 +1,118 @@
+"""CrowdSim: the compiled step and the tensor step give the same episodes; the gymnasium view equals the TorchRL one."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+import torch
+
+import sgnav.envs  # noqa: F401  (registers sgnav/CrowdNav-v0)
+from sgnav.envs import CrowdNavEnv
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.crowd_sim import CrowdSim
+from sgnav.sim.humans import DiversityConfig, TruncatedGaussian
+
+DIVERSE = DiversityConfig(
+    mode="gaussian",
+    v_pref=TruncatedGaussian(1.0, 0.15, 0.7, 1.3),
+    radius=TruncatedGaussian(0.3, 0.05, 0.2, 0.4),
+    time_horizon=TruncatedGaussian(5.0, 1.5, 2.0, 8.0),
+    neighbor_dist=TruncatedGaussian(10.0, 2.0, 6.0, 14.0),
+)
+KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
+
+
+@pytest.mark.parametrize(
+    "num_humans, scenario, visible, diversity",
+    [
+        (5, "circle_crossing", False, DiversityConfig()),
+        (5, "circle_crossing", True, DiversityConfig()),
+        (10, "square_crossing", False, DiversityConfig(mode="uniform")),
+        (5, "circle_crossing", False, DIVERSE),
+        (0, "circle_crossing", False, DiversityConfig()),
+    ],
+)
+def test_compiled_and_tensor_steps_give_the_same_episodes(num_humans, scenario, visible, diversity):
+    cfg = CrowdNavConfig(diversity=diversity)
+    envs = [CrowdNavEnv(12, num_humans, scenario, visible, 1000, config=cfg, backend=b) for b in ("numba", "torch")]
+    tds = [env.reset() for env in envs]
+    gen = torch.Generator().manual_seed(0)
+    finished = 0
+    for _ in range(150):
+        action = torch.randint(0, 81, (12,), generator=gen)
+        outs = []
+        for i, env in enumerate(envs):
+            tds[i]["action"] = action
+            out, tds[i] = env.step_and_maybe_reset(tds[i])
+            outs.append(out["next"])
+        for key in KEYS:
+            torch.testing.assert_close(outs[0][key], outs[1][key], atol=0, rtol=0, msg=key)
+        finished += int(outs[0]["done"].sum())
+    assert finished >= 12  # the comparison crossed resets
+
+
+def test_parallel_step_equals_the_serial_one():
+    threads = torch.get_num_threads()
+    results = []
+    try:
+        for t in (1, 2):
+            torch.set_num_threads(t)
+            env = CrowdNavEnv(300, 5, seed=1000)  # 1500 agents: two worker threads
+            td = env.reset()
+            for _ in range(30):
+                td["action"] = torch.full((300,), 12)
+                td = env.step(td)["next"]
+            results.append(td)
+    finally:
+        torch.set_num_threads(threads)
+    for key in KEYS:
+        torch.testing.assert_close(results[0][key], results[1][key], atol=0, rtol=0)
+
+
+def test_gym_env_equals_the_torchrl_env():
+    gym_env = gymnasium.make("sgnav/CrowdNav-v0", num_humans=5).unwrapped
+    rng = np.random.default_rng(1)
+    for seed in (1000, 1001):
+        env = CrowdNavEnv(1, 5, seed=seed)
+        td = env.reset()
+        obs, info = gym_env.reset(seed=seed)
+        np.testing.assert_array_equal(obs["human_states"], td["human_states"][0].numpy())
+        for _ in range(100):
+            action = int(rng.integers(81))
+            td["action"] = torch.tensor([action])
+            nxt = env.step(td)["next"]
+            obs, reward, terminated, truncated, info = gym_env.step(action)
+            np.testing.assert_array_equal(obs["robot_state"], nxt["robot_state"][0].numpy())
+            np.testing.assert_array_equal(obs["human_states"], nxt["human_states"][0].numpy())
+            assert reward == float(nxt["reward"][0, 0])
+            assert (terminated, truncated) == (bool(nxt["terminated"][0, 0]), bool(nxt["truncated"][0, 0]))
+            if terminated or truncated:
+                break
+            td = nxt
+        assert terminated or truncated
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"backend": "jax"}, "unknown backend 'jax'"),
+        ({"num_envs": 0}, "num_envs must be a positive integer"),
+        ({"scenario": "mixed"}, "unknown scenario"),
+    ],
+)
+def test_bad_arguments_are_named(kwargs, message):
+    args = {"num_envs": 2, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        CrowdSim(**args)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_episodes_follow_the_cpu_ones():
+    cpu, gpu = CrowdNavEnv(64, 5, seed=1000), CrowdNavEnv(64, 5, seed=1000, device="cuda")
+    td_c, td_g = cpu.reset(), gpu.reset()
+    for _ in range(20):
+        td_c["action"] = torch.full((64,), 30)
+        td_g["action"] = torch.full((64,), 30, device="cuda")
+        td_c, td_g = cpu.step(td_c)["next"], gpu.step(td_g)["next"]
+    torch.testing.assert_close(td_g["human_states"].cpu(), td_c["human_states"], atol=1e-4, rtol=0)
