@@ -5,7 +5,9 @@ defaults:
   - _self_
 
 bench:
-  num_envs: [1, 64, 1024, 4096]
+  num_envs: [1, 64, 256, 1024, 4096, 16384]   # the compiled CPU step (backend numba)
+  torch_num_envs: [1, 1024, 4096]             # the tensor step (backend torch, what CUDA runs)
+  backends: [numba, torch]
   # 20 humans do not fit CrowdNav's 4 m circle (its rejection sampler cannot place them): use 6 m.
   crowds:
     - {num_humans: 5, circle_radius: 4.0}
@@ -17,7 +19,8 @@ bench:
   reference: true           # also time the CrowdNav-style reference (needs pyrvo, the dev extra)
   reference_seconds: 3.0
   threads: null             # torch threads; null keeps torch's default (all cores)
-  profile: true             # also emit ms per step in each ORCA phase (torch.profiler; inflates small ops)
+  profile: true             # also emit ms per step in each ORCA phase of the torch backend (torch.profiler)
+  rvo2_scenes: 200          # ORCA alone on the env's crowd states: RVO2's doStep vs the kernel (0: skip)
   profile_steps: 10
   policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput
   policy_batches: [64, 1024]

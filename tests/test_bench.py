@@ -13,7 +13,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "-m",
         "sgnav.bench",
         "bench.num_envs=[1,3]",
+        "bench.torch_num_envs=[1]",
         "bench.crowds=[{num_humans:2,circle_radius:4.0}]",
+        "bench.rvo2_scenes=3",
         "bench.min_seconds=0.05",
         "bench.reference_seconds=0.05",
         "bench.warmup_steps=1",
@@ -30,7 +32,16 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     ref = [r for r in records if r["name"] == "crowdnav_style_reference"]
     env = [r for r in records if r["name"] == "crowdnav_env"]
     prof = [r for r in records if r["name"] == "crowdnav_env_profile"]
-    assert len(ref) == 1 and [r["num_envs"] for r in env] == [1, 3] and len(prof) == 2
+    assert len(ref) == 1 and [(r["backend"], r["num_envs"]) for r in env] == [("numba", 1), ("numba", 3), ("torch", 1)]
+    assert len(prof) == 1 and prof[0]["backend"] == "torch"
+    floor = next(r for r in records if r["name"] == "torchrl_trivial_env")
+    assert [r["trivial_env_ratio"] for r in env if r["num_envs"] == 1] == [
+        round(r["value"] / floor["value"], 2) for r in env if r["num_envs"] == 1
+    ]
+    gym = next(r for r in records if r["name"] == "gym_env")
+    assert gym["ratio"] == round(gym["value"] / gym["reference"], 2)
+    orca = next(r for r in records if r["name"] == "orca_per_scene")
+    assert orca["scenes"] == 30 and orca["rvo2_do_step"] > 0 and orca["kernel"] > 0
     names = [r["name"] for r in records]
     for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates"):
         assert [r["policy"] for r in records if r["name"] == name] == ["sg_hdrl_l", "sarl"]
@@ -41,5 +52,5 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         phases = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
         assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]
     for r in env:
-        assert r["unit"] == "env steps/s" and r["value"] > 0
+        assert r["unit"] == "env steps/s" and r["value"] > 0 and r["sim_step_us"] > 0
         assert r["ratio"] == round(r["value"] / r["reference"], 2)

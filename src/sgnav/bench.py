@@ -14,15 +14,19 @@ import tempfile
 import time
 
 import hydra
+import numpy as np
 import torch
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
 from torch.profiler import ProfilerActivity, profile, record_function
+from torchrl.envs import EnvBase
 
 from sgnav._conf import CONF_DIR
 from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.factory import crowdnav_config, make_env
+from sgnav.envs.gym import CrowdNavGymEnv
 from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
 from sgnav.policies.sg_hdrl import build_modules
@@ -69,6 +73,106 @@ def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float)
             seed += 1
             ref.reset(seed)
     return steps / (time.perf_counter() - start)
+
+
+class TrivialEnv(EnvBase):
+    """A TorchRL env with CrowdNavEnv's specs whose step returns a copy of one precomputed output.
+
+    It does no work of its own, so its steps/s is TorchRL's per-step cost for these keys: the floor
+    any CrowdNavEnv step sits on.
+    """
+
+    def __init__(self, like: CrowdNavEnv) -> None:
+        super().__init__(batch_size=like.batch_size)
+        self.num_envs = like.num_envs
+        self.observation_spec = like.observation_spec.clone()
+        self.action_spec = like.action_spec.clone()
+        self.reward_spec = like.reward_spec.clone()
+        self.full_done_spec = like.full_done_spec.clone()
+        self._out = self.observation_spec.zero()
+        self._out.update(self.full_done_spec.zero())
+        self._out.set("reward", self.reward_spec.zero())
+
+    def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
+        return self._out.exclude("reward").clone()
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self._out.clone()
+
+    def _set_seed(self, seed: int | None) -> None:
+        return None
+
+
+def gym_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float, warmup_steps: int) -> float:
+    """Steps per second of the gymnasium env (``sgnav/CrowdNav-v0``), episodes run back to back."""
+    env = CrowdNavGymEnv(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), crowdnav_config(env_cfg))
+    env.reset(seed=2000)
+    steps, start = -warmup_steps, 0.0
+    while True:
+        if steps == 0:
+            start = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            env.reset()
+        if steps > 0 and time.perf_counter() - start >= seconds:
+            return steps / (time.perf_counter() - start)
+
+
+def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:
+    """Microseconds per call of the simulator's step alone (no TorchRL), on the env's current episodes."""
+    vel = env.robot_velocity(torch.full((env.num_envs,), action, dtype=torch.long))
+    env.sim.step(vel, env.dtype)
+    start = time.perf_counter()
+    for _ in range(steps):
+        env.sim.step(vel, env.dtype)
+    return 1e6 * (time.perf_counter() - start) / steps
+
+
+def rvo2_scene_costs(num_humans: int, env_cfg, scenes: int) -> dict[str, float]:
+    """ORCA alone on the same crowd states, microseconds per scene: RVO2's own ``doStep`` (pyrvo, one
+    simulator per scene, timed around the call) and the compiled kernel on one thread.
+
+    The states are the humans of ``scenes`` episodes of the env (robot standing still), sampled every
+    6 steps over the first 60: the crowd while it crosses, where most of the ORCA work is.
+    """
+    import pyrvo
+
+    from sgnav.sim.crowd_sim import ORCA_DTYPE
+    from sgnav.sim.kinematics import preferred_velocity
+    from sgnav.sim.orca_kernel import orca_kernel
+
+    cfg = crowdnav_config(env_cfg)
+    env = CrowdNavEnv(scenes, num_humans, env_cfg.scenario, False, 2000, config=cfg)
+    td, sim, frames = env.reset(), env.sim, []
+    for t in range(60):
+        td["action"] = torch.zeros(scenes, dtype=torch.long)
+        _, td = env.step_and_maybe_reset(td)
+        if t % 6 == 0:
+            pref = preferred_velocity(sim.human_pos, sim.human_goal)
+            frames.append([x.to(ORCA_DTYPE).numpy().copy() for x in (sim.human_pos, sim.human_vel, pref)])
+    pos, vel, pref = (np.concatenate([f[k] for f in frames]) for k in range(3))
+    m, n, o = pos.shape[0], num_humans, cfg.orca
+    r = np.full((m, n), cfg.scene.human_radius + o.radius_margin, np.float32)
+    speed, nd, th = (np.full((m, n), v, np.float32) for v in (cfg.scene.human_v_pref, o.neighbor_dist, o.time_horizon))
+    args = (pos, vel, r, pref, speed, nd, th, cfg.time_step, o.max_neighbors, None, 1)
+    orca_kernel(*args)
+    start = time.perf_counter()
+    orca_kernel(*args)
+    kernel = 1e6 * (time.perf_counter() - start) / m
+    total = 0.0
+    for j in range(m):
+        rvo = pyrvo.RVOSimulator(
+            cfg.time_step, o.neighbor_dist, o.max_neighbors, o.time_horizon, o.time_horizon, 0.3, 1
+        )
+        for i in range(n):
+            p, v = (float(pos[j, i, 0]), float(pos[j, i, 1])), (float(vel[j, i, 0]), float(vel[j, i, 1]))
+            rvo.add_agent(p, o.neighbor_dist, o.max_neighbors, o.time_horizon, o.time_horizon, float(r[j, i]), 1.0, v)
+            rvo.set_agent_pref_velocity(i, (float(pref[j, i, 0]), float(pref[j, i, 1])))
+        start = time.perf_counter()
+        rvo.do_step()
+        total += time.perf_counter() - start
+    return {"rvo2_do_step": 1e6 * total / m, "kernel": kernel, "scenes": m}
 
 
 PROFILED = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
@@ -165,6 +269,23 @@ def training_throughput(policy: str, minutes: float) -> dict[str, float]:
     return {"frames_per_s": counters["frames"] / wall, "updates_per_s": counters["updates"] / wall}
 
 
+def _emit_summary(per_env: dict[tuple[str, int, int], float]) -> None:
+    """The simulator's scaling figures from the measured per-env costs (us per env step), one line each."""
+    sizes = sorted({key[2] for key in per_env if key[0] == "numba"})
+    crowds = sorted({key[1] for key in per_env if key[0] == "numba"})
+    for n in crowds:
+        if (256 in sizes) and (4096 in sizes):
+            spread = per_env["numba", n, 256] / per_env["numba", n, 4096]
+            _emit({"name": "per_env_cost_256_vs_4096", "num_humans": n, "value": round(spread, 2), "unit": "x"})
+    if 5 in crowds:
+        for n in crowds:
+            if n != 5:
+                best = min(per_env["numba", n, s] for s in sizes)
+                best5 = min(per_env["numba", 5, s] for s in sizes)
+                _emit({"name": "per_env_cost_vs_5_humans", "num_humans": n, "value": round(best / best5, 2),
+                       "unit": "x (best batch each)"})  # fmt: skip
+
+
 @hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     # stdout carries the JSON lines only.
@@ -174,50 +295,62 @@ def main(cfg: DictConfig) -> None:
     if cfg.bench.threads is not None:
         torch.set_num_threads(int(cfg.bench.threads))
     b = cfg.bench
+    per_env: dict[tuple[str, int, int], float] = {}
     for crowd in b.crowds:
         env_cfg = OmegaConf.merge(cfg.env, crowd)
         n = int(crowd.num_humans)
+        where = {"num_humans": n, "circle_radius": env_cfg.circle_radius}
         reference = None
         if b.reference:
             reference = reference_steps_per_s(n, env_cfg, int(b.action), float(b.reference_seconds))
-            _emit(
-                {
-                    "name": "crowdnav_style_reference",
-                    "num_humans": n,
-                    "circle_radius": env_cfg.circle_radius,
-                    "value": round(reference, 1),
-                    "unit": "env steps/s",
-                }
-            )
-        for num_envs in b.num_envs:
-            env = CrowdNavEnv(
-                int(num_envs), n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=crowdnav_config(env_cfg)
-            )
-            rate = env_steps_per_s(env, int(b.action), float(b.min_seconds), int(b.warmup_steps))
-            record = {
-                "name": "crowdnav_env",
-                "num_envs": int(num_envs),
-                "num_humans": n,
-                "circle_radius": env_cfg.circle_radius,
-                "value": round(rate, 1),
-                "unit": "env steps/s",
-                "us_per_env_step": round(1e6 / rate, 3),
-                "threads": torch.get_num_threads(),
-            }
-            if reference is not None:
-                record.update(reference=round(reference, 1), ratio=round(rate / reference, 2))
-            _emit(record)
-            if b.profile:
-                ms = profile_step(env, int(b.action), int(b.profile_steps))
-                _emit(
-                    {
-                        "name": "crowdnav_env_profile",
-                        "num_envs": int(num_envs),
-                        "num_humans": n,
-                        "unit": "ms per env step",
-                        **ms,
-                    }
+            _emit({"name": "crowdnav_style_reference", **where, "value": round(reference, 1), "unit": "env steps/s"})
+
+        def ratio(rate: float, reference=reference) -> dict:
+            return {} if reference is None else {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
+
+        rate = gym_steps_per_s(n, env_cfg, int(b.action), float(b.min_seconds), int(b.warmup_steps))
+        _emit({"name": "gym_env", **where, "value": round(rate, 1), "unit": "env steps/s", **ratio(rate)})
+        floor = env_steps_per_s(
+            TrivialEnv(CrowdNavEnv(1, n, config=crowdnav_config(env_cfg))), 0, float(b.min_seconds), 10
+        )
+        _emit({"name": "torchrl_trivial_env", **where, "num_envs": 1, "value": round(floor, 1), "unit": "env steps/s"})
+        for backend in b.backends:
+            for num_envs in b.num_envs if backend == "numba" else b.torch_num_envs:
+                env = CrowdNavEnv(
+                    int(num_envs),
+                    n,
+                    env_cfg.scenario,
+                    bool(env_cfg.robot_visible),
+                    2000,
+                    config=crowdnav_config(env_cfg),
+                    backend=backend,
                 )
+                rate = env_steps_per_s(env, int(b.action), float(b.min_seconds), int(b.warmup_steps))
+                per_env[backend, n, int(num_envs)] = 1e6 / rate
+                record = {
+                    "name": "crowdnav_env",
+                    "backend": backend,
+                    "num_envs": int(num_envs),
+                    **where,
+                    "value": round(rate, 1),
+                    "unit": "env steps/s",
+                    "us_per_env_step": round(1e6 / rate, 3),
+                    "sim_step_us": round(sim_step_us(env, int(b.action), max(1, int(b.profile_steps))), 1),
+                    "threads": torch.get_num_threads(),
+                    **ratio(rate),
+                }
+                if num_envs == 1:
+                    record["trivial_env_ratio"] = round(rate / floor, 2)
+                _emit(record)
+                if b.profile and backend == "torch":
+                    ms = profile_step(env, int(b.action), int(b.profile_steps))
+                    _emit({"name": "crowdnav_env_profile", "backend": backend, "num_envs": int(num_envs), **where,
+                           "unit": "ms per env step", **ms})  # fmt: skip
+        if b.rvo2_scenes:
+            costs = rvo2_scene_costs(n, env_cfg, int(b.rvo2_scenes))
+            _emit({"name": "orca_per_scene", **where, "unit": "us per scene (1 thread)",
+                   **{k: round(v, 3) for k, v in costs.items()}})  # fmt: skip
+    _emit_summary(per_env)
     if b.bridge_messages:
         from sgnav.bridge.latency import command_latency_ms
 

@@ -146,7 +146,10 @@ class CrowdNavEnv(EnvBase):
             self._d_min = torch.where(mask.unsqueeze(-1), torch.inf, self._d_min)
             self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
         out = self._observation(*self.sim.observation(self.dtype))
-        out.update(self.full_done_spec.zero())
+        # Built here rather than by full_done_spec.zero(), which costs more than the rest of a reset.
+        flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
+        for key in ("done", "terminated", "truncated"):
+            out.set(key, flags.clone())
         return out
 
     def set_state(
