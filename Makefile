@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo table1 table2 sil faults clean
+.PHONY: install test lint train eval bench demo table1 table1-paper table2 sil faults clean
 
 install: $(STAMP)
 
@@ -35,6 +35,12 @@ table1: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl,lm_sarl table1.seed=1,2
 	$(PY) -m sgnav.report table1
+
+# The shipped checkpoints under the paper's conditions (env=paper: diverse ORCA humans), beside Table 1.
+table1-paper: $(STAMP)
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper policy=sg_hdrl,lm_sarl table1.seed=1,2
+	$(PY) -m sgnav.report table1 --results experiments/results/paper --out experiments/results/paper --notes experiments/sweeps/table1_paper_notes.md
 
 table2: $(STAMP)
 	$(PY) -m sgnav.report table2

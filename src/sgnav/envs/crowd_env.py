@@ -119,13 +119,18 @@ class CrowdNavEnv(EnvBase):
         """The scenario seed the next reset row will get."""
         return self._seed_offset + self._episodes_started
 
-    def _observation(self, robot_state: torch.Tensor, human_states: torch.Tensor) -> TensorDict:
-        return TensorDict(
-            robot_state=robot_state,
-            human_states=human_states,
-            scenario_seed=self._scenario_seed.clone(),
-            d_min=self._d_min.to(self.dtype),
-            outcome=self._outcome.clone(),
+    def _observation(self, robot_state: torch.Tensor, human_states: torch.Tensor, **extra: torch.Tensor) -> TensorDict:
+        # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
+        # and validating each one would cost more than the whole simulator step at batch 1.
+        return TensorDict._new_unsafe(
+            {
+                "robot_state": robot_state,
+                "human_states": human_states,
+                "scenario_seed": self._scenario_seed.clone(),
+                "d_min": self._d_min.to(self.dtype, copy=True),
+                "outcome": self._outcome.clone(),
+                **extra,
+            },
             batch_size=self.batch_size,
             device=self.device,
         )
@@ -145,12 +150,11 @@ class CrowdNavEnv(EnvBase):
             # New tensors, not in-place writes: the last step's output holds the old ones.
             self._d_min = torch.where(mask.unsqueeze(-1), torch.inf, self._d_min)
             self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
-        out = self._observation(*self.sim.observation(self.dtype))
-        # Built here rather than by full_done_spec.zero(), which costs more than the rest of a reset.
+        # The done flags are built here rather than by full_done_spec.zero(), which costs more than a reset.
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
-        for key in ("done", "terminated", "truncated"):
-            out.set(key, flags.clone())
-        return out
+        return self._observation(
+            *self.sim.observation(self.dtype), done=flags, terminated=flags.clone(), truncated=flags.clone()
+        )
 
     def set_state(
         self,
@@ -189,20 +193,11 @@ class CrowdNavEnv(EnvBase):
         self._outcome = res.outcome.unsqueeze(-1)
         terminated = (self._outcome == Outcome.SUCCESS) | (self._outcome == Outcome.COLLISION)
         truncated = self._outcome == Outcome.TIMEOUT
-        # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
-        # and validating each one would cost more than the whole simulator step at batch 1.
-        return TensorDict._new_unsafe(
-            {
-                "robot_state": res.robot_state,
-                "human_states": res.human_states,
-                "scenario_seed": self._scenario_seed.clone(),
-                "d_min": self._d_min.to(self.dtype),
-                "outcome": self._outcome,
-                "reward": res.reward.unsqueeze(-1).to(self.dtype),
-                "terminated": terminated,
-                "truncated": truncated,
-                "done": terminated | truncated,
-            },
-            batch_size=self.batch_size,
-            device=self.device,
+        return self._observation(
+            res.robot_state,
+            res.human_states,
+            reward=res.reward.unsqueeze(-1).to(self.dtype),
+            terminated=terminated,
+            truncated=truncated,
+            done=terminated | truncated,
         )

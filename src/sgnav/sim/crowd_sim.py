@@ -152,16 +152,26 @@ class CrowdSim:
     def reset_rows(self, rows: Tensor, seeds: np.ndarray) -> None:
         """Start scenario ``seeds[i]`` in row ``rows[i]`` (consecutive seeds; rows [R] int64)."""
         sc = self.scenes(seeds)
-        kw = {"device": self.device, "dtype": STATE_DTYPE}
         attrs = sc.attributes
-        for dst, src in (
-            (self.human_pos, sc.human_pos),
-            (self.human_goal, sc.human_goal),
-            (self.human_radius, attrs.radius),
-            (self.human_v_pref, attrs.v_pref),
-            (self.human_time_horizon, attrs.time_horizon),
-            (self.human_neighbor_dist, attrs.neighbor_dist),
-        ):
+        new = (sc.human_pos, sc.human_goal, attrs.radius, attrs.v_pref, attrs.time_horizon, attrs.neighbor_dist)
+        if self._state_np is not None:
+            # On the CPU the state's numpy views take the rows directly (a few us, not tens).
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps = self._state_np
+            idx = rows.numpy()
+            for dst, src in zip((h_pos, h_goal, h_radius, h_v_pref, h_th, h_nd), new, strict=True):
+                dst[idx] = src
+            h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
+            return
+        kw = {"device": self.device, "dtype": STATE_DTYPE}
+        targets = (
+            self.human_pos,
+            self.human_goal,
+            self.human_radius,
+            self.human_v_pref,
+            self.human_time_horizon,
+            self.human_neighbor_dist,
+        )
+        for dst, src in zip(targets, new, strict=True):
             dst[rows] = torch.as_tensor(src, **kw)
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
