@@ -26,7 +26,7 @@ PAD = 16
 """Unused elements after each thread's row of the working arrays (>= 64 bytes), so that two threads
 never write to one cache line (false sharing made the parallel step slower than the serial one)."""
 
-MIN_AGENTS_PER_THREAD = 256
+MIN_AGENTS_PER_THREAD = 1024
 """Below this many agents in one call the kernel runs on the calling thread (a parallel launch costs more)."""
 
 
@@ -130,12 +130,16 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx, nb_dsq, lines,
-    proj,
+    proj, work_d, work_j,
 ):  # fmt: skip
     """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch."""
     px, py = pos[s, i, 0], pos[s, i, 1]
-    count = 0
+    # RVO2 keeps the k nearest agents strictly within neighbor_dist, nearest first, by insertion with
+    # strict comparisons (equal distances: first seen first). The same list, without the insertion's
+    # serial shifts: each candidate's slot is its rank by (distance, index), a loop the compiler vectorises.
+    cand_d, cand_j = work_d, work_j
     range_sq = nd_sq[s, i]
+    cnt = 0
     if k > 0:
         for j in range(n):
             if j == i or (use_sees and not sees[s, i, j]):
@@ -143,17 +147,19 @@ def agent_velocity(
             ox, oy = px - pos[s, j, 0], py - pos[s, j, 1]
             dist_sq = ox * ox + oy * oy
             if dist_sq < range_sq:
-                if count < k:
-                    count += 1
-                slot = count - 1
-                while slot != 0 and dist_sq < nb_dsq[slot - 1]:
-                    nb_dsq[slot] = nb_dsq[slot - 1]
-                    nb_idx[slot] = nb_idx[slot - 1]
-                    slot -= 1
-                nb_dsq[slot] = dist_sq
-                nb_idx[slot] = j
-                if count == k:
-                    range_sq = nb_dsq[count - 1]
+                cand_d[cnt] = dist_sq
+                cand_j[cnt] = j
+                cnt += 1
+    for a in range(cnt):
+        da = cand_d[a]
+        rank = 0
+        for b in range(cnt):
+            db = cand_d[b]
+            rank += (db < da) | ((db == da) & (b < a))
+        if rank < k:
+            nb_dsq[rank] = da
+            nb_idx[rank] = cand_j[a]
+    count = min(cnt, k)
 
     ptx, pty, ldx, ldy = lines[0], lines[1], lines[2], lines[3]
     vx, vy, r, ith = vel[s, i, 0], vel[s, i, 1], radius[s, i], inv_th[s, i]
@@ -206,12 +212,14 @@ def agent_velocity(
         _linear_program3(ptx, pty, ldx, ldy, count, fail, sp, eps, out, proj, out[2:])
 
 
-def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
-    """Working arrays of ``agent_velocity`` for ``chunks`` threads, for agents with up to k neighbours.
+def scratch(chunks: int, agents: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
+    """Working arrays of ``agent_velocity`` for ``chunks`` threads, for scenes of ``agents`` agents and
+    up to k neighbours each.
 
-    (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, K], proj [C, 4, K], out [C, 4]): the kernels run without
-    numba's reference counting (``_nrt=False``, which would otherwise cost more than the arithmetic of
-    a small crowd), so they cannot allocate and take these from the caller.
+    (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, K], proj [C, 4, K], out [C, 4], candidate distances
+    [C, A], candidate indices [C, A]): the kernels run without numba's reference counting
+    (``_nrt=False``, which would otherwise cost more than the arithmetic of a small crowd), so they
+    cannot allocate and take these from the caller.
     """
     width = max(k, 1) + PAD
     return (
@@ -220,6 +228,8 @@ def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
         np.empty((chunks, 4, width), dtype),
         np.empty((chunks, 4, width), dtype),
         np.empty((chunks, 4 + PAD), dtype),
+        np.empty((chunks, agents + PAD), dtype),
+        np.empty((chunks, agents + PAD), np.int64),
     )
 
 
@@ -227,12 +237,13 @@ def scratch(chunks: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
 def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c):
     """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``, with the working arrays ``work[:][c]``."""
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
+    cand_d, cand_j = work[5][c], work[6][c]
     n = pos.shape[1]
     for s in range(lo, hi):
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx,
-                nb_dsq, lines, proj,
+                nb_dsq, lines, proj, cand_d, cand_j,
             )  # fmt: skip
             new_vel[s, i, 0] = out[0]
             new_vel[s, i, 1] = out[1]
@@ -293,7 +304,7 @@ def orca_kernel(
     mask = sees if use_sees else np.ones((1, 1, 1), np.bool_)
     new_vel = np.empty_like(pos)
     chunks = worker_threads(threads, m * n)
-    work = scratch(chunks, k, pos.dtype)
+    work = scratch(chunks, n, k, pos.dtype)
     args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, k, eps)
     if chunks == 1:
         _scenes(*args, 0, m, new_vel, work, 0)

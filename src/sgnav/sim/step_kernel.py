@@ -27,14 +27,15 @@ def _scene_steps(
     n = h_pos.shape[1]
     a = n + 1 if visible else n
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
+    cand_d, cand_j = work[5][c], work[6][c]
     # The scene's agents in float32 for ORCA, as row c of the per-thread arrays.
-    pos, vel, pref, radius, speed, nd_sq, inv_th, new_vel = work[5:13]
+    pos, vel, pref, radius, speed, nd_sq, inv_th, new_vel = work[7:15]
     f32 = np.float32
     k = min(max_neighbors, a - 1)
     inv_dt = f32(1.0) / f32(dt)
     eps = f32(1e-5)
     one = f32(1.0)
-    no_mask = work[13]
+    no_mask = work[15]
     for s in range(lo, hi):
         for i in range(n):
             pos[c, i, 0], pos[c, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
@@ -60,7 +61,7 @@ def _scene_steps(
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, a, out, nb_idx,
-                nb_dsq, lines, proj,
+                nb_dsq, lines, proj, cand_d, cand_j,
             )  # fmt: skip
             new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
 
@@ -137,7 +138,7 @@ def step_scratch(num_envs: int, num_humans: int, max_neighbors: int, robot_visib
     k = max(min(max_neighbors, agents - 1), 0)
     f32 = np.float32
     return (
-        *scratch(chunks, k, np.dtype(f32)),
+        *scratch(chunks, agents, k, np.dtype(f32)),
         *(np.empty((chunks, agents + PAD, 2), f32) for _ in range(3)),
         *(np.empty((chunks, agents + PAD), f32) for _ in range(4)),
         np.empty((chunks, num_humans + PAD, 2), np.float64),
