@@ -20,6 +20,13 @@ def sweep_cfg(name, *overrides):
         return compose(name, [f"hydra.searchpath=[file://{CONF_DIR}]", *overrides], return_hydra_config=True)
 
 
+def test_paper_sweep_tests_the_shipped_checkpoints_under_diverse_humans():
+    cfg = sweep_cfg("table1_paper", "policy=sg_hdrl", "table1.seed=1")
+    assert cfg.env.diversity.mode == "gaussian" and cfg.env.scenario == "circle_crossing"
+    assert cfg.checkpoint == "experiments/checkpoints/sg_hdrl_circle5_seed1.pt"
+    assert cfg.eval.out == "experiments/results/paper/sg_hdrl_circle5_seed1"
+
+
 def test_table1_sweep_lists_every_method():
     cfg = sweep_cfg("table1")
     assert cfg.hydra.sweeper.params.policy.split(",") == list(TABLE1)
@@ -57,7 +64,9 @@ def test_resolvers():
 @pytest.mark.parametrize("group", ["env", "policy", "logger"])  # launchers follow their plugins' schemas
 def test_every_option_of_a_group_has_the_same_keys(group):
     options = {p.stem: yaml.safe_load(p.read_text()) or {} for p in sorted((Path(CONF_DIR) / group).glob("*.yaml"))}
-    keys = {name: set(cfg) - {"defaults"} for name, cfg in options.items()}
+    # Composed, so an option that inherits another (env/paper from env/circle_crossing) is compared whole.
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        keys = {name: set(compose("config", [f"{group}={name}"])[group]) for name in options}
     first = next(iter(keys.values()))
     assert all(k == first for k in keys.values()), keys
     if group == "policy":
