@@ -10,7 +10,6 @@ from torchrl.envs import TransformedEnv, check_env_specs
 
 from sgnav.envs import CrowdNavEnv, human_history
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.humans import DiversityConfig, TruncatedGaussian
 from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
 
@@ -32,25 +31,17 @@ def test_velocity_actions_and_visible_robot_specs_hold(scenario):
     check_env_specs(CrowdNavEnv(4, 5, scenario, robot_visible=True, action_type="velocity", seed=3))
 
 
-PAPER_DIVERSITY = DiversityConfig(
-    mode="gaussian",
-    v_pref=TruncatedGaussian(1.0, 0.15, 0.7, 1.3),
-    radius=TruncatedGaussian(0.3, 0.05, 0.2, 0.4),
-    time_horizon=TruncatedGaussian(5.0, 1.5, 2.0, 8.0),
-    neighbor_dist=TruncatedGaussian(10.0, 2.0, 6.0, 14.0),
-)
-
-
 @pytest.mark.parametrize(
     "visible, scenario, diversity",
     [
-        (False, "circle_crossing", DiversityConfig()),
-        (True, "circle_crossing", DiversityConfig()),
-        (False, "square_crossing", DiversityConfig()),
-        (False, "circle_crossing", PAPER_DIVERSITY),
-        (True, "circle_crossing", PAPER_DIVERSITY),
-        (False, "square_crossing", DiversityConfig(mode="uniform")),
+        (False, "circle_crossing", "none"),
+        (True, "circle_crossing", "none"),
+        (False, "square_crossing", "none"),
+        (False, "circle_crossing", "paper"),
+        (True, "circle_crossing", "paper"),
+        (False, "square_crossing", "uniform"),
     ],
+    indirect=["diversity"],
 )
 @pytest.mark.parametrize("backend", ["numba", "torch"])
 def test_episodes_match_crowdnav_style_reference(visible, scenario, diversity, backend):

@@ -11,27 +11,20 @@ import sgnav.envs  # noqa: F401  (registers sgnav/CrowdNav-v0)
 from sgnav.envs import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
-from sgnav.sim.humans import DiversityConfig, TruncatedGaussian
 
-DIVERSE = DiversityConfig(
-    mode="gaussian",
-    v_pref=TruncatedGaussian(1.0, 0.15, 0.7, 1.3),
-    radius=TruncatedGaussian(0.3, 0.05, 0.2, 0.4),
-    time_horizon=TruncatedGaussian(5.0, 1.5, 2.0, 8.0),
-    neighbor_dist=TruncatedGaussian(10.0, 2.0, 6.0, 14.0),
-)
 KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
 
 
 @pytest.mark.parametrize(
     "num_humans, scenario, visible, diversity",
     [
-        (5, "circle_crossing", False, DiversityConfig()),
-        (5, "circle_crossing", True, DiversityConfig()),
-        (10, "square_crossing", False, DiversityConfig(mode="uniform")),
-        (5, "circle_crossing", False, DIVERSE),
-        (0, "circle_crossing", False, DiversityConfig()),
+        (5, "circle_crossing", False, "none"),
+        (5, "circle_crossing", True, "none"),
+        (10, "square_crossing", False, "uniform"),
+        (5, "circle_crossing", False, "paper"),
+        (0, "circle_crossing", False, "none"),
     ],
+    indirect=["diversity"],
 )
 def test_compiled_and_tensor_steps_give_the_same_episodes(num_humans, scenario, visible, diversity):
     cfg = CrowdNavConfig(diversity=diversity)

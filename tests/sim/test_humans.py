@@ -8,17 +8,9 @@ import pytest
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian, truncated_gaussian
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes
 
-GAUSSIAN = DiversityConfig(
-    mode="gaussian",
-    v_pref=TruncatedGaussian(1.0, 0.15, 0.7, 1.3),
-    radius=TruncatedGaussian(0.3, 0.05, 0.2, 0.4),
-    time_horizon=TruncatedGaussian(5.0, 1.5, 2.0, 8.0),
-    neighbor_dist=TruncatedGaussian(10.0, 2.0, 6.0, 14.0),
-)
-
 
 @pytest.mark.parametrize("scenario", ["circle_crossing", "square_crossing"])
-@pytest.mark.parametrize("diversity", [GAUSSIAN, DiversityConfig(mode="uniform")])
+@pytest.mark.parametrize("diversity", ["paper", "uniform"], indirect=True)
 def test_scenario_k_is_the_same_whatever_the_batch(scenario, diversity):
     alone = generate_scenes(scenario, [1007], 5, diversity=diversity)
     batch = generate_scenes(scenario, range(1000, 1020), 5, diversity=diversity)
@@ -27,10 +19,11 @@ def test_scenario_k_is_the_same_whatever_the_batch(scenario, diversity):
         np.testing.assert_array_equal(getattr(alone.attributes, name)[0], getattr(batch.attributes, name)[7])
 
 
-def test_gaussian_draws_stay_in_their_truncation_and_follow_the_gaussian():
-    sc = generate_scenes("circle_crossing", range(3000), 5, diversity=GAUSSIAN)
+def test_gaussian_draws_stay_in_their_truncation_and_follow_the_gaussian(paper_diversity):
+    assert paper_diversity.mode == "gaussian"
+    sc = generate_scenes("circle_crossing", range(3000), 5, diversity=paper_diversity)
     for name in ATTRIBUTES:
-        dist, x = getattr(GAUSSIAN, name), getattr(sc.attributes, name)
+        dist, x = getattr(paper_diversity, name), getattr(sc.attributes, name)
         assert x.min() >= dist.low and x.max() <= dist.high
         assert x.std() > 0.5 * dist.std, name
         # Truncation at ~2 std keeps the mean (symmetric bounds; 4 standard errors) and shrinks the std by ~12%.
@@ -57,7 +50,7 @@ def test_uniform_mode_draws_crowdnavs_attributes_from_the_episode_stream():
     assert sc.attributes.radius.min() >= 0.3 and sc.attributes.radius.max() < 0.5
 
 
-@pytest.mark.parametrize("diversity", [GAUSSIAN, DiversityConfig(mode="uniform")])
+@pytest.mark.parametrize("diversity", ["paper", "uniform"], indirect=True)
 def test_placement_keeps_each_humans_own_radius_apart(diversity):
     cfg = ScenarioConfig()
     sc = generate_scenes("circle_crossing", range(200), 5, cfg, diversity)
@@ -69,8 +62,8 @@ def test_placement_keeps_each_humans_own_radius_apart(diversity):
         assert (gap[:, off_diagonal] >= need[:, off_diagonal]).all()
 
 
-def test_gaussian_draws_leave_crowdnavs_placement_stream_alone():
-    sc = generate_scenes("circle_crossing", [1000], 5, diversity=GAUSSIAN)
+def test_gaussian_draws_leave_crowdnavs_placement_stream_alone(paper_diversity):
+    sc = generate_scenes("circle_crossing", [1000], 5, diversity=paper_diversity)
     rng = np.random.RandomState(1000)
     angle, noise_x, noise_y = rng.random_sample(3)
     v_pref = sc.attributes.v_pref[0, 0]

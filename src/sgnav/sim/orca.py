@@ -1,21 +1,25 @@
 """Batched ORCA (optimal reciprocal collision avoidance) with RVO2's exact semantics.
 
-This is a tensor re-implementation of ``RVO::Agent::computeNeighbors`` and
-``RVO::Agent::computeNewVelocity`` of RVO2 2.0 (the library behind Python-RVO2 and pyrvo)
-for agents without static obstacles: the same half-planes (including the already-overlapping
-case that uses the simulator time step), the same neighbour selection (the ``max_neighbors``
-nearest agents strictly within ``neighbor_dist``, nearest first), the same incremental linear
-program (``linearProgram1/2``) and the same fallback when the half-planes have no common point
-(``linearProgram3``). Every agent of every scene is solved at once: the only Python loops run
-over the (at most ``max_neighbors``) constraint lines, as RVO2's incremental algorithm requires.
+``orca_velocities`` is RVO2 2.0's ``RVO::Agent::computeNeighbors`` and ``computeNewVelocity``
+(the library behind Python-RVO2 and pyrvo) for agents without static obstacles: the same
+half-planes (including the already-overlapping case that uses the simulator time step), the same
+neighbour selection (the ``max_neighbors`` nearest agents strictly within ``neighbor_dist``, nearest
+first), the same incremental linear program (``linearProgram1/2``) and the same fallback when the
+half-planes have no common point (``linearProgram3``), with per-agent radius, speed limit, neighbour
+distance and time horizon. Two implementations:
 
-Precision: in float32 the arithmetic follows RVO2's own operation order (RVO2 computes in float32
-too) with correctly rounded square roots, and the results are bit-identical to pyrvo's (0 m/s
-difference on every agent of the parity tests, so 100-step trajectories coincide too). In float64
-the results differ from RVO2's float32 by rounding only in ordinary scenes (within 1e-5 m/s in the
-tests), but in dense, infeasible scenes a float32 comparison in RVO2 can fall on the other side of a
-branch, and then the two can differ by as much as the speed limits allow; use float32 where RVO2
-parity matters.
+- ``backend="numba"`` (the default for CPU tensors): ``sgnav.sim.orca_kernel``, RVO2's scalar
+  algorithm compiled, one agent at a time, scenes in parallel;
+- ``backend="torch"`` (the default elsewhere, e.g. CUDA): this module's tensor version, every agent of
+  every scene at once; the only Python loops run over the (at most ``max_neighbors``) constraint lines,
+  as RVO2's incremental algorithm requires.
+
+Precision: in float32 both follow RVO2's own operation order (RVO2 computes in float32 too) with
+correctly rounded square roots, and the results are bit-identical to pyrvo's (0 m/s difference on
+every agent of the parity tests, so 100-step trajectories coincide too). In float64 the results differ
+from RVO2's float32 by rounding only in ordinary scenes (within 1e-5 m/s in the tests), but in dense,
+infeasible scenes a float32 comparison in RVO2 can fall on the other side of a branch, and then the two
+can differ by as much as the speed limits allow; use float32 where RVO2 parity matters.
 """
 
 from __future__ import annotations
