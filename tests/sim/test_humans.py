@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian, truncated_gaussian
+from sgnav.sim.humans import ATTRIBUTES, SALT, DiversityConfig, TruncatedGaussian, truncated_gaussian
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes
 
 
@@ -29,6 +29,15 @@ def test_gaussian_draws_stay_in_their_truncation_and_follow_the_gaussian(paper_d
         # Truncation at ~2 std keeps the mean (symmetric bounds; 4 standard errors) and shrinks the std by ~12%.
         assert abs(x.mean() - dist.mean) < 4 * dist.std / np.sqrt(x.size), name
         assert 0.8 * dist.std < x.std() < dist.std, name
+
+
+def test_gaussian_draws_come_from_the_salted_numpy_stream(paper_diversity):
+    sc = generate_scenes("circle_crossing", [1000, 77], 5, diversity=paper_diversity)
+    for row, seed in enumerate((1000, 77)):
+        u = np.random.RandomState([seed, SALT]).random_sample(4 * 5).reshape(4, 5)
+        for a, name in enumerate(ATTRIBUTES):
+            expected = truncated_gaussian(u[a], getattr(paper_diversity, name))
+            np.testing.assert_array_equal(getattr(sc.attributes, name)[row], expected)
 
 
 def test_inverse_cdf_is_monotone_and_hits_the_bounds():

@@ -2,10 +2,10 @@
 "parameters sampled from a Gaussian distribution to produce behavioral diversity" (truncated Gaussians).
 
 Every draw is a pure function of the scenario seed, so scenario k has the same humans whatever the
-batch. The Gaussian draws come from their own stream (``numpy`` ``SeedSequence((seed, SALT))``, one
-uniform per attribute and human, turned into the truncated Gaussian by the inverse CDF), so they never
-shift CrowdNav's placement stream; the uniform draws are CrowdNav's own and are made by the scene
-generator in CrowdNav's order (``sgnav.sim.scenarios``).
+batch. The Gaussian draws come from their own stream (``numpy.random.RandomState([seed, SALT])``'s,
+compiled in ``sgnav.sim.scene_kernel``; one uniform per attribute and human, turned into the truncated
+Gaussian by the inverse CDF), so they never shift CrowdNav's placement stream; the uniform draws are
+CrowdNav's own and are made by the scene generator in CrowdNav's order (``sgnav.sim.scenarios``).
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from sgnav.sim.scene_kernel import salted_uniforms
+
 DIVERSITY_MODES = ("none", "uniform", "gaussian")
 """How the humans' attributes vary: ``none`` (CrowdNav's default), ``uniform`` (CrowdNav's
 ``randomize_attributes``) and ``gaussian`` (truncated Gaussians, the paper's wording)."""
@@ -26,7 +28,7 @@ UNIFORM_RADIUS = (0.3, 0.5)
 """CrowdNav's ``Agent.sample_random_attributes`` ranges (m/s, m)."""
 
 SALT = 0x5D1E
-"""Second word of the Gaussian draws' seed sequence, so they are independent of CrowdNav's stream."""
+"""Second word of the Gaussian draws' seed array, so their stream is independent of CrowdNav's."""
 
 ATTRIBUTES = ("v_pref", "radius", "time_horizon", "neighbor_dist")
 
@@ -114,10 +116,8 @@ def human_attributes(
     consts = (v_pref, radius, time_horizon, neighbor_dist)
     if cfg.mode != "gaussian":
         return HumanAttributes(*(np.full((e, num_humans), float(c)) for c in consts))
-    u = np.stack(
-        [
-            np.random.default_rng(np.random.SeedSequence((int(s), SALT))).random((len(ATTRIBUTES), num_humans))
-            for s in seeds
-        ]
-    ).reshape(e, len(ATTRIBUTES), num_humans)
+    u = np.empty((e, len(ATTRIBUTES) * num_humans))
+    if e:
+        salted_uniforms(np.asarray(seeds, dtype=np.int64), SALT, u)
+    u = u.reshape(e, len(ATTRIBUTES), num_humans)
     return HumanAttributes(*(truncated_gaussian(u[:, a], getattr(cfg, name)) for a, name in enumerate(ATTRIBUTES)))

@@ -29,6 +29,45 @@ def _seed(mt: np.ndarray, seed: int) -> None:
 
 
 @numba.njit(cache=True)
+def _seed_by_array(mt: np.ndarray, key: np.ndarray) -> None:
+    """MT19937's ``init_by_array``: what ``RandomState.seed(array of uint32)`` does."""
+    _seed(mt, 19650218)
+    i, j = 1, 0
+    for _ in range(max(_N, key.shape[0])):
+        prev = np.uint64(mt[i - 1])
+        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1664525))) & 0xFFFFFFFF
+        mt[i] = np.uint32((mixed + np.uint64(key[j]) + np.uint64(j)) & 0xFFFFFFFF)
+        i, j = i + 1, j + 1
+        if i >= _N:
+            mt[0] = mt[_N - 1]
+            i = 1
+        if j >= key.shape[0]:
+            j = 0
+    for _ in range(_N - 1):
+        prev = np.uint64(mt[i - 1])
+        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1566083941))) & 0xFFFFFFFF
+        mt[i] = np.uint32((mixed - np.uint64(i)) & 0xFFFFFFFF)
+        i += 1
+        if i >= _N:
+            mt[0] = mt[_N - 1]
+            i = 1
+    mt[0] = np.uint32(0x80000000)
+
+
+@numba.njit(cache=True, parallel=True)
+def salted_uniforms(seeds, salt, out):
+    """``out[e]`` = the first ``out.shape[1]`` draws of ``RandomState([seeds[e], salt]).random_sample()``."""
+    for e in numba.prange(seeds.shape[0]):
+        mt = np.empty(_N, np.uint32)
+        at = np.full(1, _N, np.int64)
+        key = np.empty(2, np.uint32)
+        key[0], key[1] = np.uint32(seeds[e] & 0xFFFFFFFF), np.uint32(salt & 0xFFFFFFFF)
+        _seed_by_array(mt, key)
+        for c in range(out.shape[1]):
+            out[e, c] = _uniform(mt, at)
+
+
+@numba.njit(cache=True)
 def _twist(mt: np.ndarray) -> None:
     for i in range(_N):
         y = (mt[i] & _UPPER) | (mt[(i + 1) % _N] & _LOWER)
