@@ -101,11 +101,11 @@ def _scene_steps(
             h_vel[s, i, 0], h_vel[s, i, 1] = new_vel[c, i, 0], new_vel[c, i, 1]
         steps[s] += 1
         d_min[s], outcome[s], reward[s] = closest, code, rew
-        write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
+        _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs):
+def _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs):
     """Row s of ``robot_state`` (goal, v_pref, position, velocity, radius) and ``human_states``."""
     dt_ = robot_obs.dtype.type
     robot_obs[s, 0], robot_obs[s, 1], robot_obs[s, 2] = dt_(params[5]), dt_(params[6]), dt_(params[4])
@@ -131,7 +131,9 @@ def _scene_steps_parallel(
         )  # fmt: skip
 
 
-def step_scratch(num_envs: int, num_humans: int, max_neighbors: int, robot_visible: bool, threads: int):
+def step_scratch(
+    num_envs: int, num_humans: int, max_neighbors: int, robot_visible: bool, threads: int
+) -> tuple[np.ndarray, ...]:
     """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step."""
     agents = num_humans + int(robot_visible)
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
