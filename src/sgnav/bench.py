@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from torch.profiler import ProfilerActivity, profile, record_function
 from torchrl.envs import EnvBase
 
@@ -76,7 +76,8 @@ def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float)
 
 
 class TrivialEnv(EnvBase):
-    """A TorchRL env with CrowdNavEnv's specs whose step returns a copy of one precomputed output.
+    """A TorchRL env with CrowdNavEnv's specs whose step returns the same precomputed tensors, wrapped in
+    a new TensorDict as CrowdNavEnv does (unchecked).
 
     It does no work of its own, so its steps/s is TorchRL's per-step cost for these keys: the floor
     any CrowdNavEnv step sits on.
@@ -89,15 +90,20 @@ class TrivialEnv(EnvBase):
         self.action_spec = like.action_spec.clone()
         self.reward_spec = like.reward_spec.clone()
         self.full_done_spec = like.full_done_spec.clone()
-        self._out = self.observation_spec.zero()
-        self._out.update(self.full_done_spec.zero())
-        self._out.set("reward", self.reward_spec.zero())
+        out = self.observation_spec.zero()
+        out.update(self.full_done_spec.zero())
+        self._reset_values = out.to_dict()
+        out.set("reward", self.reward_spec.zero())
+        self._step_values = out.to_dict()
+
+    def _wrap(self, values: dict) -> TensorDictBase:
+        return TensorDict._new_unsafe(dict(values), batch_size=self.batch_size, device=self.device)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
-        return self._out.exclude("reward").clone()
+        return self._wrap(self._reset_values)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        return self._out.clone()
+        return self._wrap(self._step_values)
 
     def _set_seed(self, seed: int | None) -> None:
         return None

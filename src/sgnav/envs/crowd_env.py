@@ -78,7 +78,7 @@ class CrowdNavEnv(EnvBase):
         ).to(self.device)
         b, kw = self.num_envs, {"device": self.device}
         self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
-        self._d_min = torch.full((b, 1), torch.inf, dtype=STATE_DTYPE, **kw)
+        self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
         self._outcome = torch.zeros(b, 1, dtype=torch.long, **kw)
         self._make_specs()
         self._set_seed(seed)
@@ -127,7 +127,7 @@ class CrowdNavEnv(EnvBase):
                 "robot_state": robot_state,
                 "human_states": human_states,
                 "scenario_seed": self._scenario_seed.clone(),
-                "d_min": self._d_min.to(self.dtype, copy=True),
+                "d_min": self._d_min.clone(),
                 "outcome": self._outcome.clone(),
                 **extra,
             },
@@ -189,15 +189,19 @@ class CrowdNavEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
-        self._d_min = res.d_min.unsqueeze(-1)
-        self._outcome = res.outcome.unsqueeze(-1)
-        terminated = (self._outcome == Outcome.SUCCESS) | (self._outcome == Outcome.COLLISION)
-        truncated = self._outcome == Outcome.TIMEOUT
-        return self._observation(
-            res.robot_state,
-            res.human_states,
-            reward=res.reward.unsqueeze(-1).to(self.dtype),
-            terminated=terminated,
-            truncated=truncated,
-            done=terminated | truncated,
+        self._d_min, self._outcome = res.d_min, res.outcome
+        return TensorDict._new_unsafe(
+            {
+                "robot_state": res.robot_state,
+                "human_states": res.human_states,
+                "scenario_seed": self._scenario_seed.clone(),
+                "d_min": res.d_min,
+                "outcome": res.outcome,
+                "reward": res.reward,
+                "terminated": res.terminated,
+                "truncated": res.truncated,
+                "done": res.done,
+            },
+            batch_size=self.batch_size,
+            device=self.device,
         )

@@ -23,7 +23,7 @@ from torch import Tensor
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import closest_approach, preferred_velocity
 from sgnav.sim.orca import BACKENDS, orca_velocities
-from sgnav.sim.rewards import outcome_and_reward
+from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
 
 STATE_DTYPE = torch.float64
@@ -40,12 +40,17 @@ _SCENE_BLOCK = 64
 
 @dataclass
 class StepResult:
-    """What one step returns, all [B] except the observations: outcome codes (``Outcome``), rewards,
-    d_min (m, smallest robot-human surface distance during the step), robot_state [B, 8], human_states [B, N, 5]."""
+    """What one step returns, fresh tensors of shape [B, 1] except the observations: outcome codes
+    (``Outcome``, int64), reward and d_min (m, smallest robot-human surface distance during the step) in
+    the observation dtype, terminated (success or collision), truncated (time-out) and done (bool);
+    robot_state [B, 8] and human_states [B, N, 5]."""
 
     outcome: Tensor
     reward: Tensor
     d_min: Tensor
+    terminated: Tensor
+    truncated: Tensor
+    done: Tensor
     robot_state: Tensor
     human_states: Tensor
 
@@ -258,19 +263,21 @@ class CrowdSim:
         b, n = self.num_envs, self.num_humans
         # numpy buffers wrapped without copies: allocating them is ~5x cheaper than torch.empty at batch 1.
         obs_dtype = NUMPY_DTYPES[dtype]
-        d_min, reward = np.empty(b), np.empty(b)
-        outcome = np.empty(b, dtype=np.int64)
+        outcome = np.empty((b, 1), dtype=np.int64)
+        reward, d_min = np.empty((b, 1), obs_dtype), np.empty((b, 1), obs_dtype)
+        flags = [np.empty((b, 1), dtype=np.bool_) for _ in range(3)]
         robot_state, human_states = np.empty((b, 8), obs_dtype), np.empty((b, n, 5), obs_dtype)
         step_scenes(
             self._state_np,
             robot_vel.contiguous().numpy(),
             self._params,
             self._ints,
-            (d_min, outcome, reward),
+            (d_min, outcome, reward, *flags),
             (robot_state, human_states),
             self._work(),
         )
-        return StepResult(*(torch.from_numpy(a) for a in (outcome, reward, d_min, robot_state, human_states)))
+        arrays = (outcome, reward, d_min, *flags, robot_state, human_states)
+        return StepResult(*(torch.from_numpy(a) for a in arrays))
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step
@@ -289,4 +296,8 @@ class CrowdSim:
         self.human_pos.add_(human_vel * dt)
         self.human_vel.copy_(human_vel)
         self.steps.add_(1)
-        return StepResult(outcome, reward, d_min, *self.observation(dtype))
+        outcome = outcome.unsqueeze(-1)
+        terminated = (outcome == Outcome.SUCCESS) | (outcome == Outcome.COLLISION)
+        truncated = outcome == Outcome.TIMEOUT
+        col = (reward.unsqueeze(-1).to(dtype), d_min.unsqueeze(-1).to(dtype))
+        return StepResult(outcome, *col, terminated, truncated, terminated | truncated, *self.observation(dtype))

@@ -20,7 +20,7 @@ RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _scene_steps(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, robot_obs, human_obs, lo, hi, work, c,
+    d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, work, c,
 ):  # fmt: skip
     (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor) = params
     max_neighbors, visible = ints[0], ints[1] != 0
@@ -100,7 +100,10 @@ def _scene_steps(
             h_pos[s, i, 1] = h_pos[s, i, 1] + new_vel[c, i, 1] * dt
             h_vel[s, i, 0], h_vel[s, i, 1] = new_vel[c, i, 0], new_vel[c, i, 1]
         steps[s] += 1
-        d_min[s], outcome[s], reward[s] = closest, code, rew
+        obs_t = d_min.dtype.type
+        d_min[s, 0], outcome[s, 0], reward[s, 0] = obs_t(closest), code, obs_t(rew)
+        ended = code == SUCCESS or code == COLLISION
+        flags[0][s, 0], flags[1][s, 0], flags[2][s, 0] = ended, code == TIMEOUT, ended or code == TIMEOUT
         _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
 
 
@@ -121,13 +124,13 @@ def _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_ob
 @numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scene_steps_parallel(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, robot_obs, human_obs, work,
+    d_min, outcome, reward, flags, robot_obs, human_obs, work,
 ):  # fmt: skip
     m, chunks = h_pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         _scene_steps(
             h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-            d_min, outcome, reward, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks, work, c,
+            d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks, work, c,
         )  # fmt: skip
 
 
@@ -153,7 +156,7 @@ def step_scenes(
     r_cmd: np.ndarray,
     params: np.ndarray,
     ints: np.ndarray,
-    results: tuple[np.ndarray, np.ndarray, np.ndarray],
+    results: tuple[np.ndarray, ...],
     obs: tuple[np.ndarray, np.ndarray],
     work: tuple[np.ndarray, ...],
 ) -> None:
@@ -166,11 +169,13 @@ def step_scenes(
         params: float64 (dt, time_limit, radius_margin, robot_radius, robot_v_pref, goal_x, goal_y,
             success, collision, discomfort_dist, discomfort_factor).
         ints: int64 (max_neighbors, robot_visible).
-        results: (d_min [B] float64, outcome [B] int64, reward [B] float64), written.
+        results: (d_min [B, 1] and reward [B, 1] in the observation dtype, outcome [B, 1] int64, and the
+            bool [B, 1] flags (terminated: success or collision, truncated: time-out, done)), written.
         obs: (robot_state [B, 8], human_states [B, N, 5]) in the observation dtype, written.
         work: the working arrays.
     """
-    args = (*state, r_cmd, params, ints, *results, *obs)
+    d_min, outcome, reward, *flags = results
+    args = (*state, r_cmd, params, ints, d_min, outcome, reward, tuple(flags), *obs)
     if work[0].shape[0] == 1:
         _scene_steps(*args, 0, state[0].shape[0], work, 0)
     else:
