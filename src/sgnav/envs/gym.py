@@ -70,10 +70,12 @@ class CrowdNavGymEnv(gymnasium.Env):
             raise ValueError(f"action must be an int in [0, {self.action_space.n}), got {action!r}")
         a = int(action)
         res = self._sim.step(self._actions[a : a + 1], torch.float32)
-        outcome = Outcome(int(res.outcome[0, 0]))
-        info = {"outcome": outcome.name.lower(), "d_min": float(res.d_min[0, 0]), "scenario_seed": self._scenario_seed}
-        terminated, truncated = bool(res.terminated[0, 0]), bool(res.truncated[0, 0])
-        return self._obs(res.robot_state, res.human_states), float(res.reward[0, 0]), terminated, truncated, info
+        # numpy reads: indexing a tensor element costs more than the simulator step here.
+        outcome = Outcome(int(res.outcome.numpy()[0, 0]))
+        d_min, reward = float(res.d_min.numpy()[0, 0]), float(res.reward.numpy()[0, 0])
+        info = {"outcome": outcome.name.lower(), "d_min": d_min, "scenario_seed": self._scenario_seed}
+        terminated = outcome in (Outcome.SUCCESS, Outcome.COLLISION)
+        return self._obs(res.robot_state, res.human_states), reward, terminated, outcome == Outcome.TIMEOUT, info
 
 
 def register_gym_env() -> None:
