@@ -20,9 +20,40 @@ env:
     max_neighbors: 10
     time_horizon: 5.0
     radius_margin: 0.01
+  diversity:
+    mode: none
+    v_pref:
+      mean: 1.0
+      std: 0.0
+      low: 1.0
+      high: 1.0
+    radius:
+      mean: 0.3
+      std: 0.0
+      low: 0.3
+      high: 0.3
+    time_horizon:
+      mean: 5.0
+      std: 0.0
+      low: 5.0
+      high: 5.0
+    neighbor_dist:
+      mean: 10.0
+      std: 0.0
+      low: 10.0
+      high: 10.0
 policy:
   name: orca
   safety_space: 0.0
+  history: null
+  option_period: null
+  subgoal_distance: null
+  embed_dim: null
+  hidden_dim: null
+  head_sizes: null
+  value_net: null
+  local_map: null
+  lookahead: null
 checkpoint: null
 device: cpu
 eval:
@@ -32,3 +63,4 @@ eval:
   gamma: 0.9
   out: experiments/results/orca_circle5
   progress: true
+  threads: null
