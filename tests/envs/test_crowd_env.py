@@ -201,6 +201,7 @@ def test_history_holds_the_last_frames_in_order_and_pads_after_reset():
         ({"num_humans": 2.0}, "num_humans must be a non-negative integer, got 2.0"),
         ({"scenario": "mixed"}, "unknown scenario 'mixed'"),
         ({"action_type": "unicycle"}, "unknown action_type 'unicycle'"),
+        ({"dtype": torch.float16}, "dtype must be torch.float32 or torch.float64, got torch.float16"),
     ],
 )
 def test_bad_arguments_are_named(kwargs, message):

@@ -9,7 +9,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.crowd_sim import STATE_DTYPE, CrowdSim
+from sgnav.sim.crowd_sim import NUMPY_DTYPES, STATE_DTYPE, CrowdSim
 from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
@@ -68,6 +68,8 @@ class CrowdNavEnv(EnvBase):
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"unknown action_type {action_type!r}; expected one of {', '.join(ACTION_TYPES)}")
+        if dtype not in NUMPY_DTYPES:
+            raise ValueError(f"dtype must be torch.float32 or torch.float64, got {dtype}")
         sim = CrowdSim(num_envs, num_humans, scenario, robot_visible, config, device, backend)
         super().__init__(device=device, batch_size=torch.Size([int(num_envs)]))
         self.sim, self.cfg = sim, sim.cfg

@@ -32,7 +32,7 @@ ORCA_DTYPE = torch.float32
 """Precision of the humans' ORCA: RVO2 computes in float32 (and is matched bit for bit in it)."""
 
 NUMPY_DTYPES = {torch.float32: np.dtype(np.float32), torch.float64: np.dtype(np.float64)}
-"""Observation dtypes of the compiled step."""
+"""The observation dtypes (and their numpy twins, for the compiled step)."""
 
 _SCENE_BLOCK = 64
 """Scenes are generated ahead in blocks of at least this many seeds (generation has a per-call cost)."""
@@ -240,6 +240,8 @@ class CrowdSim:
 
     def step(self, robot_vel: Tensor, dtype: torch.dtype = torch.float32) -> StepResult:
         """Move every episode one step with the robot at ``robot_vel`` [B, 2] (m/s); observations in ``dtype``."""
+        if dtype not in NUMPY_DTYPES:
+            raise ValueError(f"observation dtype must be torch.float32 or torch.float64, got {dtype}")
         robot_vel = robot_vel.to(device=self.device, dtype=STATE_DTYPE)
         if self._state_np is not None:
             return self._step_kernel(robot_vel, dtype)
