@@ -290,8 +290,17 @@ def test_cuda_matches_pyrvo():
             np.testing.assert_allclose(gpu.cpu().double().numpy(), rvo_velocities(*scene), atol=1e-5, rtol=0)
 
 
+def test_numba_backend_refuses_other_dtypes_and_auto_picks_torch():
+    half = torch.float16
+    pos, vel, pref = (torch.zeros(3, 2, dtype=half) for _ in range(3))
+    args = (pos, vel, torch.full((3,), 0.31, dtype=half), pref, torch.ones(3, dtype=half))
+    with pytest.raises(ValueError, match="numba backend runs on float32/float64 CPU tensors"):
+        orca_velocities(*args, time_step=DT, backend="numba")
+    assert orca_velocities(*args, time_step=DT).dtype == torch.float16
+
+
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 def test_numba_backend_refuses_cuda_tensors():
     t = torch.zeros(3, 2, device="cuda")
-    with pytest.raises(ValueError, match="numba backend runs on CPU"):
+    with pytest.raises(ValueError, match="numba backend runs on float32/float64 CPU tensors"):
         orca_velocities(t, t, t[:, 0], t, t[:, 0] + 1, time_step=DT, backend="numba")

@@ -343,8 +343,9 @@ def orca_velocities(
         neighbor_dist: agents at this distance (m) or farther are ignored; a float or [..., N].
         max_neighbors: how many of the nearest agents each agent takes into account.
         sees: optional bool [..., N, N]; ``sees[..., i, j]`` says agent i takes agent j into account.
-        backend: "numba" (the compiled CPU kernel, ``sgnav.sim.orca_kernel``), "torch" (this module's
-            tensor version, any device), or None: numba for CPU tensors, torch otherwise.
+        backend: "numba" (the compiled CPU kernel, ``sgnav.sim.orca_kernel``; float32/float64), "torch"
+            (this module's tensor version, any device and dtype), or None: numba for float32/float64 CPU
+            tensors, torch otherwise.
 
     Returns:
         new velocities [..., N, 2] (m/s), same dtype and device as ``pos``.
@@ -354,15 +355,19 @@ def orca_velocities(
         raise ValueError(f"orca_velocities: max_neighbors must be a non-negative int, got {max_neighbors!r}")
     if not time_step > 0 or not math.isfinite(time_step):
         raise ValueError(f"orca_velocities: time_step must be finite and > 0, got {time_step!r}")
+    compiled = pos.device.type == "cpu" and pos.dtype in (torch.float32, torch.float64)
     if backend is None:
-        backend = "numba" if pos.device.type == "cpu" else "torch"
+        backend = "numba" if compiled else "torch"
     if backend not in BACKENDS:
         raise ValueError(f"orca_velocities: unknown backend {backend!r}; expected one of {', '.join(BACKENDS)} or None")
     time_horizon = _per_agent("time_horizon", time_horizon, pos)
     neighbor_dist = _per_agent("neighbor_dist", neighbor_dist, pos)
     if backend == "numba":
-        if pos.device.type != "cpu":
-            raise ValueError(f"orca_velocities: the numba backend runs on CPU tensors, got {pos.device}")
+        if not compiled:
+            raise ValueError(
+                f"orca_velocities: the numba backend runs on float32/float64 CPU tensors, got {pos.dtype} on "
+                f"{pos.device}; use backend='torch'"
+            )
         with record_function("orca.kernel"):
             return _kernel_velocities(
                 pos, vel, radius, pref_vel, max_speed, neighbor_dist, time_horizon, time_step, max_neighbors, sees
