@@ -25,7 +25,6 @@ def test_gaussian_draws_stay_in_their_truncation_and_follow_the_gaussian(paper_d
     for name in ATTRIBUTES:
         dist, x = getattr(paper_diversity, name), getattr(sc.attributes, name)
         assert x.min() >= dist.low and x.max() <= dist.high
-        assert x.std() > 0.5 * dist.std, name
         # Truncation at ~2 std keeps the mean (symmetric bounds; 4 standard errors) and shrinks the std by ~12%.
         assert abs(x.mean() - dist.mean) < 4 * dist.std / np.sqrt(x.size), name
         assert 0.8 * dist.std < x.std() < dist.std, name

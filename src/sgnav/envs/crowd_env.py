@@ -10,7 +10,6 @@ from torchrl.envs import EnvBase
 
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import NUMPY_DTYPES, STATE_DTYPE, CrowdSim
-from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
 ACTION_TYPES = ("discrete", "velocity")
@@ -64,20 +63,15 @@ class CrowdNavEnv(EnvBase):
         dtype: torch.dtype = torch.float32,
         backend: str | None = None,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if action_type not in ACTION_TYPES:
             raise ValueError(f"unknown action_type {action_type!r}; expected one of {', '.join(ACTION_TYPES)}")
         if dtype not in NUMPY_DTYPES:
             raise ValueError(f"dtype must be torch.float32 or torch.float64, got {dtype}")
         sim = CrowdSim(num_envs, num_humans, scenario, robot_visible, config, device, backend)
-        super().__init__(device=device, batch_size=torch.Size([int(num_envs)]))
-        self.sim, self.cfg = sim, sim.cfg
+        super().__init__(device=device, batch_size=torch.Size([sim.num_envs]))
+        self.sim, self.cfg, self.actions = sim, sim.cfg, sim.actions
         self.num_envs, self.num_humans, self.scenario = sim.num_envs, sim.num_humans, scenario
         self.robot_visible, self.action_type, self.dtype = sim.robot_visible, action_type, dtype
-        self.actions = action_velocities(
-            self.cfg.robot_v_pref, self.cfg.speed_samples, self.cfg.rotation_samples, dtype=STATE_DTYPE
-        ).to(self.device)
         b, kw = self.num_envs, {"device": self.device}
         self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
         self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
@@ -114,14 +108,14 @@ class CrowdNavEnv(EnvBase):
         if seed < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         self._seed_offset, self._episodes_started = seed, 0
-        self._block = None
 
     @property
     def next_scenario_seed(self) -> int:
         """The scenario seed the next reset row will get."""
         return self._seed_offset + self._episodes_started
 
-    def _observation(self, robot_state: torch.Tensor, human_states: torch.Tensor, **extra: torch.Tensor) -> TensorDict:
+    def _output(self, robot_state: torch.Tensor, human_states: torch.Tensor, **rest: torch.Tensor) -> TensorDict:
+        """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, done flags, reward."""
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
         # and validating each one would cost more than the whole simulator step at batch 1.
         return TensorDict._new_unsafe(
@@ -129,12 +123,17 @@ class CrowdNavEnv(EnvBase):
                 "robot_state": robot_state,
                 "human_states": human_states,
                 "scenario_seed": self._scenario_seed.clone(),
-                "d_min": self._d_min.clone(),
-                "outcome": self._outcome.clone(),
-                **extra,
+                **rest,
             },
             batch_size=self.batch_size,
             device=self.device,
+        )
+
+    def _observation(self, **flags: torch.Tensor) -> TensorDict:
+        """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
+        robot_state, human_states = self.sim.observation(self.dtype)
+        return self._output(
+            robot_state, human_states, d_min=self._d_min.clone(), outcome=self._outcome.clone(), **flags
         )
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
@@ -154,9 +153,7 @@ class CrowdNavEnv(EnvBase):
             self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
         # The done flags are built here rather than by full_done_spec.zero(), which costs more than a reset.
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
-        return self._observation(
-            *self.sim.observation(self.dtype), done=flags, terminated=flags.clone(), truncated=flags.clone()
-        )
+        return self._observation(done=flags, terminated=flags.clone(), truncated=flags.clone())
 
     def set_state(
         self,
@@ -174,7 +171,7 @@ class CrowdNavEnv(EnvBase):
         self.sim.set_state(
             human_pos=human_pos, human_vel=human_vel, human_goal=human_goal, robot_pos=robot_pos, robot_vel=robot_vel
         )
-        return self._observation(*self.sim.observation(self.dtype))
+        return self._observation()
 
     def robot_velocity(self, action: torch.Tensor) -> torch.Tensor:
         """The robot's velocity [B, 2] (m/s) for an action of this env's action spec."""
@@ -192,18 +189,13 @@ class CrowdNavEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
         self._d_min, self._outcome = res.d_min, res.outcome
-        return TensorDict._new_unsafe(
-            {
-                "robot_state": res.robot_state,
-                "human_states": res.human_states,
-                "scenario_seed": self._scenario_seed.clone(),
-                "d_min": res.d_min,
-                "outcome": res.outcome,
-                "reward": res.reward,
-                "terminated": res.terminated,
-                "truncated": res.truncated,
-                "done": res.done,
-            },
-            batch_size=self.batch_size,
-            device=self.device,
+        return self._output(
+            res.robot_state,
+            res.human_states,
+            d_min=res.d_min,
+            outcome=res.outcome,
+            reward=res.reward,
+            terminated=res.terminated,
+            truncated=res.truncated,
+            done=res.done,
         )

@@ -10,8 +10,7 @@ import torch
 from gymnasium import spaces
 
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.crowd_sim import STATE_DTYPE, CrowdSim
-from sgnav.sim.kinematics import action_velocities
+from sgnav.sim.crowd_sim import CrowdSim
 from sgnav.sim.rewards import Outcome
 
 ENV_ID = "sgnav/CrowdNav-v0"
@@ -38,11 +37,9 @@ class CrowdNavGymEnv(gymnasium.Env):
         config: CrowdNavConfig | None = None,
     ) -> None:
         self._sim = CrowdSim(1, num_humans, scenario, robot_visible, config)
-        cfg = self._sim.cfg
-        self._actions = action_velocities(cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples, dtype=STATE_DTYPE)
         self._rows = torch.zeros(1, dtype=torch.long)
         self._next_seed, self._scenario_seed = 0, None
-        self.action_space = spaces.Discrete(self._actions.shape[0])
+        self.action_space = spaces.Discrete(self._sim.actions.shape[0])
         self.observation_space = spaces.Dict(
             robot_state=spaces.Box(-np.inf, np.inf, (8,), np.float32),
             human_states=spaces.Box(-np.inf, np.inf, (num_humans, 5), np.float32),
@@ -69,7 +66,7 @@ class CrowdNavGymEnv(gymnasium.Env):
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an int in [0, {self.action_space.n}), got {action!r}")
         a = int(action)
-        res = self._sim.step(self._actions[a : a + 1], torch.float32)
+        res = self._sim.step(self._sim.actions[a : a + 1], torch.float32)
         # numpy reads: indexing a tensor element costs more than the simulator step here.
         outcome = Outcome(int(res.outcome.numpy()[0, 0]))
         d_min, reward = float(res.d_min.numpy()[0, 0]), float(res.reward.numpy()[0, 0])

@@ -5,18 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from sgnav.sim.humans import DiversityConfig
+from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 
-
-@dataclass(frozen=True)
-class OrcaConfig:
-    """ORCA parameters of the humans (CrowdNav hard-codes these; lengths m, times s)."""
-
-    neighbor_dist: float = 10.0
-    max_neighbors: int = 10
-    time_horizon: float = 5.0
-    radius_margin: float = 0.01
+__all__ = ["CrowdNavConfig", "DiversityConfig", "OrcaConfig", "RewardConfig", "ScenarioConfig"]
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.kinematics import closest_approach, preferred_velocity
+from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
@@ -58,6 +58,7 @@ class StepResult:
 class CrowdSim:
     """``num_envs`` independent CrowdNav episodes of ``num_humans`` humans, stepped together.
 
+    ``actions`` [81, 2]: CrowdNav's discrete robot velocities (m/s, ``sgnav.sim.kinematics.action_velocities``).
     State (float64, [B, ...], on ``device``): ``human_pos``, ``human_vel``, ``human_goal`` [B, N, 2];
     per-human ``human_radius``, ``human_v_pref``, ``human_time_horizon``, ``human_neighbor_dist`` [B, N];
     ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64). The tensors are updated in place.
@@ -93,6 +94,9 @@ class CrowdSim:
         self.robot_visible, self.backend = bool(robot_visible), backend
         b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}
         cfg, scene = self.cfg, self.cfg.scene
+        self.actions = action_velocities(
+            cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples, dtype=STATE_DTYPE
+        ).to(self.device)
         self.robot_start = torch.tensor(scene.robot_start, **kw)
         self.robot_goal = torch.tensor(scene.robot_goal, **kw)
         self.human_pos = torch.zeros(b, n, 2, **kw)
@@ -148,9 +152,8 @@ class CrowdSim:
             count = max(hi - lo, self.num_envs, _SCENE_BLOCK)
             self._block_start = lo
             cfg = self.cfg
-            orca = (cfg.orca.time_horizon, cfg.orca.neighbor_dist)
             self._block = generate_scenes(
-                self.scenario, range(lo, lo + count), self.num_humans, cfg.scene, cfg.diversity, orca
+                self.scenario, range(lo, lo + count), self.num_humans, cfg.scene, cfg.diversity, cfg.orca
             )
         return self._block.take(seeds - self._block_start)
 

@@ -25,10 +25,22 @@ can differ by as much as the speed limits allow; use float32 where RVO2 parity m
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 from torch.profiler import record_function
+
+
+@dataclass(frozen=True)
+class OrcaConfig:
+    """ORCA parameters of the humans (CrowdNav hard-codes these; lengths m, times s)."""
+
+    neighbor_dist: float = 10.0
+    max_neighbors: int = 10
+    time_horizon: float = 5.0
+    radius_margin: float = 0.01
+
 
 RVO_EPSILON = 1e-5
 """RVO2's threshold below which two constraint lines count as parallel."""
@@ -263,15 +275,15 @@ def _linear_program3(
 def _per_agent(name: str, value: float | Tensor, pos: Tensor) -> Tensor:
     """``value`` as a tensor [..., N] in the agents' dtype (a float applies to every agent)."""
     shape = pos.shape[:-1]
-    if isinstance(value, Tensor):
-        if value.shape != shape:
-            raise ValueError(
-                f"orca_velocities: {name} must be a float or have shape {tuple(shape)} ([..., N]), "
-                f"got {tuple(value.shape)}"
-            )
-        t = value.to(device=pos.device, dtype=pos.dtype)
-    else:
-        t = torch.full(shape, float(value), dtype=pos.dtype, device=pos.device)
+    if not isinstance(value, Tensor):
+        if not math.isfinite(value) or value <= 0:
+            raise ValueError(f"orca_velocities: {name} must be finite and > 0 for every agent, got {value!r}")
+        return torch.full(shape, float(value), dtype=pos.dtype, device=pos.device)
+    if value.shape != shape:
+        raise ValueError(
+            f"orca_velocities: {name} must be a float or have shape {tuple(shape)} ([..., N]), got {tuple(value.shape)}"
+        )
+    t = value.to(device=pos.device, dtype=pos.dtype)
     if not bool(torch.isfinite(t).all()) or bool((t <= 0).any()):
         raise ValueError(f"orca_velocities: {name} must be finite and > 0 for every agent")
     return t

@@ -3,9 +3,9 @@
 The same algorithm as ``RVO::Agent::computeNeighbors`` / ``computeNewVelocity`` of RVO2 2.0 for
 agents without static obstacles, written as RVO2 writes it (scalar code, the same operation order,
 the incremental ``linearProgram1/2`` with early exits and the ``linearProgram3`` fallback), so that
-float32 inputs give RVO2's float32 results bit for bit. Neighbours are selected by RVO2's own
-insertion rule (the ``max_neighbors`` nearest strictly within ``neighbor_dist``, nearest first;
-equal distances keep the lower index). ``sgnav.sim.orca.orca_velocities`` is the public entry point.
+float32 inputs give RVO2's float32 results bit for bit. The neighbour lists are RVO2's (the
+``max_neighbors`` nearest strictly within ``neighbor_dist``, nearest first; equal distances keep the
+lower index). ``sgnav.sim.orca.orca_velocities`` is the public entry point.
 
 Numba types float32 arithmetic as float32 only when every operand is float32, so the constants
 below are numpy float32 scalars: a bare Python float would silently promote the arithmetic to
@@ -20,7 +20,6 @@ import numpy as np
 ZERO = np.float32(0.0)
 HALF = np.float32(0.5)
 ONE = np.float32(1.0)
-INF = np.float32(np.inf)
 
 PAD = 16
 """Unused elements after each thread's row of the working arrays (>= 64 bytes), so that two threads
@@ -130,14 +129,13 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx, nb_dsq, lines,
-    proj, work_d, work_j,
+    proj, cand_d, cand_j,
 ):  # fmt: skip
     """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch."""
     px, py = pos[s, i, 0], pos[s, i, 1]
     # RVO2 keeps the k nearest agents strictly within neighbor_dist, nearest first, by insertion with
     # strict comparisons (equal distances: first seen first). The same list, without the insertion's
     # serial shifts: each candidate's slot is its rank by (distance, index), a loop the compiler vectorises.
-    cand_d, cand_j = work_d, work_j
     range_sq = nd_sq[s, i]
     cnt = 0
     if k > 0:
@@ -217,7 +215,7 @@ def scratch(chunks: int, agents: int, k: int, dtype: np.dtype) -> tuple[np.ndarr
     up to k neighbours each.
 
     (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, K], proj [C, 4, K], out [C, 4], candidate distances
-    [C, A], candidate indices [C, A]): the kernels run without numba's reference counting
+    [C, A], candidate indices [C, A]), each row padded by ``PAD``: the kernels run without numba's reference counting
     (``_nrt=False``, which would otherwise cost more than the arithmetic of a small crowd), so they
     cannot allocate and take these from the caller.
     """

@@ -48,8 +48,7 @@ class CrowdSimReference:
     def reset(self, seed: int) -> None:
         """Start scenario ``seed`` (the same scene and humans as CrowdNavEnv's)."""
         cfg, scene = self.cfg, self.cfg.scene
-        orca = (cfg.orca.time_horizon, cfg.orca.neighbor_dist)
-        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene, cfg.diversity, orca)
+        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene, cfg.diversity, cfg.orca)
         self.robot = [*scene.robot_start, 0.0, 0.0]
         self.humans = [[*sc.human_pos[0, i], 0.0, 0.0] for i in range(self.num_humans)]
         self.goals = [tuple(sc.human_goal[0, i]) for i in range(self.num_humans)]

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
+from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans
 
 SCENARIOS = ("circle_crossing", "square_crossing")
@@ -55,7 +56,7 @@ def generate_scenes(
     num_humans: int,
     cfg: ScenarioConfig = ScenarioConfig(),
     diversity: DiversityConfig = DiversityConfig(),
-    orca: tuple[float, float] = (5.0, 10.0),
+    orca: OrcaConfig = OrcaConfig(),
 ) -> Scenes:
     """Sample the humans of one episode per seed exactly as CrowdNav's CrowdSim does.
 
@@ -68,7 +69,8 @@ def generate_scenes(
             stream before each human is placed, as CrowdNav's ``randomize_attributes``; ``gaussian`` draws
             them from their own per-seed stream (``sgnav.sim.humans``). Placement uses each human's own
             radius (spacing) and v_pref (start noise), as CrowdNav does.
-        orca: the humans' (time_horizon, neighbor_dist) when ``diversity`` does not draw them (s, m).
+        orca: the humans' ORCA parameters; its time_horizon and neighbor_dist are theirs when ``diversity``
+            does not draw them.
 
     Returns:
         human start and goal positions [E, num_humans, 2] (m) and the humans' attributes [E, num_humans].
@@ -80,7 +82,9 @@ def generate_scenes(
     if seeds.size and (seeds.min() < 0 or seeds.max() > 2**32 - 1):
         raise ValueError("scenario seeds must be in [0, 2**32 - 1], as numpy's RandomState requires")
     e = seeds.size
-    attrs = human_attributes(seeds, num_humans, diversity, cfg.human_v_pref, cfg.human_radius, *orca)
+    attrs = human_attributes(
+        seeds, num_humans, diversity, cfg.human_v_pref, cfg.human_radius, orca.time_horizon, orca.neighbor_dist
+    )
     pos, goal = np.zeros((e, num_humans, 2)), np.zeros((e, num_humans, 2))
     failed = np.zeros(e, dtype=np.int64)
     robot = np.array([*cfg.robot_start, *cfg.robot_goal, cfg.robot_radius], dtype=np.float64)
