@@ -20,6 +20,8 @@ bench:
   reference_seconds: 3.0
   threads: null             # torch threads; null keeps torch's default (all cores)
   profile: true             # also emit ms per step in each ORCA phase of the torch backend (torch.profiler)
+  overhead_envs: 256        # time each layer of a step and of a partial reset at this batch (0: skip)
+  overhead_resets: 4        # rows of that partial reset (about what 256 envs reset per step)
   rvo2_scenes: 200          # ORCA alone on the env's crowd states: RVO2's doStep vs the kernel (0: skip)
   profile_steps: 10
   policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput

@@ -16,6 +16,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.torch_num_envs=[1]",
         "bench.crowds=[{num_humans:2,circle_radius:4.0}]",
         "bench.rvo2_scenes=3",
+        "bench.overhead_envs=3",
+        "bench.overhead_resets=1",
         "bench.min_seconds=0.05",
         "bench.reference_seconds=0.05",
         "bench.warmup_steps=1",
@@ -40,6 +42,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     ]
     gym = next(r for r in records if r["name"] == "gym_env")
     assert gym["ratio"] == round(gym["value"] / gym["reference"], 2)
+    layers = next(r for r in records if r["name"] == "crowdnav_env_layers")
+    assert layers["num_envs"] == 3 and layers["reset_rows"] == 1
+    assert all(layers[k] > 0 for k in ("sim_step", "env_step", "torchrl_step", "env_reset", "torchrl_reset"))
     orca = next(r for r in records if r["name"] == "orca_per_scene")
     assert orca["scenes"] == 30 and orca["rvo2_do_step"] > 0 and orca["kernel"] > 0
     names = [r["name"] for r in records]

@@ -125,14 +125,36 @@ def gym_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float, warmu
             return steps / (time.perf_counter() - start)
 
 
+def _us_per_call(fn, calls: int) -> float:
+    fn()
+    start = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return 1e6 * (time.perf_counter() - start) / calls
+
+
 def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:
     """Microseconds per call of the simulator's step alone (no TorchRL), on the env's current episodes."""
     vel = env.robot_velocity(torch.full((env.num_envs,), action, dtype=torch.long))
-    env.sim.step(vel, env.dtype)
-    start = time.perf_counter()
-    for _ in range(steps):
-        env.sim.step(vel, env.dtype)
-    return 1e6 * (time.perf_counter() - start) / steps
+    return _us_per_call(lambda: env.sim.step(vel, env.dtype), steps)
+
+
+def step_overheads_us(env: CrowdNavEnv, action: int, calls: int, reset_rows: int) -> dict[str, float]:
+    """Microseconds per call of each layer of a step and of a partial reset of ``reset_rows`` rows:
+    the simulator's step, CrowdNavEnv's ``_step`` and ``_reset``, TorchRL's ``step`` and ``reset``."""
+    td = env.reset()
+    td["action"] = torch.full((env.num_envs,), action, dtype=torch.long)
+    vel = env.robot_velocity(td["action"])
+    mask = torch.zeros(env.num_envs, 1, dtype=torch.bool)
+    mask[torch.linspace(0, env.num_envs - 1, reset_rows).long()] = True
+    partial = TensorDict({"_reset": mask}, batch_size=env.batch_size)
+    return {
+        "sim_step": _us_per_call(lambda: env.sim.step(vel, env.dtype), calls),
+        "env_step": _us_per_call(lambda: env._step(td), calls),
+        "torchrl_step": _us_per_call(lambda: env.step(td), calls),
+        "env_reset": _us_per_call(lambda: env._reset(partial), calls),
+        "torchrl_reset": _us_per_call(lambda: env.reset(partial.clone()), calls),
+    }
 
 
 def rvo2_scene_costs(num_humans: int, env_cfg, scenes: int) -> dict[str, float]:
@@ -352,6 +374,23 @@ def main(cfg: DictConfig) -> None:
                     ms = profile_step(env, int(b.action), int(b.profile_steps))
                     _emit({"name": "crowdnav_env_profile", "backend": backend, "num_envs": int(num_envs), **where,
                            "unit": "ms per env step", **ms})  # fmt: skip
+        if b.overhead_envs:
+            b_envs, rows = int(b.overhead_envs), int(b.overhead_resets)
+            env = CrowdNavEnv(
+                b_envs, n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=crowdnav_config(env_cfg)
+            )
+            costs = step_overheads_us(env, int(b.action), 20 * max(1, int(b.profile_steps)), rows)
+            layers = {k: round(v, 1) for k, v in costs.items()}
+            _emit(
+                {
+                    "name": "crowdnav_env_layers",
+                    **where,
+                    "num_envs": b_envs,
+                    "reset_rows": rows,
+                    "unit": "us per call",
+                    **layers,
+                }
+            )
         if b.rvo2_scenes:
             costs = rvo2_scene_costs(n, env_cfg, int(b.rvo2_scenes))
             _emit({"name": "orca_per_scene", **where, "unit": "us per scene (1 thread)",
