@@ -31,6 +31,10 @@ bench:
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
 
 hydra:
+  callbacks:
+    validate:                # refuse a bad config (type, range, NaN, unknown key) before anything runs
+      _target_: sgnav.config.cli.ValidateConfig
+      schema: bench
   output_subdir: null
   run:
     dir: .

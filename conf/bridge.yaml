@@ -53,6 +53,10 @@ sil:
   compare: true          # also run the same seed in the in-process simulator and report the deviation
 
 hydra:
+  callbacks:
+    validate:                # refuse a bad config (type, range, NaN, unknown key) before anything runs
+      _target_: sgnav.config.cli.ValidateConfig
+      schema: bridge
   output_subdir: null
   run:
     dir: .

@@ -57,6 +57,10 @@ train:
     val_interval_frames: 50000
 
 hydra:
+  callbacks:
+    validate:                # refuse a bad config (type, range, NaN, unknown key) before anything runs
+      _target_: sgnav.config.cli.ValidateConfig
+      schema: train
   run:
     dir: outputs/train/${policy.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -17,6 +17,10 @@ eval:
   threads: null    # torch threads (null: torch's default); 1 per job in parallel sweeps
 
 hydra:
+  callbacks:
+    validate:                # refuse a bad config (type, range, NaN, unknown key) before anything runs
+      _target_: sgnav.config.cli.ValidateConfig
+      schema: eval
   output_subdir: null
   run:
     dir: .

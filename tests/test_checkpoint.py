@@ -1,13 +1,24 @@
-"""Checkpoints: round trip, and one clear message for each way loading can go wrong."""
+"""Checkpoints: round trip, one clear message for each way loading can go wrong, and the shipped
+checkpoints as a compatibility contract of the format."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from torch import nn
 
-from sgnav.checkpoint import load_checkpoint, save_checkpoint
+from sgnav._conf import CONF_DIR
+from sgnav.checkpoint import FORMAT, FORMAT_VERSION, format_version, load_checkpoint, save_checkpoint
+
+SHIPPED = Path(__file__).resolve().parents[1] / "experiments" / "checkpoints"
+SHIPPED_NAMES = {
+    "lm_sarl_circle5", "lm_sarl_circle5_seed1", "lm_sarl_circle5_seed2", "sarl_circle5",
+    "sg_hdrl_circle5", "sg_hdrl_circle5_seed1", "sg_hdrl_circle5_seed2", "sg_hdrl_l_circle5",
+}  # fmt: skip
 
 
 def test_round_trip_and_atomic_write(tmp_path):
@@ -47,3 +58,48 @@ def test_missing_corrupt_and_foreign_files(tmp_path):
     torch.save({"weights": 1}, tmp_path / "foreign.pt")
     with pytest.raises(ValueError, match="expected an sgnav checkpoint"):
         load_checkpoint(tmp_path / "foreign.pt")
+
+
+def test_every_checkpoint_carries_its_format_version(tmp_path):
+    save_checkpoint(tmp_path / "a.pt", "sg_hdrl", OmegaConf.create({}), {"nets": {}})
+    payload = torch.load(tmp_path / "a.pt", weights_only=False)
+    assert payload["format"] == FORMAT and format_version(payload["format"]) == FORMAT_VERSION == 1
+    assert format_version("sgnav-checkpoint-12") == 12
+    assert format_version("sgnav-checkpoint-x") is None and format_version("other-checkpoint-1") is None
+
+
+@pytest.mark.parametrize("version, hint", [(2, "upgrade sgnav to read it"), (0, "re-train")])
+def test_unknown_format_version_is_named(tmp_path, version, hint):
+    save_checkpoint(tmp_path / "a.pt", "sg_hdrl", OmegaConf.create({}), {"nets": {}})
+    payload = torch.load(tmp_path / "a.pt", weights_only=False)
+    payload.update(format=f"sgnav-checkpoint-{version}", sgnav_version="9.9.9")
+    torch.save(payload, tmp_path / "b.pt")
+    with pytest.raises(
+        ValueError, match=rf"format version {version} \(written by sgnav 9.9.9\).*reads format version 1; {hint}"
+    ):
+        load_checkpoint(tmp_path / "b.pt")
+
+
+def test_missing_field_is_named(tmp_path):
+    torch.save({"format": FORMAT, "policy": "sg_hdrl", "config": {}}, tmp_path / "a.pt")
+    with pytest.raises(ValueError, match="format version 1 lacks sgnav_version, state"):
+        load_checkpoint(tmp_path / "a.pt")
+
+
+def test_the_shipped_checkpoints_are_all_there():
+    assert SHIPPED_NAMES <= {p.stem for p in SHIPPED.glob("*.pt")}
+
+
+@pytest.mark.parametrize("path", sorted(SHIPPED.glob("*.pt")), ids=lambda p: p.stem)
+def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
+    """The contract of the format: every shipped checkpoint reads, builds its policy and reaches goals."""
+    from sgnav.eval.evaluate import evaluate
+
+    ckpt = load_checkpoint(path)
+    assert ckpt.format_version == FORMAT_VERSION and path.stem.startswith(ckpt.policy + "_circle")
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        cfg = compose(
+            "eval", [f"policy={ckpt.policy}", f"checkpoint={path}", "eval.episodes=8", f"eval.out={tmp_path}"]
+        )
+    metrics = evaluate(cfg)
+    assert metrics["episodes"] == 8 and metrics["success_rate"] >= 0.5

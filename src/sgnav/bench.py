@@ -24,6 +24,8 @@ from torchrl.envs import EnvBase
 
 from sgnav._conf import CONF_DIR
 from sgnav.checkpoint import load_checkpoint
+from sgnav.config import validate_as
+from sgnav.config.cli import run_cli
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.envs.factory import crowdnav_config, make_env
 from sgnav.envs.gym import CrowdNavGymEnv
@@ -316,6 +318,7 @@ def _emit_summary(per_env: dict[tuple[str, int, int], float]) -> None:
 
 @hydra.main(config_path=CONF_DIR, config_name="bench", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    validate_as(cfg, "bench")
     # stdout carries the JSON lines only.
     for name in ("sgnav", "torchrl"):
         logging.getLogger(name).setLevel(logging.WARNING)
@@ -447,4 +450,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main, "bench")

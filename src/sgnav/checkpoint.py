@@ -15,18 +15,26 @@ from torch import nn
 
 import sgnav
 
-FORMAT = "sgnav-checkpoint-1"
+FORMAT_NAME = "sgnav-checkpoint"
+FORMAT_VERSION = 1
+"""Version of the payload's layout (the keys below and what ``state`` holds); bumped on any change a reader
+of the previous version would misread. ``load_checkpoint`` reads exactly the versions in READABLE."""
+READABLE = (1,)
+FORMAT = f"{FORMAT_NAME}-{FORMAT_VERSION}"
+FIELDS = ("format", "policy", "config", "sgnav_version", "state")
 
 
 @dataclass
 class Checkpoint:
-    """A loaded checkpoint. ``state`` maps names to state dicts or plain values."""
+    """A loaded checkpoint. ``state`` maps names to state dicts or plain values; ``version`` is the sgnav
+    release that wrote it, ``format_version`` the layout it was written in."""
 
     path: Path
     policy: str
     config: DictConfig
     state: dict[str, Any]
     version: str
+    format_version: int = FORMAT_VERSION
 
     def load_nets(self, nets: dict[str, nn.Module]) -> None:
         """Load the networks' weights; a shape mismatch names the network, the expected and found shapes."""
@@ -91,13 +99,41 @@ def load_checkpoint(path: str | Path, expected_policy: str | None = None) -> Che
         payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:  # torch raises many types for a damaged file
         raise ValueError(f"checkpoint {str(path)!r} is not a readable torch file: {err}") from err
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
-        raise ValueError(f"{path}: expected an sgnav checkpoint ({FORMAT}), found {found!r}")
+    check_format(path, payload)
     if expected_policy is not None and payload["policy"] != expected_policy:
         raise ValueError(
             f"{path}: checkpoint is for policy {payload['policy']!r}, but policy {expected_policy!r} was requested"
         )
     return Checkpoint(
-        path, payload["policy"], OmegaConf.create(payload["config"]), payload["state"], payload["sgnav_version"]
+        path,
+        payload["policy"],
+        OmegaConf.create(payload["config"]),
+        payload["state"],
+        payload["sgnav_version"],
+        format_version(payload["format"]),
     )
+
+
+def format_version(fmt: object) -> int | None:
+    """The version in a ``format`` field (``sgnav-checkpoint-<version>``), None when it is not one."""
+    name, _, version = str(fmt).rpartition("-")
+    return int(version) if name == FORMAT_NAME and version.isdigit() else None
+
+
+def check_format(path: Path, payload: object) -> None:
+    """Refuse a payload that is not an sgnav checkpoint of a readable format version, or lacks a field."""
+    if not isinstance(payload, dict) or format_version(payload.get("format")) is None:
+        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise ValueError(f"{path}: expected an sgnav checkpoint ({FORMAT}), found {found!r}")
+    version = format_version(payload["format"])
+    if version not in READABLE:
+        written = payload.get("sgnav_version", "an unknown version")
+        hint = "upgrade sgnav to read it" if version > max(READABLE) else "re-train, or load it with that sgnav release"
+        raise ValueError(
+            f"{path}: checkpoint format version {version} (written by sgnav {written}) cannot be read by sgnav "
+            f"{sgnav.__version__}, which reads format version{'s' * (len(READABLE) > 1)} "
+            f"{', '.join(map(str, READABLE))}; {hint}"
+        )
+    missing = [k for k in FIELDS if k not in payload]
+    if missing:
+        raise ValueError(f"{path}: checkpoint format version {version} lacks {', '.join(missing)}")

@@ -51,5 +51,5 @@ def test_eval_writes_metrics_and_episodes(tmp_path):
 
 def test_eval_names_an_unknown_policy(tmp_path):
     _, proc = run_eval(tmp_path, "policy=orca", "policy.name=nope", "eval.episodes=2", check=False)
-    assert proc.returncode != 0
-    assert "unknown policy 'nope'" in proc.stderr
+    assert proc.returncode == 2 and not any(tmp_path.iterdir())
+    assert "policy.name = 'nope': must be one of linear, lm_sarl, orca, sarl, sg_hdrl, sg_hdrl_l" in proc.stderr

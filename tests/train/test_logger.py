@@ -29,12 +29,16 @@ def test_rows_are_written_with_empty_cells_for_missing_values(tmp_path, backend)
     assert (tmp_path / "config.yaml").exists()
 
 
-def test_resumed_run_appends(tmp_path):
-    RunLogger(tmp_path, cfg("csv")).log({"frames": 1})
-    logger = RunLogger(tmp_path, cfg("csv", resume="x.pt"))
-    logger.log({"frames": 2})
+def test_resumed_run_appends_after_the_checkpoint_rows(tmp_path):
+    first = RunLogger(tmp_path, cfg("csv"))
+    for frames in (16, 32, 48):  # the run is killed after logging 48; its checkpoint is at 32
+        first.log({"frames": frames})
+    first.close()
+    logger = RunLogger(tmp_path, cfg("csv", resume="x.pt"), resume_frames=32)
+    logger.log({"frames": 48})
     logger.close()
-    assert [r["frames"] for r in csv.DictReader((tmp_path / "log.csv").open())] == ["1", "2"]
+    assert [r["frames"] for r in csv.DictReader((tmp_path / "log.csv").open())] == ["16", "32", "48"]
+    assert not (tmp_path / "log.csv.tmp").exists()
 
 
 def test_none_writes_no_log_and_unknown_backend_is_named(tmp_path):

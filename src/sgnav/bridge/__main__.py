@@ -15,6 +15,8 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav._conf import CONF_DIR
+from sgnav.config import validate_as
+from sgnav.config.cli import run_cli
 
 log = logging.getLogger("sgnav.bridge")
 
@@ -24,6 +26,7 @@ def main(cfg: DictConfig) -> None:
     from sgnav.bridge.nodes import ROLES, send_estop
     from sgnav.bridge.sil import run_sil
 
+    validate_as(cfg, "bridge")
     torch.set_grad_enabled(False)
     zenoh.init_log_from_env_or("error")
     if cfg.role == "sil":
@@ -32,11 +35,9 @@ def main(cfg: DictConfig) -> None:
         run_sil(cfg, list(HydraConfig.get().overrides.task))
     elif cfg.role == "estop":
         log.info("sent %s", send_estop(cfg))
-    elif cfg.role in ROLES:
-        ROLES[cfg.role](cfg).run()
     else:
-        raise SystemExit(f"unknown role {cfg.role!r}; expected one of {', '.join([*ROLES, 'estop', 'sil'])}")
+        ROLES[cfg.role](cfg).run()
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main, "bridge")

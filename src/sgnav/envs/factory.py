@@ -6,6 +6,7 @@ import torch
 from omegaconf import DictConfig
 from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
+from sgnav.config.schema import EnvSchema
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig, OrcaConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
@@ -13,8 +14,9 @@ from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 
 
-def crowdnav_config(env_cfg: DictConfig) -> CrowdNavConfig:
-    """The simulator configuration named by an ``env`` config group (see ``conf/env/*.yaml``)."""
+def crowdnav_config(env_cfg: DictConfig | EnvSchema) -> CrowdNavConfig:
+    """The simulator configuration named by an ``env`` config group (``conf/env/*.yaml``, or its validated
+    :class:`~sgnav.config.schema.EnvSchema`)."""
     radius = float(env_cfg.circle_radius)
     scene = ScenarioConfig(
         circle_radius=radius,
@@ -42,7 +44,10 @@ def crowdnav_config(env_cfg: DictConfig) -> CrowdNavConfig:
     div = env_cfg.diversity
     diversity = DiversityConfig(
         mode=str(div.mode),
-        **{name: TruncatedGaussian(**{k: float(v) for k, v in div[name].items()}) for name in ATTRIBUTES},
+        **{
+            name: TruncatedGaussian(*(float(getattr(getattr(div, name), k)) for k in ("mean", "std", "low", "high")))
+            for name in ATTRIBUTES
+        },
     )
     return CrowdNavConfig(
         time_step=float(env_cfg.time_step),

@@ -10,6 +10,7 @@ import torch
 from omegaconf import DictConfig
 
 from sgnav._conf import CONF_DIR
+from sgnav.config.cli import run_cli
 from sgnav.eval.evaluate import evaluate
 
 
@@ -20,4 +21,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main, "eval")

@@ -15,6 +15,7 @@ from torchrl.envs import EnvBase
 from tqdm import tqdm
 
 import sgnav
+from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.metrics import EpisodeRecords, compute_metrics
 from sgnav.eval.results import write_results
@@ -111,10 +112,10 @@ def run_episodes(
 
 
 def evaluate(cfg: DictConfig) -> dict:
-    """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` seeds from ``cfg.eval.seed``; write ``cfg.eval.out``."""
+    """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` seeds from ``cfg.eval.seed``; write ``cfg.eval.out``.
+    An invalid ``cfg`` raises :class:`~sgnav.config.ConfigError` before any work."""
+    validate_as(cfg, "eval")
     entry = get_policy(cfg.policy.name)
-    if entry.needs_checkpoint and cfg.checkpoint is None:
-        raise ValueError(f"policy {entry.name!r} needs checkpoint=PATH")
     episodes = cfg.eval.episodes
     if cfg.eval.get("threads") is not None:
         torch.set_num_threads(int(cfg.eval.threads))

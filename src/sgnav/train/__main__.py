@@ -10,6 +10,7 @@ import hydra
 from omegaconf import DictConfig
 
 from sgnav._conf import CONF_DIR
+from sgnav.config.cli import run_cli
 from sgnav.policies.lm_sarl import VALUE_POLICIES
 from sgnav.train.loop import train
 from sgnav.train.value_loop import train_value
@@ -21,4 +22,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main, "train")

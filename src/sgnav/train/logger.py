@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -28,9 +29,13 @@ BACKENDS = ("csv", "wandb", "none")
 
 
 class RunLogger:
-    """Write one row per collector batch to ``out/log.csv`` (and wandb); ``out/config.yaml`` holds the config."""
+    """Write one row per collector batch to ``out/log.csv`` (and wandb); ``out/config.yaml`` holds the config.
 
-    def __init__(self, out: Path, cfg: DictConfig) -> None:
+    A run resumed at ``resume_frames`` into a folder that has a log keeps the rows up to those frames and
+    drops the later ones, which the interrupted run wrote after its checkpoint and the resumed run redoes.
+    """
+
+    def __init__(self, out: Path, cfg: DictConfig, resume_frames: int | None = None) -> None:
         backend = cfg.logger.backend
         if backend not in BACKENDS:
             raise ValueError(f"unknown logger backend {backend!r}; expected one of {', '.join(BACKENDS)}")
@@ -40,7 +45,9 @@ class RunLogger:
         if backend == "none":
             return
         path = out / "log.csv"
-        fresh = not path.exists() or cfg.train.resume is None
+        fresh = not path.exists() or resume_frames is None
+        if not fresh:
+            _truncate(path, resume_frames)
         self._file = path.open("w" if fresh else "a", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
         if fresh:
@@ -69,3 +76,15 @@ class RunLogger:
             self._file.close()
         if self._wandb is not None:
             self._wandb.finish()
+
+
+def _truncate(path: Path, frames: int) -> None:
+    """Keep the rows of ``path`` logged at or before ``frames`` (written atomically)."""
+    with path.open(newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r.get("frames", "").isdigit() and int(r["frames"]) <= frames]
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, path)

@@ -21,6 +21,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import DQNLoss, SoftUpdate
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
+from sgnav.config import validate_as
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
 from sgnav.train.logger import RunLogger
@@ -75,7 +76,9 @@ def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDi
 
 
 def train(cfg: DictConfig) -> Path:
-    """Train ``cfg.policy`` (sg_hdrl or sg_hdrl_l) as configured; returns the final checkpoint path."""
+    """Train ``cfg.policy`` (sg_hdrl or sg_hdrl_l) as configured; returns the final checkpoint path.
+    An invalid ``cfg`` raises :class:`~sgnav.config.ConfigError` before any work."""
+    validate_as(cfg, "train")
     name = cfg.policy.name
     if name not in POLICIES:
         raise ValueError(f"sgnav.train trains {', '.join(POLICIES)}; got policy={name!r}")
@@ -113,6 +116,7 @@ def train(cfg: DictConfig) -> Path:
         "wall_s": 0.0,
         "next_train_seed": TRAIN_SEED_OFFSET,
         "best_val_success": -1.0,
+        "best_frames": -1,  # frames of the checkpoint in best.pt
     }
     if tc.resume is not None:
         ckpt = load_checkpoint(tc.resume, expected_policy=name)
@@ -145,7 +149,7 @@ def train(cfg: DictConfig) -> Path:
         auto_register_policy_transforms=False,
     )
     greedy = modules.policy(explore=False)
-    logger = RunLogger(out, cfg)
+    logger = RunLogger(out, cfg, counters["frames"] if tc.resume is not None else None)
 
     def epsilon(frames: int) -> float:
         return linear_schedule(tc.eps_start, tc.eps_end, tc.eps_fraction * tc.total_frames, frames)

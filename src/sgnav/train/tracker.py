@@ -5,6 +5,7 @@ and say when the frame schedule or the time budget is spent."""
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import time
 from collections.abc import Callable
@@ -17,6 +18,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
+from sgnav.checkpoint import load_checkpoint
 from sgnav.eval.evaluate import run_episodes
 from sgnav.sim.rewards import Outcome
 from sgnav.train.logger import RunLogger
@@ -54,7 +56,8 @@ class TrainingTracker:
             time_budget_min).
         total_frames: length of the frame schedule.
         val_interval: frames between validations.
-        out: the run folder (best.pt, last.pt, snapshots/).
+        out: the run folder (best.pt, last.pt, snapshots/). last.pt is written first and best.pt is its
+            copy, so a run killed at any point leaves a best.pt that the resumed run can trust.
         logger: where the rows go.
         validate: success rate of the greedy policy on the validation seeds.
         save: writes a checkpoint to a path and returns it.
@@ -74,6 +77,8 @@ class TrainingTracker:
     ) -> None:
         self.counters, self.tc, self.total_frames, self.val_interval = counters, tc, total_frames, val_interval
         self.out, self.logger, self.validate, self.save = out, logger, validate, save
+        if tc.resume is not None:
+            restore_best(Path(tc.resume), counters, out / "best.pt")
         self.start = time.perf_counter() - counters["wall_s"]
         self.next_val = counters["frames"] + val_interval
         self.recent: list[int] = []
@@ -115,18 +120,23 @@ class TrainingTracker:
             "loss_high": loss_high,
             "frames_per_s": c["frames"] / max(c["wall_s"], 1e-9),
         }
-        if c["frames"] >= self.next_val:
+        due = c["frames"] >= self.next_val
+        if due:
             row["val_success"] = self.validate()
             self.next_val += self.val_interval
+        # The row goes first: a run killed between the two resumes from the older checkpoint, and the
+        # log, cut back to that checkpoint's frames, never lacks a row the checkpoint has counted.
+        self.logger.log(row)
+        if due:
             if row["val_success"] >= c["best_val_success"]:
-                c["best_val_success"] = row["val_success"]
-                self.save(self.out / "best.pt")
+                c["best_val_success"], c["best_frames"] = row["val_success"], c["frames"]
             last = self.save(self.out / "last.pt")
+            if c["best_frames"] == c["frames"]:
+                copy_atomic(last, self.out / "best.pt")
             if tc.snapshots:
                 snapshots = self.out / "snapshots"
                 snapshots.mkdir(exist_ok=True)
-                shutil.copyfile(last, snapshots / f"frames_{c['frames']:09d}.pt")
-        self.logger.log(row)
+                copy_atomic(last, snapshots / f"frames_{c['frames']:09d}.pt")
         self.bar.update(frames)
         self.bar.set_postfix(
             success=f"{row['train_success']:.2f}",
@@ -140,3 +150,20 @@ class TrainingTracker:
 
     def close(self) -> None:
         self.bar.close()
+
+
+def copy_atomic(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` through a temporary file, so ``dst`` is always whole."""
+    tmp = dst.with_name(dst.name + ".tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def restore_best(resume: Path, counters: dict, best: Path) -> None:
+    """When the checkpoint a run resumes from is its best (``counters['best_frames']``) but ``best`` is not
+    that checkpoint (the run was killed between writing last.pt and copying it), copy it there."""
+    if counters["best_frames"] != counters["frames"] or resume.resolve() == best.resolve():
+        return
+    if best.is_file() and load_checkpoint(best).state["counters"]["frames"] == counters["frames"]:
+        return
+    copy_atomic(resume, best)

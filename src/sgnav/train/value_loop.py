@@ -21,6 +21,7 @@ from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
+from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
 from sgnav.train.imitation import imitation_stage
@@ -54,7 +55,9 @@ def td_update(
 
 
 def train_value(cfg: DictConfig) -> Path:
-    """Train ``cfg.policy`` (lm_sarl or sarl); returns the final checkpoint path."""
+    """Train ``cfg.policy`` (lm_sarl or sarl); returns the final checkpoint path. An invalid ``cfg`` raises
+    :class:`~sgnav.config.ConfigError` before any work."""
+    validate_as(cfg, "train")
     name = cfg.policy.name
     if name not in VALUE_POLICIES:
         raise ValueError(f"train_value trains {', '.join(VALUE_POLICIES)}; got policy={name!r}")
@@ -79,9 +82,9 @@ def train_value(cfg: DictConfig) -> Path:
         "imitation_s": 0.0,
         "next_train_seed": TRAIN_SEED_OFFSET,
         "best_val_success": -1.0,
+        "best_frames": -1,  # frames of the checkpoint in best.pt
         "last_target_frames": 0,
     }
-    logger = RunLogger(out, cfg)
     if tc.resume is not None:
         ckpt = load_checkpoint(tc.resume, expected_policy=name)
         ckpt.load_nets({"value": value, "target": target})
@@ -93,7 +96,8 @@ def train_value(cfg: DictConfig) -> Path:
         if buffers.is_dir():
             rb.loads(buffers / "transitions")
         log.info("resumed %s at %d frames from %s", name, counters["frames"], tc.resume)
-    else:
+    logger = RunLogger(out, cfg, counters["frames"] if tc.resume is not None else None)
+    if tc.resume is None:
         # Imitation on the first training scenarios; RL continues with the scenarios after them.
         start = time.perf_counter()
         demos, il_losses = imitation_stage(value, cfg, counters["next_train_seed"])

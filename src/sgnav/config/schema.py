@@ -1,0 +1,478 @@
+"""The typed schema of every config group (``conf/``): env, policy, logger, train, eval, bench, bridge, and
+the top-level config of each CLI. The YAML files hold the values; these dataclasses say what is allowed
+(type, finiteness, range, choices) and the cross-field rules. Lengths m, speeds m/s, times s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from sgnav.config.check import spec
+
+Problem = tuple[str, Any, str]
+"""A broken cross-field rule: (key relative to the schema, its value, what is allowed)."""
+
+SEED_MAX = 2**32 - 1
+"""numpy's RandomState takes seeds in [0, 2**32 - 1]; scenario k of a run is its first seed + k."""
+PLACEMENT_SEEDS = 16
+"""Scenes generated before any work to check that the crowd fits the scene (CrowdNav's rejection sampler)."""
+
+REQUIRED = {
+    "linear": (),
+    "orca": ("safety_space",),
+    "lm_sarl": ("value_net", "local_map", "lookahead"),
+    "sarl": ("value_net", "lookahead"),
+    "sg_hdrl": ("history", "option_period", "subgoal_distance", "embed_dim", "hidden_dim", "head_sizes"),
+    "sg_hdrl_l": ("history", "embed_dim", "hidden_dim", "head_sizes"),
+}
+"""The policy keys each policy reads (the others are null in its option file)."""
+
+
+@dataclass(frozen=True)
+class RewardSchema:
+    success: float = spec(gt=0)
+    collision: float = spec(le=0)
+    discomfort_factor: float = spec(ge=0)
+
+
+@dataclass(frozen=True)
+class HumanOrcaSchema:
+    neighbor_dist: float = spec(gt=0, unit="m")
+    max_neighbors: int = spec(ge=1)
+    time_horizon: float = spec(gt=0, unit="s")
+    radius_margin: float = spec(ge=0, unit="m")
+
+
+@dataclass(frozen=True)
+class GaussianSchema:
+    mean: float = spec()
+    std: float = spec(ge=0)
+    low: float = spec()
+    high: float = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if not self.low <= self.mean <= self.high:
+            yield "mean", self.mean, f"must lie in [low, high] = [{self.low:g}, {self.high:g}]"
+
+
+@dataclass(frozen=True)
+class DiversitySchema:
+    mode: Literal["none", "uniform", "gaussian"] = spec()
+    v_pref: GaussianSchema = spec()
+    radius: GaussianSchema = spec()
+    time_horizon: GaussianSchema = spec()
+    neighbor_dist: GaussianSchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        for name in ("v_pref", "radius", "time_horizon", "neighbor_dist"):
+            low = getattr(self, name).low
+            if low <= 0:
+                yield f"{name}.low", low, "must be > 0 (every drawn value must stay positive)"
+
+
+@dataclass(frozen=True)
+class EnvSchema:
+    scenario: Literal["circle_crossing", "square_crossing"] = spec()
+    num_humans: int = spec(ge=0, le=1000)
+    robot_visible: bool = spec()
+    time_step: float = spec(gt=0, unit="s")
+    time_limit: float = spec(gt=0, unit="s")
+    robot_radius: float = spec(gt=0, unit="m")
+    robot_v_pref: float = spec(gt=0, unit="m/s")
+    human_radius: float = spec(gt=0, unit="m")
+    human_v_pref: float = spec(gt=0, unit="m/s")
+    circle_radius: float = spec(gt=0, unit="m")
+    square_width: float = spec(gt=0, unit="m")
+    discomfort_dist: float = spec(ge=0, unit="m")
+    reward: RewardSchema = spec()
+    orca: HumanOrcaSchema = spec()
+    diversity: DiversitySchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.time_limit <= self.time_step:
+            yield "time_limit", self.time_limit, f"must be > env.time_step ({self.time_step:g} s)"
+        yield from crowd_fits(self, "num_humans")
+
+
+def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
+    """Whether CrowdNav's rejection sampler places ``env.num_humans`` in the scene of the first
+    PLACEMENT_SEEDS scenarios (what the run would find out later, mid-way)."""
+    from sgnav.envs.factory import crowdnav_config
+    from sgnav.sim.scenarios import generate_scenes
+
+    sim = crowdnav_config(env)
+    try:
+        generate_scenes(env.scenario, range(PLACEMENT_SEEDS), env.num_humans, sim.scene, sim.diversity, sim.orca)
+    except ValueError as err:
+        size = (
+            f"circle_radius {env.circle_radius:g} m"
+            if env.scenario == "circle_crossing"
+            else f"square_width {env.square_width:g} m"
+        )
+        yield key, env.num_humans, f"does not fit the {env.scenario} scene ({size}; {err})"
+
+
+@dataclass(frozen=True)
+class ValueNetSchema:
+    mlp1: list[int] = spec(ge=1, nonempty=True)
+    mlp2: list[int] = spec(ge=1, nonempty=True)
+    attention: list[int] = spec(ge=1, nonempty=True)
+    mlp3: list[int] = spec(ge=1, nonempty=True)
+    global_state: bool = spec()
+
+
+@dataclass(frozen=True)
+class LocalMapSchema:
+    cells: int = spec(ge=1)
+    cell_size: float = spec(gt=0, unit="m")
+    channels: Literal[3] = spec()
+
+
+@dataclass(frozen=True)
+class LookaheadSchema:
+    gamma: float = spec(gt=0, le=1)
+    reward_scale: float = spec(gt=0)
+    query_env: bool = spec()
+
+
+@dataclass(frozen=True)
+class PolicySchema:
+    name: str = spec()
+    safety_space: float | None = spec(ge=0, unit="m")
+    history: int | None = spec(ge=1)
+    option_period: int | None = spec(ge=1)
+    subgoal_distance: float | None = spec(gt=0, unit="m")
+    embed_dim: int | None = spec(ge=1)
+    hidden_dim: int | None = spec(ge=1)
+    head_sizes: list[int] | None = spec(ge=1, nonempty=True)
+    value_net: ValueNetSchema | None = spec()
+    local_map: LocalMapSchema | None = spec()
+    lookahead: LookaheadSchema | None = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        from sgnav.policies import available_policies
+
+        if self.name not in REQUIRED or self.name not in available_policies():
+            yield "name", self.name, f"must be one of {', '.join(available_policies())}"
+            return
+        for key in REQUIRED[self.name]:
+            if getattr(self, key) is None:
+                yield key, None, f"must be set for policy {self.name}"
+
+
+@dataclass(frozen=True)
+class LoggerSchema:
+    backend: Literal["csv", "wandb", "none"] = spec()
+    project: str = spec(pattern=r"[A-Za-z0-9_.\-]+")
+    mode: Literal["offline", "online", "disabled"] = spec()
+
+
+@dataclass(frozen=True)
+class ImitationSchema:
+    episodes: int = spec(ge=1)
+    safety_space: float = spec(ge=0, unit="m")
+    epochs: int = spec(ge=1)
+    lr: float = spec(gt=0)
+    momentum: float = spec(ge=0, lt=1)
+    batch_size: int = spec(ge=1)
+
+
+@dataclass(frozen=True)
+class ValueTrainSchema:
+    total_frames: int = spec(ge=1)
+    eps_fraction: float = spec(ge=0, le=1)
+    lr: float = spec(gt=0)
+    momentum: float = spec(ge=0, lt=1)
+    updates_per_batch: int = spec(ge=1)
+    target_update_frames: int = spec(ge=1)
+    val_interval_frames: int = spec(ge=1)
+
+
+@dataclass(frozen=True)
+class TrainSchema:
+    out: str = spec()
+    resume: str | None = spec()
+    save_buffers: bool = spec()
+    time_budget_min: float | None = spec(gt=0, unit="min")
+    total_frames: int = spec(ge=1)
+    num_envs: int = spec(ge=1)
+    steps_per_batch: int = spec(ge=1)
+    buffer_size: int = spec(ge=1)
+    batch_size: int = spec(ge=1)
+    warmup_frames: int = spec(ge=0)
+    updates_per_batch: int = spec(ge=1)
+    lr: float = spec(gt=0)
+    lr_end: float | None = spec(gt=0)
+    gamma_l: float = spec(ge=0, le=1)
+    gamma_h: float = spec(ge=0, le=1)
+    alpha: float = spec(ge=0)
+    tau: float = spec(gt=0, le=1)
+    double_dqn: bool = spec()
+    grad_clip: float | None = spec(gt=0)
+    eps_start: float = spec(ge=0, le=1)
+    eps_end: float = spec(ge=0, le=1)
+    eps_fraction: float = spec(ge=0, le=1)
+    val_interval_frames: int = spec(ge=1)
+    val_episodes: int = spec(ge=1)
+    success_window: int = spec(ge=1)
+    threads: int = spec(ge=1)
+    snapshots: bool = spec()
+    progress: bool = spec()
+    imitation: ImitationSchema = spec()
+    value: ValueTrainSchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.batch_size > self.buffer_size:
+            yield "batch_size", self.batch_size, f"must be <= train.buffer_size ({self.buffer_size})"
+        if self.resume is not None and not Path(self.resume).is_file():
+            yield "resume", self.resume, "must be an existing checkpoint file"
+        if not _hydra_runtime(self.out):
+            yield from writable("out", self.out)
+
+
+@dataclass(frozen=True)
+class Table1Schema:
+    """The keys the Table 1 sweeps (``experiments/sweeps/table1*.yaml``) add to the eval config."""
+
+    seed: int = spec(ge=0, le=SEED_MAX)
+    run: str = spec(pattern=r"[A-Za-z0-9_.\-]+")
+    checkpoint: str = spec()
+
+
+@dataclass(frozen=True)
+class EvalSchema:
+    episodes: int = spec(ge=1)
+    seed: int = spec(ge=0, le=SEED_MAX)
+    num_envs: int = spec(ge=1)
+    gamma: float = spec(gt=0, le=1)
+    out: str = spec()
+    progress: bool = spec()
+    threads: int | None = spec(ge=1)
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.seed + self.episodes - 1 > SEED_MAX:
+            yield "episodes", self.episodes, f"must keep eval.seed + episodes - 1 <= {SEED_MAX} (scenario seeds)"
+        yield from writable("out", self.out)
+
+
+@dataclass(frozen=True)
+class BenchCrowdSchema:
+    num_humans: int = spec(ge=0, le=1000)
+    circle_radius: float = spec(gt=0, unit="m")
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        env = dataclasses.replace(root.env, scenario="circle_crossing", **dataclasses.asdict(self))
+        yield from crowd_fits(env, "num_humans")
+
+
+@dataclass(frozen=True)
+class BenchSchema:
+    num_envs: list[int] = spec(ge=1, nonempty=True)
+    torch_num_envs: list[int] = spec(ge=1)
+    backends: list[Literal["numba", "torch"]] = spec(nonempty=True)
+    crowds: list[BenchCrowdSchema] = spec(nonempty=True)
+    action: int = spec(ge=0, le=80)
+    min_seconds: float = spec(gt=0, unit="s")
+    warmup_steps: int = spec(ge=0)
+    reference: bool = spec()
+    reference_seconds: float = spec(gt=0, unit="s")
+    threads: int | None = spec(ge=1)
+    profile: bool = spec()
+    overhead_envs: int = spec(ge=0)
+    overhead_resets: int = spec(ge=1)
+    rvo2_scenes: int = spec(ge=0)
+    profile_steps: int = spec(ge=1)
+    policies: list[Literal["sg_hdrl", "sg_hdrl_l", "lm_sarl", "sarl"]] = spec()
+    policy_batches: list[int] = spec(ge=1)
+    latency_repeats: int = spec(ge=1)
+    train_minutes: float = spec(ge=0, unit="min")
+    bridge_messages: int = spec(ge=0)
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.overhead_envs and self.overhead_resets > self.overhead_envs:
+            yield "overhead_resets", self.overhead_resets, f"must be <= bench.overhead_envs ({self.overhead_envs})"
+
+
+@dataclass(frozen=True)
+class ZenohSchema:
+    config_file: str | None = spec()
+    endpoint: str = spec(pattern=r"(tcp|udp|tls|quic|ws|unixsock-stream)/\S+")
+    lease_ms: int = spec(ge=1, unit="ms")
+    connect_timeout_ms: int = spec(ge=1, unit="ms")
+    accept_untyped: bool = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.config_file is not None and not Path(self.config_file).is_file():
+            yield "config_file", self.config_file, "must be an existing Zenoh JSON5 file"
+
+
+@dataclass(frozen=True)
+class ClockSchema:
+    time_scale: float = spec(gt=0)
+    output_hz: float = spec(gt=0, unit="Hz")
+    state_hz: float = spec(gt=0, unit="Hz")
+    physics_hz: float = spec(gt=0, unit="Hz")
+    heartbeat_hz: float = spec(gt=0, unit="Hz")
+    start_timeout: float = spec(gt=0, unit="s")
+
+
+@dataclass(frozen=True)
+class SafetySchema:
+    cmd_timeout: float = spec(gt=0, unit="s")
+    state_timeout: float = spec(gt=0, unit="s")
+    neighbour_timeout: float = spec(gt=0, unit="s")
+    heartbeat_timeout: float = spec(gt=0, unit="s")
+    max_speed: float = spec(gt=0, unit="m/s")
+    max_accel: float = spec(gt=0, unit="m/s^2")
+
+
+@dataclass(frozen=True)
+class WorldSchema:
+    noise_std: float = spec(ge=0, unit="m")
+    latency: float = spec(ge=0, unit="s")
+    freeze_car: str | None = spec(pattern=r"[a-z0-9_]+")
+    freeze_at: float | None = spec(ge=0, unit="s")
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if (self.freeze_car is None) != (self.freeze_at is None):
+            yield "freeze_at", self.freeze_at, "must be set together with world.freeze_car (both or neither)"
+
+
+@dataclass(frozen=True)
+class EstopSchema:
+    value: bool = spec()
+    fleet: bool = spec()
+
+
+@dataclass(frozen=True)
+class SilSchema:
+    timeout: float = spec(gt=0, unit="s")
+    recorder: bool = spec()
+    compare: bool = spec()
+
+
+def _hydra_runtime(value: str) -> bool:
+    return "${hydra:" in value
+
+
+def writable(key: str, path: str) -> Iterator[Problem]:
+    """Whether ``path`` is a folder this process can create or write into (checked without writing)."""
+    p = Path(path).absolute()
+    parent = p
+    while not parent.exists():
+        parent = parent.parent
+    if parent == p and not p.is_dir():
+        yield key, path, "must be a folder, not a file"
+    elif not parent.is_dir():
+        yield key, path, f"cannot be created: {str(parent)!r} is a file"
+    elif not os.access(parent, os.W_OK | os.X_OK):
+        yield key, path, f"cannot be written: {str(parent)!r} is not writable"
+
+
+def device_problems(device: str) -> Iterator[Problem]:
+    """``device`` is a torch device this machine has."""
+    import torch
+
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, ValueError):
+        yield "device", device, "must be a torch device such as cpu, cuda or cuda:1"
+        return
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        yield "device", device, "must be cpu here: torch sees no CUDA device"
+    elif dev.type not in ("cpu", "cuda"):
+        yield "device", device, "must be cpu or cuda[:index]"
+
+
+def learns(policy: str) -> bool:
+    """Whether ``policy`` is learned (it trains, and runs from a checkpoint)."""
+    from sgnav.policies import available_policies, get_policy
+
+    return policy in available_policies() and get_policy(policy).needs_checkpoint
+
+
+def checkpoint_problems(policy: str, checkpoint: str | None) -> Iterator[Problem]:
+    """A learned policy needs an existing checkpoint file."""
+    if learns(policy) and checkpoint is None:
+        yield "checkpoint", None, f"must be set: policy {policy} needs checkpoint=PATH"
+    elif checkpoint is not None and not Path(checkpoint).is_file():
+        yield "checkpoint", checkpoint, "must be an existing checkpoint file"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """``python -m sgnav.train`` (conf/config.yaml)."""
+
+    seed: int = spec(ge=0, le=SEED_MAX)
+    device: str = spec()
+    env: EnvSchema = spec()
+    policy: PolicySchema = spec()
+    logger: LoggerSchema = spec()
+    train: TrainSchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if not learns(self.policy.name):
+            yield "policy.name", self.policy.name, "must be a learned policy (one that runs from a checkpoint)"
+        yield from device_problems(self.device)
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """``python -m sgnav.eval`` (conf/eval.yaml; the Table 1 sweeps add ``table1``)."""
+
+    checkpoint: str | None = spec()
+    device: str = spec()
+    env: EnvSchema = spec()
+    policy: PolicySchema = spec()
+    eval: EvalSchema = spec()
+    table1: Table1Schema | None = None
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        yield from checkpoint_problems(self.policy.name, self.checkpoint)
+        yield from device_problems(self.device)
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """``python -m sgnav.bench`` (conf/bench.yaml)."""
+
+    env: EnvSchema = spec()
+    bench: BenchSchema = spec()
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """``python -m sgnav.bridge`` (conf/bridge.yaml)."""
+
+    role: Literal["router", "world", "robot", "orca", "recorder", "estop", "sil"] = spec()
+    car_id: str = spec(pattern=r"[a-z0-9_]+")
+    checkpoint: str | None = spec()
+    seed: int = spec(ge=0, le=SEED_MAX)
+    out: str = spec()
+    device: str = spec()
+    env: EnvSchema = spec()
+    policy: PolicySchema = spec()
+    zenoh: ZenohSchema = spec()
+    clock: ClockSchema = spec()
+    safety: SafetySchema = spec()
+    world: WorldSchema = spec()
+    estop: EstopSchema = spec()
+    sil: SilSchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.role in ("robot", "sil"):
+            yield from checkpoint_problems(self.policy.name, self.checkpoint)
+        yield from writable("out", self.out)
+        yield from device_problems(self.device)
+
+
+SCHEMAS: dict[str, type] = {"train": TrainConfig, "eval": EvalConfig, "bench": BenchConfig, "bridge": BridgeConfig}
+"""The top-level schema of each CLI, by the name its Hydra callback is given."""
+
+GROUPS = ("env", "policy", "logger", "experiment")
+"""Config groups: ``group=option`` overrides pick a file, they are not keys."""

@@ -1,0 +1,93 @@
+"""Faults in long runs: training killed with SIGKILL at random points resumes with consistent counters, a
+log without gaps or repeats, and loadable best/last checkpoints."""
+
+from __future__ import annotations
+
+import csv
+import random
+import signal
+import subprocess
+import sys
+import time
+
+from sgnav.checkpoint import load_checkpoint
+
+KILLS = 10
+BATCH = 16  # 4 envs x 4 steps
+VAL = 160
+TINY = [
+    "policy=sg_hdrl_l",
+    "train.num_envs=4",
+    "train.steps_per_batch=4",
+    "train.warmup_frames=32",
+    "train.batch_size=16",
+    f"train.val_interval_frames={VAL}",
+    "train.val_episodes=2",
+    "train.progress=false",
+    "train.updates_per_batch=1",
+    "train.threads=1",
+    "train.total_frames=1000000",
+]
+
+
+def log_frames(out) -> list[int]:
+    with (out / "log.csv").open(newline="") as f:
+        return [int(r["frames"]) for r in csv.DictReader(f) if (r["frames"] or "").isdigit()]
+
+
+def check_run(out) -> int:
+    """The invariants a killed run must keep; returns the frames of last.pt (0 when none yet)."""
+    if not (out / "last.pt").exists():
+        assert not (out / "best.pt").exists()
+        return 0
+    last = load_checkpoint(out / "last.pt", expected_policy="sg_hdrl_l").state["counters"]
+    assert last["frames"] % VAL == 0 and 0 < last["best_frames"] <= last["frames"]
+    best = load_checkpoint(out / "best.pt").state["counters"] if (out / "best.pt").exists() else None
+    if best is None or best["frames"] != last["best_frames"]:
+        # Killed between writing last.pt and copying it to best.pt: the resumed run makes the copy.
+        assert last["best_frames"] == last["frames"]
+    else:
+        assert best["best_frames"] == best["frames"] and best["best_val_success"] == last["best_val_success"]
+    assert last["updates"] == (last["frames"] - 32) // BATCH + 1  # one update a batch from the warm-up on
+    frames = log_frames(out)
+    assert frames[: last["frames"] // BATCH] == list(range(BATCH, last["frames"] + 1, BATCH))
+    return last["frames"]
+
+
+def wait_for_training(out, resumed: int, proc: subprocess.Popen) -> None:
+    """Until the run logs a batch beyond the frames it resumed from."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "log.csv").exists() and max(log_frames(out), default=0) > resumed:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"the run did not start training: {proc.stderr.read()[-3000:]}")
+
+
+def test_sigkill_at_random_points_resumes_consistently(tmp_path):
+    rng = random.Random(0)
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "sgnav.train", f"train.out={out}", *TINY]
+    progress = []
+    for trial in range(KILLS):
+        resumed = check_run(out)
+        resume = [f"train.resume={out / 'last.pt'}"] if resumed else []
+        proc = subprocess.Popen([*cmd, *resume], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if trial % 3 == 0:
+            time.sleep(rng.uniform(0.2, 3.0))  # during start-up (or a resume's first steps)
+        else:
+            wait_for_training(out, resumed, proc)
+            time.sleep(rng.uniform(0.0, 2.5))  # collection, an update, a validation or a checkpoint write
+        assert proc.poll() is None, proc.stderr.read()[-3000:]
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        proc.stderr.close()
+        progress.append(check_run(out))
+    assert progress == sorted(progress) and progress[-1] > 0, progress
+    # The resumed run finishes its (now short) schedule: the log is every batch once, the counters agree.
+    done = load_checkpoint(out / "last.pt").state["counters"]["frames"] + 2 * VAL
+    subprocess.run(
+        [*cmd, f"train.resume={out / 'last.pt'}", f"train.total_frames={done}"], check=True, capture_output=True
+    )
+    assert check_run(out) == done
+    assert log_frames(out) == list(range(BATCH, done + 1, BATCH))
