@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo table1 table1-paper table2 sil faults clean
+.PHONY: install test lint train eval bench demo table1 table1-paper table1-slurm table2 sil faults slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -41,6 +41,21 @@ table1-paper: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper policy=sg_hdrl,lm_sarl table1.seed=1,2
 	$(PY) -m sgnav.report table1 --results experiments/results/paper --out experiments/results/paper --notes experiments/sweeps/table1_paper_notes.md
+
+# A single-node SLURM cluster on this machine (root; installs slurm-wlm and munge with apt when missing).
+slurm-up:
+	scripts/slurm_cluster.sh up
+
+slurm-down:
+	scripts/slurm_cluster.sh down
+
+slurm-status:
+	scripts/slurm_cluster.sh status
+
+# Table 1's evaluations as SLURM array jobs (make slurm-up first, or point hydra.launcher at your cluster).
+table1-slurm: $(STAMP)
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1
+	$(PY) -m sgnav.report table1
 
 table2: $(STAMP)
 	$(PY) -m sgnav.report table2

@@ -111,6 +111,26 @@ def run_episodes(
     )
 
 
+def rerun_command() -> str:
+    """The command that reruns this evaluation: the Hydra job's own config and overrides (a sweep job's,
+    not its launcher's command line), or the process's arguments outside Hydra."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return shlex.join(["python", *sys.argv])
+    hc = HydraConfig.get()
+    args = [
+        f"--config-dir={src.path.removeprefix('file://')}"
+        for src in hc.runtime.config_sources
+        if src.provider == "command-line" and src.schema == "file"
+    ]
+    if hc.job.config_name != "eval":
+        args.append(f"--config-name={hc.job.config_name}")
+    # A sweep hands each job its overrides with interpolations escaped (``$\{...\}``); the rerun is one job.
+    task = [o.replace("\\{", "{").replace("\\}", "}") for o in hc.overrides.task]
+    return shlex.join(["python", "-m", "sgnav.eval", *args, *task])
+
+
 def evaluate(cfg: DictConfig) -> dict:
     """Evaluate ``cfg.policy`` on ``cfg.eval.episodes`` seeds from ``cfg.eval.seed``; write ``cfg.eval.out``.
     An invalid ``cfg`` raises :class:`~sgnav.config.ConfigError` before any work."""
@@ -147,7 +167,7 @@ def evaluate(cfg: DictConfig) -> dict:
         gamma=float(cfg.eval.gamma),
         wall_time_s=round(wall, 3),
         sgnav_version=sgnav.__version__,
-        command="python -m sgnav.eval " + shlex.join(sys.argv[1:]),
+        command=rerun_command(),
     )
     out = write_results(cfg.eval.out, metrics, rec, base.cfg.time_step, cfg)
     log.info(
