@@ -66,3 +66,32 @@ def test_curves_and_argument_errors(tmp_path):
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
         main(["curves", "a.csv", "--label", "x", "--label", "y", "--out", str(tmp_path)])
     assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["env.time_step=-1"], "env.time_step = -1: must be > 0 (s)"),
+        (["env.robot_vpref=1"], "env.robot_vpref: unknown key; did you mean 'env.robot_v_pref'?"),
+        (["policy.safety_space=nan"], "policy.safety_space = nan: must be a finite number"),
+    ],
+)
+def test_report_refuses_bad_overrides_and_writes_nothing(tmp_path, capsys, args, expected):
+    with pytest.raises(SystemExit) as exit_:
+        main(["trajectories", "--policy", "orca", "--out", str(tmp_path / "out"), *args])
+    assert exit_.value.code == 2 and expected in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["table2", "--episodes", "0"], "argument --episodes: must be >= 1, got 0"),
+        (["table2", "--humans", "5", "-3"], "argument --humans: must be >= 0, got -3"),
+        (["animate", "--policy", "orca", "--seed", "x", "--out", "o"], "argument --seed: expected an integer, got 'x'"),
+    ],
+)
+def test_report_arguments_are_checked(capsys, args, expected):
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    assert exit_.value.code == 2 and expected in capsys.readouterr().err

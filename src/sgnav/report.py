@@ -24,6 +24,8 @@ from pathlib import Path
 import matplotlib
 
 from sgnav._conf import CONF_DIR
+from sgnav.config import ConfigError
+from sgnav.config.cli import refuse
 
 log = logging.getLogger("sgnav.report")
 
@@ -40,11 +42,42 @@ def parse_policy(spec: str) -> tuple[str, str | None]:
 
 
 def eval_config(overrides: list[str]):
-    """The composed eval config (``conf/eval.yaml``) with Hydra ``overrides``."""
+    """The composed eval config (``conf/eval.yaml``) with Hydra ``overrides``; its env and policy groups
+    (what the figures run) are validated, so a bad override raises :class:`ConfigError` naming it."""
     from hydra import compose, initialize_config_dir
 
+    from sgnav.config.check import validate
+    from sgnav.config.cli import unknown_overrides
+    from sgnav.config.schema import EnvSchema, EvalConfig, PolicySchema
+
+    unknown = unknown_overrides(overrides, EvalConfig)
+    if unknown:
+        raise ConfigError(unknown)
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("eval", overrides)
+        cfg = compose("eval", overrides)
+    validate(cfg.env, EnvSchema, path="env.")
+    validate(cfg.policy, PolicySchema, path="policy.")
+    return cfg
+
+
+def count(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
+
+
+def index(text: str) -> int:
+    """An argparse type: an integer >= 0 (a scenario seed, a step, a crowd size)."""
+    return _int_at_least(text, 0)
+
+
+def _int_at_least(text: str, low: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -62,15 +95,15 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     p = add("trajectories", "one panel per policy on the same episode (paper Fig. 6)", policies="many")
-    p.add_argument("--seed", type=int, default=1000, help="scenario seed (test episodes start at 1000)")
-    p.add_argument("--every", type=int, default=8, help="draw discs every this many steps")
+    p.add_argument("--seed", type=index, default=1000, help="scenario seed (test episodes start at 1000)")
+    p.add_argument("--every", type=count, default=8, help="draw discs every this many steps")
     p.add_argument("--out", type=Path, required=True)
     p = add("values", "low-level Q polar map and high-level Q bars at one step (paper Fig. 7)", policies="one")
-    p.add_argument("--seed", type=int, default=1000)
-    p.add_argument("--step", type=int, default=None, help="step index (default: the decision closest to a human)")
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--step", type=index, default=None, help="step index (default: the decision closest to a human)")
     p.add_argument("--out", type=Path, required=True)
     p = add("animate", "an episode as .gif or .mp4", policies="one")
-    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
     p = add("curves", "training curves of one or more runs from their log.csv")
     p.add_argument("logs", nargs="+", type=Path)
@@ -78,12 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True)
     p = add("learning-curve", "evaluate a run's snapshots on the test episodes")
     p.add_argument("run", type=Path)
-    p.add_argument("--episodes", type=int, default=500)
-    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
     p = add("demo", "evaluate the shipped SG-HDRL and draw its figures")
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=1000, help="first test seed; the figures use this episode")
+    p.add_argument("--episodes", type=count, default=100)
+    p.add_argument("--seed", type=index, default=1000, help="first test seed; the figures use this episode")
     p.add_argument("--checkpoints", type=Path, default=SHIPPED, help="folder with <policy>_circle5.pt")
     p.add_argument("--out", type=Path, default=Path("experiments/results/demo"))
     p = add("table1", "Table 1 from the evaluations of the table1 sweep (experiments/sweeps/table1.yaml)")
@@ -92,10 +125,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--notes", type=Path, default=Path("experiments/sweeps/table1_notes.md"), help="appended if present")
     p = add("table2", "SG-HDRL trained on 5 humans, tested on other crowd sizes and square crossing")
     p.add_argument("--checkpoint", type=Path, default=SHIPPED / "sg_hdrl_circle5.pt")
-    p.add_argument("--humans", type=int, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
-    p.add_argument("--square", type=int, default=5, help="humans of the square-crossing column (0: none)")
-    p.add_argument("--episodes", type=int, default=500)
-    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--humans", type=index, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
+    p.add_argument("--square", type=index, default=5, help="humans of the square-crossing column (0: none)")
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
     return parser
 
@@ -215,7 +248,11 @@ def main(argv: list[str] | None = None) -> None:
         matplotlib.use("Agg")
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     logging.getLogger("matplotlib").setLevel(logging.WARNING)
-    for path in run(args):
+    try:
+        written = run(args)
+    except ConfigError as err:
+        refuse(err)
+    for path in written:
         log.info("wrote %s", path)
 
 
