@@ -55,6 +55,7 @@ slurm-status:
 # Table 1's evaluations as SLURM array jobs (make slurm-up first, or point hydra.launcher at your cluster).
 table1-slurm: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1 policy=sg_hdrl,lm_sarl table1.seed=1,2
 	$(PY) -m sgnav.report table1
 
 table2: $(STAMP)

@@ -120,6 +120,13 @@ def test_policy_keys_checkpoints_and_training_rules():
     assert problems("train", "config", "train.resume=/nonexistent.pt", "train.out=/tmp") == [
         "train.resume = '/nonexistent.pt': must be an existing checkpoint file"
     ]
+    assert problems("train", "config", "train.total_frames=1000") == [
+        "train.warmup_frames = 2000: must be < train.total_frames (1000), or nothing learns"
+    ]
+    assert problems("bridge", "bridge", "role=world", "safety.cmd_timeout=0.2", "clock.state_hz=2") == [
+        "safety.cmd_timeout = 0.2: must be > env.time_step (0.25 s), the robot's command period, or cars never move",
+        "safety.state_timeout = 0.3: must be > 1 / clock.state_hz (0.5 s), the state period",
+    ]
     assert problems("bridge", "bridge", "role=world", "car_id=Car-1") == ["car_id = 'Car-1': must match [a-z0-9_]+"]
     assert problems("bridge", "bridge", "role=world", "world.freeze_car=car_0") == [
         "world.freeze_at = null: must be set together with world.freeze_car (both or neither)"

@@ -229,6 +229,12 @@ class TrainSchema:
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.batch_size > self.buffer_size:
             yield "batch_size", self.batch_size, f"must be <= train.buffer_size ({self.buffer_size})"
+        if self.warmup_frames >= self.total_frames:
+            yield (
+                "warmup_frames",
+                self.warmup_frames,
+                f"must be < train.total_frames ({self.total_frames}), or nothing learns",
+            )
         if self.resume is not None and not Path(self.resume).is_file():
             yield "resume", self.resume, "must be an existing checkpoint file"
         if not _hydra_runtime(self.out):
@@ -465,6 +471,19 @@ class BridgeConfig:
     sil: SilSchema = spec()
 
     def rules(self, root: Any) -> Iterator[Problem]:
+        # The robot sends a command every env.time_step and the world a state every 1 / state_hz (sim s).
+        if self.safety.cmd_timeout <= self.env.time_step:
+            yield (
+                "safety.cmd_timeout",
+                self.safety.cmd_timeout,
+                (f"must be > env.time_step ({self.env.time_step:g} s), the robot's command period, or cars never move"),
+            )
+        if self.safety.state_timeout <= 1 / self.clock.state_hz:
+            yield (
+                "safety.state_timeout",
+                self.safety.state_timeout,
+                (f"must be > 1 / clock.state_hz ({1 / self.clock.state_hz:g} s), the state period"),
+            )
         if self.role in ("robot", "sil"):
             yield from checkpoint_problems(self.policy.name, self.checkpoint)
         yield from writable("out", self.out)
