@@ -64,11 +64,6 @@ def run_cli(main: Callable[[], Any], schema: str, argv: list[str] | None = None)
     main()
 
 
-def task_config(config: DictConfig) -> DictConfig:
-    """The job's own config: ``config`` without Hydra's node."""
-    return OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
-
-
 def sweep_jobs(config: DictConfig) -> Iterator[DictConfig]:
     """Every job config of the sweep that Hydra's basic sweeper would launch from ``config``."""
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper

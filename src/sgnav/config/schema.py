@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from sgnav.config.check import spec
+from sgnav.config.check import HYDRA_RUNTIME, spec
 
 Problem = tuple[str, Any, str]
 """A broken cross-field rule: (key relative to the schema, its value, what is allowed)."""
@@ -237,7 +237,7 @@ class TrainSchema:
             )
         if self.resume is not None and not Path(self.resume).is_file():
             yield "resume", self.resume, "must be an existing checkpoint file"
-        if not _hydra_runtime(self.out):
+        if not HYDRA_RUNTIME.search(self.out):  # Hydra makes that folder itself
             yield from writable("out", self.out)
 
 
@@ -360,10 +360,6 @@ class SilSchema:
     timeout: float = spec(gt=0, unit="s")
     recorder: bool = spec()
     compare: bool = spec()
-
-
-def _hydra_runtime(value: str) -> bool:
-    return "${hydra:" in value
 
 
 def writable(key: str, path: str) -> Iterator[Problem]:

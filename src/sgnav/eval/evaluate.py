@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import shlex
 import sys
 import time
@@ -111,6 +112,12 @@ def run_episodes(
     )
 
 
+def _relative(path: str) -> str:
+    """``path`` relative to the working directory when it lies inside it (a repository's own sweeps)."""
+    rel = os.path.relpath(path)
+    return path if rel.startswith("..") else rel
+
+
 def rerun_command() -> str:
     """The command that reruns this evaluation: the Hydra job's own config and overrides (a sweep job's,
     not its launcher's command line), or the process's arguments outside Hydra."""
@@ -120,7 +127,7 @@ def rerun_command() -> str:
         return shlex.join(["python", *sys.argv])
     hc = HydraConfig.get()
     args = [
-        f"--config-dir={src.path.removeprefix('file://')}"
+        f"--config-dir={_relative(src.path.removeprefix('file://'))}"
         for src in hc.runtime.config_sources
         if src.provider == "command-line" and src.schema == "file"
     ]
