@@ -29,7 +29,7 @@ from sgnav.bridge.messages import (
     encode_state,
     encoding,
 )
-from sgnav.bridge.nodes import control_publisher, zenoh_config
+from sgnav.bridge.node import control_publisher, zenoh_config
 from sgnav.bridge.sil import collect, free_port, start_fleet
 
 from .proxy import Proxy

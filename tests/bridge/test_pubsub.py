@@ -11,7 +11,8 @@ from hydra import compose, initialize_config_dir
 
 from sgnav._conf import CONF_DIR
 from sgnav.bridge.messages import ODOMETRY, CarState, encode_state, encoding
-from sgnav.bridge.nodes import RouterNode, StateListener, zenoh_config
+from sgnav.bridge.node import StateListener, zenoh_config
+from sgnav.bridge.router import RouterNode
 from sgnav.bridge.sil import free_port, wait_for_port
 
 

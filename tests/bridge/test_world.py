@@ -7,7 +7,7 @@ from hydra import compose, initialize_config_dir
 
 from sgnav._conf import CONF_DIR
 from sgnav.bridge.messages import decode_state
-from sgnav.bridge.nodes import WorldNode
+from sgnav.bridge.world import WorldNode
 
 
 class FakePublisher:

@@ -23,7 +23,8 @@ log = logging.getLogger("sgnav.bridge")
 
 @hydra.main(config_path=CONF_DIR, config_name="bridge", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    from sgnav.bridge.nodes import ROLES, send_estop
+    from sgnav.bridge.estop import send_estop
+    from sgnav.bridge.roles import make_node
     from sgnav.bridge.sil import run_sil
 
     validate_as(cfg, "bridge")
@@ -36,7 +37,7 @@ def main(cfg: DictConfig) -> None:
     elif cfg.role == "estop":
         log.info("sent %s", send_estop(cfg))
     else:
-        ROLES[cfg.role](cfg).run()
+        make_node(cfg).run()
 
 
 if __name__ == "__main__":

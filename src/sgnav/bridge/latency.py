@@ -10,7 +10,7 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.messages import TWIST_STAMPED, VelocityCommand, decode_command, encode_command
-from sgnav.bridge.nodes import control_publisher, wait_for_subscriber, zenoh_config
+from sgnav.bridge.node import control_publisher, wait_for_subscriber, zenoh_config
 from sgnav.bridge.sil import free_port, wait_for_port
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from sgnav.bridge.nodes import fleet
+from sgnav.bridge.node import fleet
 
 log = logging.getLogger("sgnav.bridge")
 

@@ -1,0 +1,219 @@
+"""What every bridge process shares: the fleet's names and keys, the node clock, the Zenoh session
+(configuration, QoS of the publishers, liveliness token), strict acceptance of samples with counted
+rejections, the safety limits from the config, and a node that keeps the latest state of every car.
+
+Zenoh callbacks only decode and store (Zenoh forbids blocking calls in them); a control loop per node
+reads what they stored, decides, and publishes. Ages are measured with the receiving node's clock
+(monotonic, times ``clock.time_scale``), never with the sender's stamps.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import TypeVar
+
+import zenoh
+from omegaconf import DictConfig
+
+from sgnav.bridge.messages import CarState, Rejected, check_car_id, decode_state, encoding
+from sgnav.bridge.safety import SafetyConfig
+
+T = TypeVar("T")
+
+ROBOT = "robot"
+HEARTBEAT_KEY = "sgnav/heartbeat"
+FLEET_ESTOP_KEY = "sgnav/estop"
+
+
+def fleet(num_humans: int) -> list[str]:
+    """Car ids: the robot, then one ORCA car per simulated human (``car_0`` ...)."""
+    return [ROBOT, *(f"car_{j}" for j in range(num_humans))]
+
+
+def key(car_id: str, topic: str) -> str:
+    return f"sgnav/{check_car_id(car_id)}/{topic}"
+
+
+class Clock:
+    """Simulation time (s) = wall time since creation x ``scale``; sleeps wake early on ``stop``."""
+
+    def __init__(self, scale: float = 1.0) -> None:
+        if not scale > 0:
+            raise ValueError(f"time_scale must be > 0, got {scale}")
+        self.scale, self.t0 = float(scale), time.monotonic()
+
+    def now(self) -> float:
+        return (time.monotonic() - self.t0) * self.scale
+
+    def sleep_until(self, t: float, stop: threading.Event) -> bool:
+        """Sleep to simulation time ``t``; False if ``stop`` was set meanwhile."""
+        return not stop.wait(max(t - self.now(), 0.0) / self.scale)
+
+
+def zenoh_config(cfg: DictConfig, mode: str) -> zenoh.Config:
+    """``zenoh.config_file`` if set (multicast scouting forced off), else: the router listens on
+    ``zenoh.endpoint``, everyone else connects to it, multicast scouting off."""
+    if cfg.zenoh.config_file is not None:
+        conf = zenoh.Config.from_file(str(cfg.zenoh.config_file))
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        return conf
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(mode))
+    endpoints = json.dumps([cfg.zenoh.endpoint])
+    conf.insert_json5("listen/endpoints", endpoints if mode == "router" else "[]")
+    conf.insert_json5("connect/endpoints", "[]" if mode == "router" else endpoints)
+    conf.insert_json5("connect/timeout_ms", str(int(cfg.zenoh.connect_timeout_ms)))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("transport/link/tx/lease", str(int(cfg.zenoh.lease_ms)))
+    return conf
+
+
+def control_publisher(session: zenoh.Session, key_expr: str, ros_type: str) -> zenoh.Publisher:
+    """A publisher for commands, e-stops and heartbeats: BLOCK + REAL_TIME + express (zenoh.md §0)."""
+    return session.declare_publisher(
+        key_expr,
+        encoding=zenoh.Encoding(encoding(ros_type)),
+        congestion_control=zenoh.CongestionControl.BLOCK,
+        priority=zenoh.Priority.REAL_TIME,
+        express=True,
+    )
+
+
+def wait_for_subscriber(pub: zenoh.Publisher, timeout: float) -> bool:
+    """Block until ``pub`` has a matching subscriber (or ``timeout`` s pass); returns whether it has."""
+    deadline = time.monotonic() + timeout
+    while not pub.matching_status.matching:
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def safety_config(cfg: DictConfig, *, driver: bool) -> SafetyConfig:
+    """The car driver's limits (watchdog, heartbeat, acceleration) or a policy node's (state ages)."""
+    s = cfg.safety
+    return SafetyConfig(
+        cmd_timeout=float(s.cmd_timeout),
+        state_timeout=float(s.state_timeout),
+        neighbour_timeout=float(s.neighbour_timeout),
+        heartbeat_timeout=float(s.heartbeat_timeout) if driver and s.heartbeat_timeout is not None else None,
+        max_speed=float(s.max_speed),
+        max_accel=float(s.max_accel) if driver else 1e9,
+    )
+
+
+class Node:
+    """One Zenoh session with a liveliness token, rejection counters and a status file at exit.
+
+    ``run()`` blocks until SIGTERM/SIGINT (or ``stop``), then calls ``shutdown`` and closes the session.
+    """
+
+    mode = "client"
+
+    def __init__(self, cfg: DictConfig, name: str) -> None:
+        self.cfg, self.name = cfg, name
+        self.clock = Clock(float(cfg.clock.time_scale))
+        self.stop = threading.Event()
+        self.lock = threading.RLock()  # callbacks count while holding it
+        self.counters: Counter[str] = Counter()
+        self.out = Path(cfg.out)
+        self.session: zenoh.Session | None = None
+        self.cars = fleet(int(cfg.env.num_humans))
+        self.known = frozenset(self.cars)
+
+    def count(self, what: str, n: int = 1) -> None:
+        with self.lock:
+            self.counters[what] += n
+
+    def encoding_of(self, sample: zenoh.Sample) -> str | None:
+        """The sample's encoding for strict decoding; None (unchecked) for untyped ones if configured."""
+        enc = str(sample.encoding)
+        if self.cfg.zenoh.accept_untyped and enc in ("zenoh/bytes", "application/cdr"):
+            return None
+        return enc
+
+    def publisher(self, key_expr: str, ros_type: str, *, control: bool) -> zenoh.Publisher:
+        """Commands and e-stops: :func:`control_publisher`; states: DROP + DATA (zenoh.md §0)."""
+        if control:
+            return control_publisher(self.session, key_expr, ros_type)
+        return self.session.declare_publisher(key_expr, encoding=zenoh.Encoding(encoding(ros_type)))
+
+    def accept(self, sample: zenoh.Sample, kind: str, decode: Callable[[bytes, str | None, str | None], T]):
+        """``(car, decode(payload, encoding, car))`` for a valid sample of ``sgnav/<car>/<topic>`` (car
+        None for fleet keys such as ``sgnav/estop``), else None with ``rejected_<kind>_<reason>`` counted.
+        A car chunk must name a car of the fleet."""
+        parts = str(sample.key_expr).split("/")
+        car = parts[1] if len(parts) == 3 else None
+        try:
+            if car is not None and car not in self.known:
+                raise Rejected("unknown_car", str(sample.key_expr))
+            return car, decode(sample.payload.to_bytes(), self.encoding_of(sample), car)
+        except Rejected as e:
+            self.count(f"rejected_{kind}_{e.reason}")
+            return None
+
+    def setup(self) -> None:
+        """Declare subscribers and publishers (the session is open)."""
+
+    def loop(self) -> None:
+        """The control loop; returns when done or when ``self.stop`` is set."""
+        self.stop.wait()
+
+    def shutdown(self) -> None:
+        """Last words before the session closes (e.g. a zero command)."""
+
+    def status(self) -> dict:
+        with self.lock:
+            return {"node": self.name, "counters": dict(self.counters)}
+
+    def run(self) -> dict:
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(sig, lambda *_: self.stop.set())
+        self.session = zenoh.open(zenoh_config(self.cfg, self.mode))
+        token = None
+        try:
+            self.setup()
+            if self.name != "router":
+                token = self.session.liveliness().declare_token(f"sgnav/{self.name}/alive")
+            self.loop()
+        finally:
+            try:
+                self.shutdown()
+            finally:
+                if token is not None:
+                    token.undeclare()
+                self.session.close()
+                status = self.status()
+                self.out.mkdir(parents=True, exist_ok=True)
+                (self.out / f"status_{self.name}.json").write_text(json.dumps(status, indent=1) + "\n")
+        return status
+
+
+class StateListener(Node):
+    """A node that keeps the latest decoded state of every car, with its local receive time."""
+
+    def __init__(self, cfg: DictConfig, name: str) -> None:
+        super().__init__(cfg, name)
+        self.states: dict[str, tuple[CarState, float]] = {}
+        self.wake = threading.Event()
+
+    def on_state(self, sample: zenoh.Sample) -> None:
+        got = self.accept(sample, "state", lambda p, e, car: decode_state(p, e, car, self.known))
+        if got is not None:
+            self.keep_state(*got, self.clock.now())
+
+    def keep_state(self, car: str, state: CarState, now: float) -> None:
+        """A valid state of ``car`` received at ``now`` (the node's clock)."""
+        with self.lock:
+            self.states[car] = (state, now)
+        self.wake.set()
+
+    def setup(self) -> None:
+        self.session.declare_subscriber("sgnav/*/state", self.on_state)
