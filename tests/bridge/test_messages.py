@@ -54,20 +54,21 @@ def test_command_and_bool_round_trip():
     assert decode_command(raw, None, "robot").vx == 0.5  # encoding is optional metadata
     assert decode_bool(encode_bool(True), encoding(BOOL)) is True
     assert decode_bool(encode_bool(False), encoding(BOOL)) is False
-    # DDS writers may pad the message to 4 bytes: accepted when the padding is zero.
+    # DDS writers may pad the message to 4 bytes; padding octets carry no data (CDR leaves them undefined).
     assert decode_bool(encode_bool(True) + b"\0\0\0", encoding(BOOL)) is True
+    assert decode_bool(encode_bool(True) + b"\x07\0\0", encoding(BOOL)) is True
 
 
 def test_rejections():
     cmd = encode_command(VelocityCommand("robot", 1.0, 0.5, 0.0))
     enc = encoding(TWIST_STAMPED)
     assert reason(decode_command, cmd, encoding(ODOMETRY), "robot") == "wrong_type"
-    assert reason(decode_command, b"", enc, "robot") == "decode"
-    assert reason(decode_command, b"garbage garbage garbage", enc, "robot") == "decode"
+    assert reason(decode_command, b"", enc, "robot") == "size"
+    assert reason(decode_command, b"garbage garbage garbage", enc, "robot") == "encapsulation"
+    assert reason(decode_command, b"\x00\x01\x00\x00garbage garbage", enc, "robot") == "decode"
     assert reason(decode_command, cmd[:-4], enc, "robot") == "decode"
     assert reason(decode_command, cmd + b"\0\0\0\0", enc, "robot") == "size"
     assert reason(decode_bool, encode_bool(True) + b"\0", encoding(BOOL)) == "size"  # 6 bytes: not aligned
-    assert reason(decode_bool, encode_bool(True) + b"\x07\0\0", encoding(BOOL)) == "non_canonical"
     assert reason(decode_bool, b"\x00\x01\x00\x00\x02", encoding(BOOL)) == "non_canonical"
     nan = bytearray(cmd)
     nan[-48:-40] = struct.pack("<d", math.nan)  # twist.linear.x

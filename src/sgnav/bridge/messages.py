@@ -1,10 +1,21 @@
 """ROS 2 messages on the bridge: CDR of ``nav_msgs/msg/Odometry`` (car state), ``geometry_msgs/msg/
 TwistStamped`` (velocity command) and ``std_msgs/msg/Bool`` (e-stop), serialised with rosbags.
 
-Decoding is strict: a payload is used only when its encoding names the expected ROS type, it is
-exactly the canonical CDR of the message it decodes to (CDR's final alignment padding of up to 3 zero
-bytes allowed, as DDS writers add it), every number is finite, and the car and frames are the expected
-ones. Anything else raises :class:`Rejected` with a short reason that callers count.
+Decoding accepts every valid XCDR1 (plain CDR) form a DDS writer or bridge sends, and nothing else:
+
+- the encapsulation header (DDS-XTypes 1.3, 7.6.3.1.2) is CDR_BE (``00 00``) or CDR_LE (``00 01``);
+  other representations (PL_CDR, XCDR2) are rejected as ``encapsulation``. Of its two options octets
+  the two low bits give the number of padding octets at the end of the payload; the other bits are
+  reserved and ignored, as the specification tells receivers;
+- the body is the message in that byte order: every octet that carries data is exactly what the
+  message it decodes to serialises to (so a bool is 0 or 1, a string ends with its NUL), while the
+  alignment padding octets inside it may hold anything (CDR leaves their value undefined);
+- after the body come the padding octets the options announce, or, when they announce none, at most
+  the 3 octets that bring the payload to a multiple of 4 (as writers that leave the options at 0 do);
+- every number is finite, and the car and frames are the expected ones.
+
+Anything else raises :class:`Rejected` with a short reason that callers count. Encoding writes what
+ROS 2 writes: CDR_LE, options 0, no final padding (``little_endian=False`` gives CDR_BE).
 """
 
 from __future__ import annotations
@@ -89,22 +100,51 @@ def _vec(x: float, y: float, z: float = 0.0):
     return _T["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
 
 
-def _serialize(msg, ros_type: str) -> bytes:
-    return bytes(_TS.serialize_cdr(msg, ros_type))
+CDR_BE, CDR_LE = b"\x00\x00", b"\x00\x01"
+"""The XCDR1 representation identifiers of a final type's payload (DDS-XTypes 1.3, Table 60)."""
+
+
+def _serialize(msg, ros_type: str, little_endian: bool = True) -> bytes:
+    return bytes(_TS.serialize_cdr(msg, ros_type, little_endian=little_endian))
+
+
+def _body_layout(msg, ros_type: str, little_endian: bool) -> tuple[bytes, bytes]:
+    """The CDR body of ``msg`` (after the 4-octet header) and a mask of its alignment padding octets: the
+    body serialised into a buffer of 0x00 and one of 0xFF differs exactly where nothing is written."""
+    msgdef = _TS.get_msgdef(ros_type)
+    size = msgdef.getsize_cdr(0, msg, _TS)
+    write = msgdef.serialize_cdr_le if little_endian else msgdef.serialize_cdr_be
+    bodies = []
+    for fill in (0x00, 0xFF):
+        raw = memoryview(bytearray([fill]) * size)
+        write(raw, 0, msg, _TS)
+        bodies.append(bytes(raw))
+    return bodies[0], bytes(int(a != b) for a, b in zip(*bodies, strict=True))
 
 
 def _deserialize(payload: bytes, enc: str | None, ros_type: str):
     if enc is not None and enc != encoding(ros_type):
         raise Rejected("wrong_type", f"encoding {enc!r}, expected {encoding(ros_type)!r}")
+    payload = bytes(payload)
+    if len(payload) < 4:
+        raise Rejected("size", f"{len(payload)} bytes cannot hold a CDR header")
+    if payload[:2] not in (CDR_BE, CDR_LE):
+        raise Rejected("encapsulation", f"representation {payload[:2].hex()} is not CDR_BE or CDR_LE")
+    little = payload[:2] == CDR_LE
+    declared = payload[3] & 0b11
     try:
-        msg = _TS.deserialize_cdr(bytes(payload), ros_type)
+        msg = _TS.deserialize_cdr(payload, ros_type)
     except (SerdeError, ValueError, IndexError, UnicodeDecodeError) as e:
         raise Rejected("size" if "size mismatch" in str(e) else "decode", f"{ros_type}: {e}") from None
-    canonical = _serialize(msg, ros_type)
-    pad = len(payload) - len(canonical)
-    if pad != 0 and not (0 < pad <= 3 and len(payload) % 4 == 0):
-        raise Rejected("size", f"{len(payload)} bytes for a {len(canonical)}-byte {ros_type}")
-    if bytes(payload[: len(canonical)]) != canonical or any(payload[len(canonical) :]):
+    body, padding = _body_layout(msg, ros_type, little)
+    tail = len(payload) - 4 - len(body)
+    if declared:
+        if tail != declared:
+            raise Rejected("size", f"{tail} octets after the {ros_type} body, the header announces {declared}")
+    elif tail != 0 and not (0 < tail <= 3 and len(payload) % 4 == 0):
+        raise Rejected("size", f"{len(payload)} bytes for a {4 + len(body)}-byte {ros_type}")
+    got = payload[4 : 4 + len(body)]
+    if any(g != b and not pad for g, b, pad in zip(got, body, padding, strict=True)):
         raise Rejected("non_canonical", f"{ros_type} bytes differ from the message they decode to")
     return msg
 
@@ -119,7 +159,7 @@ def _finite(**values: float) -> None:
         raise Rejected("non_finite", ", ".join(bad))
 
 
-def encode_state(state: CarState) -> bytes:
+def encode_state(state: CarState, *, little_endian: bool = True) -> bytes:
     """CDR Odometry: pose in ``map``, twist in ``<car>/base_link`` (the world velocity rotated by -yaw)."""
     check_car_id(state.car_id)
     c, s = math.cos(state.yaw), math.sin(state.yaw)
@@ -139,7 +179,7 @@ def encode_state(state: CarState) -> bytes:
         pose=_T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=cov),
         twist=_T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=cov.copy()),
     )
-    return _serialize(msg, ODOMETRY)
+    return _serialize(msg, ODOMETRY, little_endian)
 
 
 def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[str] | None = None) -> CarState:
@@ -164,11 +204,12 @@ def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[
     return CarState(car_id, _stamp(msg.header), p.x, p.y, c * t.x - s * t.y, s * t.x + c * t.y, yaw)
 
 
-def encode_command(cmd: VelocityCommand) -> bytes:
+def encode_command(cmd: VelocityCommand, *, little_endian: bool = True) -> bytes:
     """CDR TwistStamped with the velocity in the world frame (``header.frame_id = map``)."""
     check_car_id(cmd.car_id)
     twist = _T["geometry_msgs/msg/Twist"](linear=_vec(cmd.vx, cmd.vy), angular=_vec(0.0, 0.0, 0.0))
-    return _serialize(_T[TWIST_STAMPED](header=_header(cmd.stamp, WORLD_FRAME), twist=twist), TWIST_STAMPED)
+    msg = _T[TWIST_STAMPED](header=_header(cmd.stamp, WORLD_FRAME), twist=twist)
+    return _serialize(msg, TWIST_STAMPED, little_endian)
 
 
 def decode_command(payload: bytes, enc: str | None, car_id: str) -> VelocityCommand:
@@ -181,8 +222,8 @@ def decode_command(payload: bytes, enc: str | None, car_id: str) -> VelocityComm
     return VelocityCommand(car_id, _stamp(msg.header), lin.x, lin.y)
 
 
-def encode_bool(value: bool) -> bytes:
-    return _serialize(_T[BOOL](data=bool(value)), BOOL)
+def encode_bool(value: bool, *, little_endian: bool = True) -> bytes:
+    return _serialize(_T[BOOL](data=bool(value)), BOOL, little_endian)
 
 
 def decode_bool(payload: bytes, enc: str | None) -> bool:
