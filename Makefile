@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo table1 table1-paper table1-slurm table2 sil faults slurm-up slurm-down slurm-status clean
+.PHONY: install test lint train eval bench demo table1 table1-paper table1-slurm table2 sil sil-driver faults slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -67,9 +67,13 @@ demo: $(STAMP)
 sil: $(STAMP)
 	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000
 
+# The same episode through the real-car path: robot -> cmd_vel -> role=driver -> MAVLink -> the world's autopilot.
+sil-driver: $(STAMP)
+	$(PY) -m sgnav.bridge role=sil sil.driver=mavlink checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000_driver
+
 faults: $(STAMP)
 	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl
-	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl $(PY) -m pytest -q tests/bridge/test_faults.py
+	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl $(PY) -m pytest -q tests/bridge/test_faults.py tests/bridge/test_driver.py
 
 bench: $(STAMP)
 	mkdir -p experiments/results/bench

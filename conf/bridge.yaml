@@ -7,7 +7,7 @@ defaults:
   - override hydra/job_logging: stdout
   - _self_
 
-role: robot              # router | world | robot | orca | recorder | estop | sil
+role: robot              # router | world | robot | orca | driver | mocap | recorder | estop | sil
 car_id: robot            # [a-z0-9_]+; the fleet is robot, car_0 .. car_{env.num_humans - 1}
 checkpoint: null         # the robot's policy checkpoint (null for policies without one, e.g. orca)
 seed: 1000               # scenario seed: every car's start and goal (test episode k is 1000 + k)
@@ -20,6 +20,34 @@ zenoh:
   lease_ms: 3000
   connect_timeout_ms: 5000
   accept_untyped: false          # accept payloads whose encoding names no ROS type (some bridges)
+
+commands:                # how every car's cmd_vel is written and read (REP 103/105)
+  frame: map             # map: world-frame velocity; base_link: the car's body frame (x forward, y left)
+  message: twist_stamped # twist_stamped | twist (plain geometry_msgs/Twist, read in base_link)
+  per_car: {}            # per-car exceptions, e.g. {car_0: {frame: base_link, message: twist}}
+
+driver:                  # role=driver, on the car: its cmd_vel through CarSafety to the motors' controller
+  output: mavlink        # mavlink (PX4 / ArduPilot over pymavlink) | ros2 (the car's own ROS 2 cmd_vel)
+  rate_hz: 20            # setpoint stream; autopilots fail safe below ~2 Hz (PX4 offboard), keep >= 10
+  mavlink:
+    url: udpout:127.0.0.1:14540   # pymavlink connection: udpout:HOST:PORT, tcp:HOST:PORT, /dev/ttyTHS1 (with baud)
+    baud: 921600         # serial links only
+    frame: local_ned     # local_ned: world velocity as north-east-down; body_ned: the car's forward-right-down
+    target_system: 1     # the autopilot's MAVLink system and component ids
+    target_component: 1
+    source_system: 1     # ours: the autopilot's system id, component 191 (MAV_COMP_ID_ONBOARD_COMPUTER)
+    source_component: 191
+  ros2:
+    key: "{car}/cmd_vel" # Zenoh key of the car's ROS 2 cmd_vel (zenoh-bridge-ros2dds maps /car_0/cmd_vel to car_0/cmd_vel)
+    message: twist       # twist | twist_stamped, in the car's base_link
+
+mocap:                   # role=mocap: motion-capture PoseStamped per car in, our Odometry out
+  pose_key: "vrpn_mocap/{car}/pose"   # Zenoh key of each car's PoseStamped ({car}: the car id)
+  frame_id: map          # the poses' header.frame_id: the world frame of the capture volume
+  stale_timeout: 0.2     # no accepted pose this long (node clock) -> that car's state is no longer published
+  max_speed: 3.0         # m/s between two poses; a faster move is a jump (a marker swap), rejected
+  reacquire_after: 10    # consecutive jump rejections after which the new position is taken (the car was moved)
+  velocity_cutoff_hz: 4.0  # first-order low-pass on the finite-difference velocity
 
 clock:
   time_scale: 1.0        # simulation seconds per wall second, the same in every process
@@ -42,6 +70,9 @@ world:
   latency: 0.0           # published states are this old (s)
   freeze_car: null       # fault injection: stop publishing this car's state ...
   freeze_at: null        # ... from this simulation time on
+  autopilot_car: null    # this car moves by the MAVLink velocity setpoints received on autopilot_url (SIL through
+  autopilot_url: null    #   role=driver), as an autopilot would, e.g. robot and udpin:127.0.0.1:14540
+  autopilot_timeout: 0.5 # no setpoint this long -> that car stops (PX4's offboard loss timeout is 0.5-1 s)
 
 estop:
   value: true            # true engages, false releases (refused while the car is commanded to move)
@@ -49,6 +80,7 @@ estop:
 
 sil:
   timeout: 120           # wall seconds for the whole episode
+  driver: none           # none | mavlink: the robot's commands go through role=driver and MAVLink to the world
   recorder: true
   compare: true          # also run the same seed in the in-process simulator and report the deviation
 

@@ -8,7 +8,8 @@ import math
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import TWIST_STAMPED, CarState, VelocityCommand, check_car_id, decode_bool, encode_command
+from sgnav.bridge.commands import command_format
+from sgnav.bridge.messages import CarState, check_car_id, decode_bool
 from sgnav.bridge.node import FLEET_ESTOP_KEY, StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
 from sgnav.envs.factory import crowdnav_config
@@ -23,6 +24,7 @@ class CarNode(StateListener):
         if car_id not in self.known:
             raise ValueError(f"car_id {car_id!r} is not in the fleet {self.cars}")
         self.car_id = car_id
+        self.cmd_format = command_format(cfg, car_id)
         self.env = crowdnav_config(cfg.env)
         self.safety = CarSafety(safety_config(cfg, driver=False), needs_neighbours=True)
         self.safety.neighbour_times = dict.fromkeys((c for c in self.cars if c != car_id), -math.inf)
@@ -44,7 +46,7 @@ class CarNode(StateListener):
         self.estop_events: list[tuple[bool, bool]] = []
         self.session.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
         self.session.declare_subscriber(key(self.car_id, "estop"), self.on_estop)
-        self.cmd = self.publisher(key(self.car_id, "cmd_vel"), TWIST_STAMPED, control=True)
+        self.cmd = self.publisher(key(self.car_id, "cmd_vel"), self.cmd_format.ros_type, control=True)
         self.warm_up()
 
     def warm_up(self) -> None:
@@ -57,7 +59,10 @@ class CarNode(StateListener):
         raise NotImplementedError
 
     def send(self, vx: float, vy: float, now: float) -> None:
-        self.cmd.put(encode_command(VelocityCommand(self.car_id, max(now, 0.0), vx, vy)))
+        with self.lock:
+            own = self.states.get(self.car_id)
+        yaw = own[0].yaw if own is not None else 0.0
+        self.cmd.put(self.cmd_format.encode(self.car_id, max(now, 0.0), vx, vy, yaw))
         self.commands_sent += 1
 
     def loop(self) -> None:

@@ -30,7 +30,12 @@ from rosbags.typesys import Stores, get_typestore
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
+TWIST = "geometry_msgs/msg/Twist"
+POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 BOOL = "std_msgs/msg/Bool"
+CMD_FRAMES = ("map", "base_link")
+"""Frames of a velocity command: the world (``map``) or the car's body (``<car>/base_link``, REP 103/105:
+x forward, y left), where a ROS 2 base controller takes cmd_vel."""
 CAR_ID = re.compile(r"[a-z0-9_]+")
 WORLD_FRAME = "map"
 
@@ -85,6 +90,18 @@ class VelocityCommand:
     vy: float
 
 
+def to_body(vx: float, vy: float, yaw: float) -> tuple[float, float]:
+    """A world-frame velocity (m/s) in the body frame of a car at ``yaw`` (rad): rotated by -yaw."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return c * vx + s * vy, -s * vx + c * vy
+
+
+def to_world(vx: float, vy: float, yaw: float) -> tuple[float, float]:
+    """A body-frame velocity (m/s) of a car at ``yaw`` (rad) in the world frame: rotated by +yaw."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return c * vx - s * vy, s * vx + c * vy
+
+
 def _time(stamp: float):
     if not math.isfinite(stamp) or stamp < 0:
         raise ValueError(f"stamp must be a finite time >= 0 s, got {stamp}")
@@ -94,6 +111,10 @@ def _time(stamp: float):
 
 def _header(stamp: float, frame_id: str):
     return _T["std_msgs/msg/Header"](stamp=_time(stamp), frame_id=frame_id)
+
+
+def _yaw_quaternion(yaw: float):
+    return _T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
 
 
 def _vec(x: float, y: float, z: float = 0.0):
@@ -162,16 +183,11 @@ def _finite(**values: float) -> None:
 def encode_state(state: CarState, *, little_endian: bool = True) -> bytes:
     """CDR Odometry: pose in ``map``, twist in ``<car>/base_link`` (the world velocity rotated by -yaw)."""
     check_car_id(state.car_id)
-    c, s = math.cos(state.yaw), math.sin(state.yaw)
     pose = _T["geometry_msgs/msg/Pose"](
         position=_T["geometry_msgs/msg/Point"](x=float(state.x), y=float(state.y), z=0.0),
-        orientation=_T["geometry_msgs/msg/Quaternion"](
-            x=0.0, y=0.0, z=math.sin(state.yaw / 2), w=math.cos(state.yaw / 2)
-        ),
+        orientation=_yaw_quaternion(state.yaw),
     )
-    twist = _T["geometry_msgs/msg/Twist"](
-        linear=_vec(c * state.vx + s * state.vy, -s * state.vx + c * state.vy), angular=_vec(0.0, 0.0, 0.0)
-    )
+    twist = _T[TWIST](linear=_vec(*to_body(state.vx, state.vy, state.yaw)), angular=_vec(0.0, 0.0, 0.0))
     cov = np.zeros(36, dtype=np.float64)
     msg = _T[ODOMETRY](
         header=_header(state.stamp, WORLD_FRAME),
@@ -200,26 +216,83 @@ def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[
     if abs(norm - 1.0) > 1e-3:
         raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
     yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
-    c, s = math.cos(yaw), math.sin(yaw)
-    return CarState(car_id, _stamp(msg.header), p.x, p.y, c * t.x - s * t.y, s * t.x + c * t.y, yaw)
+    return CarState(car_id, _stamp(msg.header), p.x, p.y, *to_world(t.x, t.y, yaw), yaw)
 
 
-def encode_command(cmd: VelocityCommand, *, little_endian: bool = True) -> bytes:
-    """CDR TwistStamped with the velocity in the world frame (``header.frame_id = map``)."""
+def cmd_frame_id(car_id: str, frame: str) -> str:
+    """The ``frame_id`` of a command in ``frame`` (``map`` or ``base_link``, see :data:`CMD_FRAMES`)."""
+    if frame not in CMD_FRAMES:
+        raise ValueError(f"command frame must be one of {', '.join(CMD_FRAMES)}, got {frame!r}")
+    return WORLD_FRAME if frame == "map" else base_frame(car_id)
+
+
+def encode_command(cmd: VelocityCommand, *, frame: str = "map", little_endian: bool = True) -> bytes:
+    """CDR TwistStamped of ``cmd``'s velocity, which is already in ``frame`` (``header.frame_id`` is
+    ``map`` or ``<car>/base_link``)."""
     check_car_id(cmd.car_id)
-    twist = _T["geometry_msgs/msg/Twist"](linear=_vec(cmd.vx, cmd.vy), angular=_vec(0.0, 0.0, 0.0))
-    msg = _T[TWIST_STAMPED](header=_header(cmd.stamp, WORLD_FRAME), twist=twist)
+    twist = _T[TWIST](linear=_vec(cmd.vx, cmd.vy), angular=_vec(0.0, 0.0, 0.0))
+    msg = _T[TWIST_STAMPED](header=_header(cmd.stamp, cmd_frame_id(cmd.car_id, frame)), twist=twist)
     return _serialize(msg, TWIST_STAMPED, little_endian)
 
 
-def decode_command(payload: bytes, enc: str | None, car_id: str) -> VelocityCommand:
-    """The command for ``car_id`` (the car named by the key) from a TwistStamped payload; Rejected otherwise."""
+def decode_command(payload: bytes, enc: str | None, car_id: str, frame: str = "map") -> VelocityCommand:
+    """The command for ``car_id`` (the car named by the key) from a TwistStamped payload in ``frame``
+    (its velocity stays in that frame); Rejected otherwise."""
     msg = _deserialize(payload, enc, TWIST_STAMPED)
-    if msg.header.frame_id != WORLD_FRAME:
-        raise Rejected("frame", f"command frame {msg.header.frame_id!r}, expected {WORLD_FRAME!r}")
+    expected = cmd_frame_id(car_id, frame)
+    if msg.header.frame_id != expected:
+        raise Rejected("frame", f"command frame {msg.header.frame_id!r}, expected {expected!r}")
     lin, ang = msg.twist.linear, msg.twist.angular
     _finite(vx=lin.x, vy=lin.y, vz=lin.z, wx=ang.x, wy=ang.y, wz=ang.z)
     return VelocityCommand(car_id, _stamp(msg.header), lin.x, lin.y)
+
+
+def encode_twist(vx: float, vy: float, *, little_endian: bool = True) -> bytes:
+    """CDR ``geometry_msgs/Twist`` (no header: a base controller reads it in the car's base_link)."""
+    return _serialize(_T[TWIST](linear=_vec(vx, vy), angular=_vec(0.0, 0.0, 0.0)), TWIST, little_endian)
+
+
+def decode_twist(payload: bytes, enc: str | None) -> tuple[float, float]:
+    """(vx, vy) of a plain Twist payload (m/s, the receiver's base_link); Rejected otherwise."""
+    msg = _deserialize(payload, enc, TWIST)
+    lin, ang = msg.linear, msg.angular
+    _finite(vx=lin.x, vy=lin.y, vz=lin.z, wx=ang.x, wy=ang.y, wz=ang.z)
+    return lin.x, lin.y
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A planar pose from motion capture: stamp (s, the capture system's clock), position (m), yaw (rad)."""
+
+    stamp: float
+    x: float
+    y: float
+    yaw: float
+
+
+def encode_pose(pose: Pose2D, frame_id: str = WORLD_FRAME, *, z: float = 0.0, little_endian: bool = True) -> bytes:
+    """CDR ``geometry_msgs/PoseStamped`` (what vrpn_mocap and mocap4r2 publish per rigid body)."""
+    body = _T["geometry_msgs/msg/Pose"](
+        position=_T["geometry_msgs/msg/Point"](x=float(pose.x), y=float(pose.y), z=float(z)),
+        orientation=_yaw_quaternion(pose.yaw),
+    )
+    msg = _T[POSE_STAMPED](header=_header(pose.stamp, frame_id), pose=body)
+    return _serialize(msg, POSE_STAMPED, little_endian)
+
+
+def decode_pose(payload: bytes, enc: str | None, frame_id: str) -> Pose2D:
+    """The planar pose of a PoseStamped payload in ``frame_id`` (yaw from the quaternion, which must be a
+    unit one); Rejected otherwise."""
+    msg = _deserialize(payload, enc, POSE_STAMPED)
+    if msg.header.frame_id != frame_id:
+        raise Rejected("frame", f"pose frame {msg.header.frame_id!r}, expected {frame_id!r}")
+    p, q = msg.pose.position, msg.pose.orientation
+    _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w)
+    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
+    if abs(norm - 1.0) > 1e-3:
+        raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
+    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+    return Pose2D(_stamp(msg.header), p.x, p.y, yaw)
 
 
 def encode_bool(value: bool, *, little_endian: bool = True) -> bytes:

@@ -8,7 +8,8 @@ import numpy as np
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import CarState, decode_command
+from sgnav.bridge.commands import command_format
+from sgnav.bridge.messages import CarState
 from sgnav.bridge.node import ROBOT, StateListener
 
 
@@ -26,15 +27,25 @@ class RecorderNode(StateListener):
             self.file.write(json.dumps(row) + "\n")
 
     def keep_state(self, car: str, state: CarState, now: float) -> None:
+        super().keep_state(car, state, now)
         self.write({"t": now, "kind": "state", "car": car, "x": state.x, "y": state.y, "vx": state.vx, "vy": state.vy})
         with self.lock:
             self.paths.setdefault(car, []).append((state.x, state.y))
 
     def on_command(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "cmd", decode_command)
+        now = self.clock.now()
+        def decode(payload: bytes, enc: str | None, car: str):
+            return command_format(self.cfg, car).decode(payload, enc, car, self.yaw(car), now)
+
+        got = self.accept(sample, "cmd", decode)
         if got is not None:
             car, cmd = got
-            self.write({"t": self.clock.now(), "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})
+            self.write({"t": now, "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})
+
+    def yaw(self, car: str) -> float:
+        """The car's last known yaw (rad), to read a base_link command in the world frame."""
+        with self.lock:
+            return self.states[car][0].yaw if car in self.states else 0.0
 
     def setup(self) -> None:
         super().setup()

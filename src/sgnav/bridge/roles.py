@@ -14,9 +14,11 @@ NODES = {
     "recorder": "sgnav.bridge.recorder:RecorderNode",
     "robot": "sgnav.bridge.robot:RobotNode",
     "orca": "sgnav.bridge.orca_car:OrcaNode",
+    "driver": "sgnav.bridge.driver:DriverNode",
+    "mocap": "sgnav.bridge.mocap:MocapNode",
 }
 """Long-running roles: the module and class of each node (imported on use, so the router loads no torch)."""
-CAR_ROLES = ("robot", "orca")
+CAR_ROLES = ("robot", "orca", "driver")
 """Roles that drive one car of the fleet, named by ``car_id``."""
 
 

@@ -1,6 +1,7 @@
 """Software in the loop: router, world, recorder, one ORCA car per human and the robot, each its own
 process on 127.0.0.1, for one episode; then ``outcome.json`` (and the deviation from the in-process
-simulation of the same seed)."""
+simulation of the same seed). With ``sil.driver=mavlink`` the robot's commands cross the real-car path:
+its cmd_vel goes to ``role=driver``, which streams MAVLink setpoints to the world's autopilot end."""
 
 from __future__ import annotations
 
@@ -35,9 +36,9 @@ def wait_for_port(port: int, timeout: float = 30.0) -> None:
             time.sleep(0.05)
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on now."""
-    with socket.socket() as s:
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    """A TCP (or, with ``socket.SOCK_DGRAM``, UDP) port on 127.0.0.1 that nothing uses now."""
+    with socket.socket(socket.AF_INET, kind) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
@@ -102,11 +103,18 @@ def start_fleet(
     endpoint = f"tcp/127.0.0.1:{port}"
     per_node = per_node or {}
     procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint))
-    nodes = [("router", ["role=router"]), ("world", ["role=world"])]
+    world = ["role=world"]
+    driver = []
+    if cfg.sil.driver == "mavlink":  # the robot's commands: robot -> cmd_vel -> driver -> MAVLink -> world
+        mav = f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}"
+        world += ["world.autopilot_car=robot", f"world.autopilot_url=udpin:{mav}"]
+        args = ["role=driver", "car_id=robot", "driver.output=mavlink", f"driver.mavlink.url=udpout:{mav}"]
+        driver = [("robot_driver", args)]
+    nodes = [("router", ["role=router"]), ("world", world)]
     if cfg.sil.recorder:
         nodes.append(("recorder", ["role=recorder"]))
     nodes += [(car, ["role=orca", f"car_id={car}"]) for car in fleet(int(cfg.env.num_humans))[1:]]
-    nodes.append(("robot", ["role=robot", "car_id=robot"]))
+    nodes += [*driver, ("robot", ["role=robot", "car_id=robot"])]
     try:
         for name, args in nodes:
             if name not in skip:
@@ -195,7 +203,11 @@ def _supervise(cfg: DictConfig, procs: Fleet, endpoint: str, out: Path) -> dict:
         "policy": cfg.policy.name,
         "checkpoint": cfg.checkpoint,
         "time_scale": float(cfg.clock.time_scale),
+        "driver": str(cfg.sil.driver),
     }
+    if cfg.sil.driver != "none":
+        result["driver_setpoints"] = status.get("robot_driver", {}).get("setpoints")
+        result["autopilot_setpoints"] = world.get("autopilot", {}).get("setpoints")
     if cfg.sil.compare and world.get("trajectory", {}).get("t"):
         result["deviation"] = deviation(world, cfg)
     (out / "outcome.json").write_text(json.dumps(result, indent=2) + "\n")

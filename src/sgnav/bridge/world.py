@@ -11,7 +11,8 @@ import numpy as np
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import ODOMETRY, CarState, decode_bool, decode_command, encode_state
+from sgnav.bridge.commands import command_format
+from sgnav.bridge.messages import ODOMETRY, CarState, decode_bool, encode_state
 from sgnav.bridge.node import FLEET_ESTOP_KEY, HEARTBEAT_KEY, Clock, StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
 from sgnav.envs.factory import crowdnav_config
@@ -35,17 +36,23 @@ class WorldNode(StateListener):
         self.vel = np.zeros_like(self.pos)
         self.radius = np.array([scene.robot_radius] + [scene.human_radius] * int(cfg.env.num_humans))
         self.drivers = {c: CarSafety(safety_config(cfg, driver=True)) for c in self.cars}
+        self.formats = {c: command_format(cfg, c) for c in self.cars}
+        self.autopilot_car = cfg.world.autopilot_car
+        if self.autopilot_car is not None and self.autopilot_car not in self.cars:
+            raise ValueError(f"world.autopilot_car {self.autopilot_car!r} is not in the fleet {self.cars}")
+        self.autopilot = None
         self.commands = Counter()
         self.rng = np.random.default_rng(int(cfg.seed))
         self.record: dict[str, list] = {"t": [], "pos": [], "vel": [], "cmd": []}
         self.outcome: dict = {"outcome": "not_started", "time": 0.0}
 
     def on_command(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "cmd", decode_command)
+        now = self.clock.now()
+        # The simulated cars are omnidirectional and never turn: yaw 0, base_link parallel to map.
+        got = self.accept(sample, "cmd", lambda p, e, car: self.formats[car].decode(p, e, car, 0.0, now))
         if got is None:
             return
         car, cmd = got
-        now = self.clock.now()
         with self.lock:
             self.drivers[car].on_command(cmd.vx, cmd.vy, now)
             self.commands[car] += 1
@@ -76,6 +83,11 @@ class WorldNode(StateListener):
         s.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
         s.declare_subscriber("sgnav/*/estop", self.on_estop)
         self.pubs = {c: self.publisher(key(c, "state"), ODOMETRY, control=False) for c in self.cars}
+        if self.autopilot_car is not None:
+            from sgnav.bridge.mavlink import Autopilot
+
+            w = self.cfg.world
+            self.autopilot = Autopilot(str(w.autopilot_url), float(w.autopilot_timeout), lambda: self.clock.now())
 
     def wait_for_cars(self) -> bool:
         """Block until every car of the fleet has a liveliness token (or the start timeout passes)."""
@@ -86,7 +98,8 @@ class WorldNode(StateListener):
                 for r in self.session.liveliness().get("sgnav/*/alive", timeout=1)
                 if r.ok
             }
-            if alive >= set(self.cars):
+            needed = set(self.cars) | ({f"{self.autopilot_car}_driver"} if self.autopilot_car else set())
+            if alive >= needed:
                 return True
             self.stop.wait(0.1)
         return False
@@ -126,7 +139,9 @@ class WorldNode(StateListener):
             with self.lock:
                 for d in self.drivers.values():
                     d.on_own_state(t)
-                outputs = [self.drivers[c].output(t) for c in self.cars]
+                outputs = [self.drivers[c].output(t) if c != self.autopilot_car else None for c in self.cars]
+            if self.autopilot is not None:  # that car moves as its autopilot drives it (yaw 0: it never turns)
+                outputs[self.cars.index(self.autopilot_car)] = self.autopilot.velocity(0.0)
             self.vel = np.array(outputs, dtype=np.float64)
             self.record["t"].append(t)
             self.record["pos"].append(self.pos.copy())
@@ -147,8 +162,14 @@ class WorldNode(StateListener):
         self.outcome = {"outcome": outcome, "time": round(k * dt_phys - dt_phys, 6), "min_separation": min_sep}
         log.info("world: %s at %.2f s (min separation %.3f m)", outcome, self.outcome["time"], min_sep)
 
+    def shutdown(self) -> None:
+        if self.autopilot is not None:
+            self.autopilot.close()
+
     def status(self) -> dict:
         out = super().status()
+        if self.autopilot is not None:
+            out["autopilot"] = {"car": self.autopilot_car, "setpoints": len(self.autopilot.setpoints)}
         with self.lock:
             out.update(
                 self.outcome,

@@ -3,7 +3,8 @@ unknown keys, then each schema's cross-field rules. Every problem becomes one li
 that names the key, the value and what is allowed.
 
 A schema is a dataclass whose fields carry their constraints in ``metadata`` (see :func:`spec`); a field's
-type is ``bool``, ``int``, ``float``, ``str``, a ``Literal``, ``list[...]``, another schema, or ``X | None``.
+type is ``bool``, ``int``, ``float``, ``str``, a ``Literal``, ``list[...]``, ``dict[str, ...]`` (its keys
+must match the field's ``pattern``), another schema, or ``X | None``.
 A schema may define ``rules(self, root)``, yielding ``(key, value, allowed)`` for each broken cross-field
 rule once every field of its subtree is valid (``root`` is the whole validated config).
 """
@@ -167,6 +168,8 @@ def _type_name(tp: Any) -> str:
         return "one of " + ", ".join(map(str, typing.get_args(tp)))
     if typing.get_origin(tp) is list:
         return f"a list of {_type_name(typing.get_args(tp)[0])}"
+    if typing.get_origin(tp) is dict:
+        return f"a mapping to {_type_name(typing.get_args(tp)[1])}"
     if dataclasses.is_dataclass(tp):
         return "a section of keys"
     return {bool: "true or false", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
@@ -232,6 +235,17 @@ class _Checker:
                 self.problems.append(bad + "must not be empty")
             (item,) = typing.get_args(tp)
             return [self.value(v, item, meta, f"{key}[{i}]") for i, v in enumerate(value)]
+        if origin is dict:
+            if not isinstance(value, (DictConfig, dict)):
+                self.problems.append(bad + f"must be {_type_name(tp)}")
+                return None
+            _, item = typing.get_args(tp)
+            out = {}
+            for name in value:
+                if meta.get("pattern") and not re.fullmatch(meta["pattern"], str(name)):
+                    self.problems.append(f"{key}.{name}: key must match {meta['pattern']}")
+                out[str(name)] = self.value(value[name], item, {}, f"{key}.{name}")
+            return out
         if origin is Literal:
             choices = typing.get_args(tp)
             if isinstance(value, bool) or value not in choices:
@@ -278,6 +292,9 @@ class _Checker:
             if isinstance(child, list):
                 for i, item in enumerate(child):
                     self.rules(item, root, f"{path}{f.name}[{i}].")
+            elif isinstance(child, dict):
+                for name, item in child.items():
+                    self.rules(item, root, f"{path}{f.name}.{name}.")
             else:
                 self.rules(child, root, f"{path}{f.name}.")
         if hasattr(obj, "rules") and len(self.problems) == before:  # a node's rules trust its subtree

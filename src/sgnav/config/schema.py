@@ -343,10 +343,71 @@ class WorldSchema:
     latency: float = spec(ge=0, unit="s")
     freeze_car: str | None = spec(pattern=r"[a-z0-9_]+")
     freeze_at: float | None = spec(ge=0, unit="s")
+    autopilot_car: str | None = spec(pattern=r"[a-z0-9_]+")
+    autopilot_url: str | None = spec(pattern=r"(udpin|udp|tcpin):\S+:\d+")
+    autopilot_timeout: float = spec(gt=0, unit="s")
 
     def rules(self, root: Any) -> Iterator[Problem]:
         if (self.freeze_car is None) != (self.freeze_at is None):
             yield "freeze_at", self.freeze_at, "must be set together with world.freeze_car (both or neither)"
+        if (self.autopilot_car is None) != (self.autopilot_url is None):
+            yield "autopilot_url", self.autopilot_url, "must be set together with world.autopilot_car (both or neither)"
+
+
+@dataclass(frozen=True)
+class CarCommandSchema:
+    frame: Literal["map", "base_link"] = spec()
+    message: Literal["twist_stamped", "twist"] = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.message == "twist" and self.frame != "base_link":
+            yield "frame", self.frame, "must be base_link for a plain Twist (it has no frame_id)"
+
+
+@dataclass(frozen=True)
+class CommandsSchema:
+    frame: Literal["map", "base_link"] = spec()
+    message: Literal["twist_stamped", "twist"] = spec()
+    per_car: dict[str, CarCommandSchema] = spec(pattern=r"[a-z0-9_]+")
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        if self.message == "twist" and self.frame != "base_link":
+            yield "frame", self.frame, "must be base_link for a plain Twist (it has no frame_id)"
+
+
+@dataclass(frozen=True)
+class MavlinkSchema:
+    url: str = spec(pattern=r"(udpin|udpout|udp|tcp|tcpin):\S+:\d+|/dev/\S+")
+    baud: int = spec(ge=1)
+    frame: Literal["local_ned", "body_ned"] = spec()
+    target_system: int = spec(ge=1, le=255)
+    target_component: int = spec(ge=0, le=255)
+    source_system: int = spec(ge=1, le=255)
+    source_component: int = spec(ge=0, le=255)
+
+
+@dataclass(frozen=True)
+class Ros2OutputSchema:
+    key: str = spec(pattern=r"[A-Za-z0-9_/{}]+")
+    message: Literal["twist", "twist_stamped"] = spec()
+
+
+@dataclass(frozen=True)
+class DriverSchema:
+    output: Literal["mavlink", "ros2"] = spec()
+    rate_hz: float = spec(ge=10, le=1000, unit="Hz")
+    mavlink: MavlinkSchema = spec()
+    ros2: Ros2OutputSchema = spec()
+
+
+@dataclass(frozen=True)
+class MocapSchema:
+    pose_key: str = spec(pattern=r"[A-Za-z0-9_/]*\{car\}[A-Za-z0-9_/]*")
+    frame_id: str = spec(pattern=r"[A-Za-z0-9_/]+")
+    stale_timeout: float = spec(gt=0, unit="s")
+    max_speed: float = spec(gt=0, unit="m/s")
+    reacquire_after: int = spec(ge=1)
+    velocity_cutoff_hz: float = spec(gt=0, unit="Hz")
 
 
 @dataclass(frozen=True)
@@ -358,6 +419,7 @@ class EstopSchema:
 @dataclass(frozen=True)
 class SilSchema:
     timeout: float = spec(gt=0, unit="s")
+    driver: Literal["none", "mavlink"] = spec()
     recorder: bool = spec()
     compare: bool = spec()
 
@@ -451,7 +513,7 @@ class BenchConfig:
 class BridgeConfig:
     """``python -m sgnav.bridge`` (conf/bridge.yaml)."""
 
-    role: Literal["router", "world", "robot", "orca", "recorder", "estop", "sil"] = spec()
+    role: Literal["router", "world", "robot", "orca", "driver", "mocap", "recorder", "estop", "sil"] = spec()
     car_id: str = spec(pattern=r"[a-z0-9_]+")
     checkpoint: str | None = spec()
     seed: int = spec(ge=0, le=SEED_MAX)
@@ -460,6 +522,9 @@ class BridgeConfig:
     env: EnvSchema = spec()
     policy: PolicySchema = spec()
     zenoh: ZenohSchema = spec()
+    commands: CommandsSchema = spec()
+    driver: DriverSchema = spec()
+    mocap: MocapSchema = spec()
     clock: ClockSchema = spec()
     safety: SafetySchema = spec()
     world: WorldSchema = spec()

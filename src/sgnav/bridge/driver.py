@@ -1,0 +1,148 @@
+"""``role=driver``: the last metre on the car. Subscribes to the car's ``cmd_vel``, its own state (for the
+state watchdog and its yaw), the ground-station heartbeat and the e-stops; runs the driver-side
+:class:`~sgnav.bridge.safety.CarSafety` (command watchdog, speed clamp, acceleration limit, latched
+e-stop, heartbeat, state age); and streams the safe velocity at ``driver.rate_hz`` to its output:
+
+- ``mavlink``: velocity setpoints to PX4 / ArduPilot (:class:`~sgnav.bridge.mavlink.MavlinkOutput`);
+- ``ros2``: the car's own ROS 2 cmd_vel (``driver.ros2.key``, a Twist or TwistStamped in base_link),
+  for a base controller behind zenoh-bridge-ros2dds or rmw_zenoh.
+
+Every stop streams zero setpoints, at the same rate, until the cause clears.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import zenoh
+from omegaconf import DictConfig
+
+from sgnav.bridge.commands import CommandFormat, command_format
+from sgnav.bridge.messages import check_car_id, decode_bool, decode_state
+from sgnav.bridge.node import FLEET_ESTOP_KEY, HEARTBEAT_KEY, Node, control_publisher, key, safety_config
+from sgnav.bridge.safety import CarSafety
+
+
+class Ros2Output:
+    """The safe velocity republished on the car's ROS 2 cmd_vel key, in its base_link."""
+
+    def __init__(self, session: zenoh.Session, car_id: str, key_expr: str, message: str) -> None:
+        self.car_id = car_id
+        self.format = CommandFormat(frame="base_link", message=message)
+        self.pub = control_publisher(session, key_expr, self.format.ros_type)
+        self.clock_start = time.monotonic()
+        self.sent = 0
+
+    def send(self, vx: float, vy: float, yaw: float) -> None:
+        self.pub.put(self.format.encode(self.car_id, time.monotonic() - self.clock_start, vx, vy, yaw))
+        self.sent += 1
+
+    def close(self) -> None:
+        self.pub.undeclare()
+
+
+class DriverNode(Node):
+    """The driver of car ``car_id`` (its Zenoh name is ``<car>_driver``)."""
+
+    def __init__(self, cfg: DictConfig, car_id: str) -> None:
+        super().__init__(cfg, f"{check_car_id(car_id)}_driver")
+        if car_id not in self.known:
+            raise ValueError(f"car_id {car_id!r} is not in the fleet {self.cars}")
+        self.car_id = car_id
+        self.cmd_format = command_format(cfg, car_id)
+        self.safety = CarSafety(safety_config(cfg, driver=True))
+        self.yaw = 0.0
+        self.estop_events: list[tuple[bool, bool]] = []
+        self.setpoints = 0
+        self.zero_setpoints = 0
+
+    def on_command(self, sample: zenoh.Sample) -> None:
+        now = self.clock.now()
+        with self.lock:
+            yaw = self.yaw
+        got = self.accept(sample, "cmd", lambda p, e, car: self.cmd_format.decode(p, e, car, yaw, now))
+        if got is not None:
+            with self.lock:
+                self.safety.on_command(got[1].vx, got[1].vy, now)
+            self.count("commands")
+
+    def on_state(self, sample: zenoh.Sample) -> None:
+        got = self.accept(sample, "state", lambda p, e, car: decode_state(p, e, car, self.known))
+        if got is not None:
+            with self.lock:
+                self.safety.on_own_state(self.clock.now())
+                self.yaw = got[1].yaw
+
+    def on_heartbeat(self, sample: zenoh.Sample) -> None:
+        got = self.accept(sample, "heartbeat", lambda p, e, _: decode_bool(p, e))
+        if got is not None and got[1]:
+            with self.lock:
+                self.safety.on_heartbeat(self.clock.now())
+
+    def on_estop(self, sample: zenoh.Sample) -> None:
+        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        if got is None:
+            return
+        target, value = got
+        now = self.clock.now()
+        with self.lock:
+            if not value:
+                self.safety.on_command(0.0, 0.0, now)  # a release starts from standstill
+            applied = self.safety.on_estop(target is None, value, now)
+        self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
+
+    def setup(self) -> None:
+        s, car = self.session, self.car_id
+        s.declare_subscriber(key(car, "cmd_vel"), self.on_command)
+        s.declare_subscriber(key(car, "state"), self.on_state)
+        s.declare_subscriber(HEARTBEAT_KEY, self.on_heartbeat)
+        s.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
+        s.declare_subscriber(key(car, "estop"), self.on_estop)
+        d = self.cfg.driver
+        if d.output == "mavlink":
+            from sgnav.bridge.mavlink import MavlinkOutput
+
+            m = d.mavlink
+            self.output = MavlinkOutput(
+                str(m.url),
+                baud=int(m.baud),
+                frame=str(m.frame),
+                target=(int(m.target_system), int(m.target_component)),
+                source=(int(m.source_system), int(m.source_component)),
+            )
+        else:
+            self.output = Ros2Output(s, car, str(d.ros2.key).format(car=car), str(d.ros2.message))
+
+    def loop(self) -> None:
+        """Stream the safe velocity at ``driver.rate_hz`` (wall clock), whatever the inputs do."""
+        period = 1.0 / float(self.cfg.driver.rate_hz)
+        next_t = time.monotonic()
+        while not self.stop.is_set():
+            with self.lock:
+                vx, vy = self.safety.output(self.clock.now())
+                yaw = self.yaw
+            self.output.send(vx, vy, yaw)
+            self.setpoints += 1
+            self.zero_setpoints += vx == 0.0 and vy == 0.0
+            next_t += period
+            self.stop.wait(max(next_t - time.monotonic(), 0.0))
+
+    def shutdown(self) -> None:
+        for _ in range(3):  # a last zero; the autopilot's own failsafe covers a lost link after that
+            self.output.send(0.0, 0.0, self.yaw)
+        self.output.close()
+
+    def status(self) -> dict:
+        out = super().status()
+        with self.lock:
+            speed = math.hypot(*self.safety.velocity)
+            out.update(
+                car=self.car_id,
+                output=str(self.cfg.driver.output),
+                setpoints=self.setpoints,
+                zero_setpoints=self.zero_setpoints,
+                stops=dict(self.safety.stops),
+                last_speed=speed,
+            )
+        return out
