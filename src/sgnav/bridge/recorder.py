@@ -34,6 +34,7 @@ class RecorderNode(StateListener):
 
     def on_command(self, sample: zenoh.Sample) -> None:
         now = self.clock.now()
+
         def decode(payload: bytes, enc: str | None, car: str):
             return command_format(self.cfg, car).decode(payload, enc, car, self.yaw(car), now)
 
