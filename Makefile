@@ -72,8 +72,9 @@ sil-driver: $(STAMP)
 	$(PY) -m sgnav.bridge role=sil sil.driver=mavlink checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000_driver
 
 faults: $(STAMP)
-	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl
-	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl $(PY) -m pytest -q tests/bridge/test_faults.py tests/bridge/test_driver.py
+	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl experiments/results/bridge/mocap.jsonl
+	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl SGNAV_MOCAP_TABLE=$(CURDIR)/experiments/results/bridge/mocap.jsonl \
+		$(PY) -m pytest -q tests/bridge/test_faults.py tests/bridge/test_driver.py tests/bridge/test_mocap.py
 
 bench: $(STAMP)
 	mkdir -p experiments/results/bench
