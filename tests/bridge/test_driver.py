@@ -27,6 +27,7 @@ from sgnav.bridge.messages import (
     TWIST_STAMPED,
     CarState,
     VelocityCommand,
+    decode_twist,
     encode_bool,
     encode_command,
     encode_state,
@@ -58,8 +59,9 @@ class Feeder:
     so the only heartbeat is ours), the heartbeat (10 Hz), own state (20 Hz) and commands (4 Hz), each of
     which a test can stop; ``garbage`` sends undecodable commands instead of valid ones."""
 
-    def __init__(self, cfg) -> None:
+    def __init__(self, cfg, yaw: float = 0.0) -> None:
         self.session = zenoh.open(zenoh_config(cfg, "router"))
+        self.yaw = yaw
         self.on = {"heartbeat": True, "state": True, "cmd": True}
         self.garbage = False
         self.last_cmd = 0.0
@@ -79,7 +81,7 @@ class Feeder:
         while not self.stop.wait(max(start + k * 0.05 - time.monotonic(), 0.0)):
             t = time.monotonic() - start
             if self.on["state"]:
-                self.pubs["state"].put(encode_state(CarState("robot", t, 0.0, 0.0, 0.0, 0.0)))
+                self.pubs["state"].put(encode_state(CarState("robot", t, 0.0, 0.0, 0.0, 0.0, self.yaw)))
             if k % 2 == 0 and self.on["heartbeat"]:
                 self.pubs["heartbeat"].put(encode_bool(True))
             if k % 5 == 0 and self.on["cmd"]:
@@ -222,3 +224,28 @@ def test_the_setpoint_stream_keeps_its_rate_under_load(driver):
     )
     assert len(t) >= 0.9 * RATE * (end - start), f"{len(t)} setpoints in {end - start:.2f} s"
     assert gaps.max() <= 0.1, f"a {gaps.max():.3f} s gap: below the 10 Hz the autopilot's failsafe expects"
+
+
+def test_ros2_output_republishes_the_safe_command_in_base_link(tmp_path):
+    port = free_port()
+    overrides = [f"out={tmp_path}", f"zenoh.endpoint=tcp/127.0.0.1:{port}"]
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("bridge", overrides)
+    feeder = Feeder(cfg, yaw=math.pi / 2)  # the car faces north (map +y)
+    wait_for_port(port)
+    got: list[tuple[float, float]] = []
+    feeder.session.declare_subscriber(
+        "robot/cmd_vel", lambda s: got.append(decode_twist(s.payload.to_bytes(), str(s.encoding)))
+    )
+    procs = Fleet(tmp_path, overrides)
+    procs.start("driver", "role=driver", "car_id=robot", "driver.output=ros2")
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (got and got[-1][1] == pytest.approx(-SPEED)):
+            time.sleep(0.05)
+    finally:
+        feeder.close()
+        procs.stop()
+    # Commanded east (map +x) while facing north: in base_link (x forward, y left) that is to its right.
+    assert got and got[-1] == pytest.approx((0.0, -SPEED), abs=1e-9)
+    assert all(math.hypot(*v) <= SPEED + 1e-9 for v in got)

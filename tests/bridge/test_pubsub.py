@@ -44,7 +44,7 @@ def test_states_flow_through_the_router_and_bad_ones_are_counted(tmp_path):
     assert not any(t.is_alive() for t in threads)
     state, _ = listener.states["car_1"]
     assert (state.x, state.y, state.vx, state.stamp) == (1.0, -2.0, 0.5, 2.5)
-    assert listener.counters["rejected_state_unknown_car"] > 0 and listener.counters["rejected_state_decode"] > 0
+    assert listener.counters["rejected_state_unknown_car"] > 0 and listener.counters["rejected_state_encapsulation"] > 0
     assert "car_9" not in listener.states and "car_0" not in listener.states
     assert router.counters["heartbeats"] > 0
     assert (tmp_path / "status_listener.json").is_file()
