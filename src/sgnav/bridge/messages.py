@@ -117,6 +117,14 @@ def _yaw_quaternion(yaw: float):
     return _T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
 
 
+def _yaw(q) -> float:
+    """The yaw (rad) of a unit quaternion; Rejected when it is not one."""
+    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
+    if abs(norm - 1.0) > 1e-3:
+        raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+
+
 def _vec(x: float, y: float, z: float = 0.0):
     return _T["geometry_msgs/msg/Vector3"](x=float(x), y=float(y), z=float(z))
 
@@ -212,10 +220,7 @@ def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[
     _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w, vx=t.x, vy=t.y, vz=t.z, wx=w.x, wy=w.y, wz=w.z)
     if not (np.isfinite(msg.pose.covariance).all() and np.isfinite(msg.twist.covariance).all()):
         raise Rejected("non_finite", "covariance")
-    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
-    if abs(norm - 1.0) > 1e-3:
-        raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
-    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+    yaw = _yaw(q)
     return CarState(car_id, _stamp(msg.header), p.x, p.y, *to_world(t.x, t.y, yaw), yaw)
 
 
@@ -288,10 +293,7 @@ def decode_pose(payload: bytes, enc: str | None, frame_id: str) -> Pose2D:
         raise Rejected("frame", f"pose frame {msg.header.frame_id!r}, expected {frame_id!r}")
     p, q = msg.pose.position, msg.pose.orientation
     _finite(x=p.x, y=p.y, z=p.z, qx=q.x, qy=q.y, qz=q.z, qw=q.w)
-    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
-    if abs(norm - 1.0) > 1e-3:
-        raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
-    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+    yaw = _yaw(q)
     return Pose2D(_stamp(msg.header), p.x, p.y, yaw)
 
 
