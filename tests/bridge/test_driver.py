@@ -36,6 +36,8 @@ from sgnav.bridge.messages import (
 from sgnav.bridge.node import control_publisher, zenoh_config
 from sgnav.bridge.sil import Fleet, collect, free_port, wait_for_port
 
+from .proxy import Proxy
+
 RATE = 20.0
 PERIOD = 1.0 / RATE
 MARGIN = 0.1  # delivery and scheduling on a loaded 2-core box
@@ -133,24 +135,30 @@ def report(fault: str, to_zero: float | None, counters: dict) -> None:
 
 @pytest.fixture
 def driver(tmp_path):
-    port, mav = free_port(), free_port(socket.SOCK_DGRAM)
-    endpoint = f"tcp/127.0.0.1:{port}"
-    overrides = [f"out={tmp_path}", f"zenoh.endpoint={endpoint}", f"driver.rate_hz={RATE}"]
+    """The driver connected to the test's router through a proxy (for link faults), its MAVLink to a
+    recording autopilot."""
+    port, via, mav = free_port(), free_port(), free_port(socket.SOCK_DGRAM)
+    overrides = [f"out={tmp_path}", f"zenoh.endpoint=tcp/127.0.0.1:{port}", f"driver.rate_hz={RATE}"]
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("bridge", overrides)
     ap = Autopilot(f"udpin:127.0.0.1:{mav}", timeout=0.5)
     feeder = Feeder(cfg)
     wait_for_port(port)
+    proxy = Proxy(via, port)
     procs = Fleet(tmp_path, overrides)
-    procs.start("driver", "role=driver", "car_id=robot", f"driver.mavlink.url=udpout:127.0.0.1:{mav}")
-    yield ap, feeder, procs
+    procs.start(
+        "driver", "role=driver", "car_id=robot", f"driver.mavlink.url=udpout:127.0.0.1:{mav}",
+        f"zenoh.endpoint=tcp/127.0.0.1:{via}",
+    )  # fmt: skip
+    yield ap, feeder, procs, proxy
     feeder.close()
     procs.stop()
+    proxy.close()
     ap.close()
 
 
 def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
-    ap, feeder, procs = driver
+    ap, feeder, procs, proxy = driver
     wait_moving(ap)
     rows = []
 
@@ -168,6 +176,12 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     fault("commander silent (cmd_vel stops)", "cmd", 0.6 + PERIOD + MARGIN)
     fault("own state stream frozen", "state", 0.3 + 0.05 + PERIOD + MARGIN)
     fault("ground-station heartbeat lost", "heartbeat", 0.5 + 0.1 + PERIOD + MARGIN)
+    t_stall = time.monotonic()
+    proxy.mode = "stall"  # the driver's link holds every byte: no command, heartbeat or state gets through
+    time.sleep(1.2)
+    rows.append(("driver's link stalled", time_to_zero(ap, t_stall, time.monotonic()), 0.6 + PERIOD + MARGIN))
+    proxy.mode = "forward"
+    wait_moving(ap)
     t_garbage = feeder.last_cmd
     feeder.garbage = True
     time.sleep(1.5)
@@ -186,6 +200,10 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     time.sleep(0.2)
     feeder.on["cmd"] = True
     wait_moving(ap, timeout=5.0)
+    t_cut = time.monotonic()
+    proxy.mode = "reset"  # the driver's link is cut for good; its MAVLink stream goes on, with zeros
+    time.sleep(1.2)
+    rows.append(("driver's link cut", time_to_zero(ap, t_cut, time.monotonic()), 0.6 + PERIOD + MARGIN))
 
     feeder.close()
     procs.stop()
@@ -205,7 +223,7 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
 
 
 def test_the_setpoint_stream_keeps_its_rate_under_load(driver):
-    ap, feeder, _ = driver
+    ap, feeder, _, _ = driver
     wait_moving(ap)
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 2)]
     try:

@@ -1,8 +1,10 @@
 """Bridge CLI: ``python -m sgnav.bridge role=robot car_id=robot checkpoint=PATH`` (and the other roles).
 
-Roles: router (ground station), world (simulated cars + motion capture), robot, orca, recorder,
-estop (one message: ``estop.value=true|false``, ``estop.fleet=true|false``) and sil (the whole fleet
-on 127.0.0.1 for one episode, ``make sil``).
+Roles (one module each, see ``sgnav.bridge.roles``): router (ground station), world (simulated cars +
+motion capture), robot, orca, driver (on the car: safety, then MAVLink or ROS 2 cmd_vel), mocap
+(PoseStamped in, Odometry out), recorder, estop (one message: ``estop.value=true|false``,
+``estop.fleet=true|false``) and sil (the whole fleet on 127.0.0.1 for one episode, ``make sil``;
+``sil.driver=mavlink`` through the driver, ``make sil-driver``).
 """
 
 from __future__ import annotations
