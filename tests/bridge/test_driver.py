@@ -194,7 +194,10 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     held = moving(ap, t_stop + 0.2)
     rows.append(("fleet e-stop", time_to_zero(ap, t_stop, time.monotonic()), PERIOD + MARGIN))
     assert len(held) > 10 and not held[:, 1].any(), "the car moved while the e-stop was engaged"
-    feeder.on["cmd"] = False  # a release is refused while a non-zero command is in force
+    feeder.pubs["estop"].put(encode_bool(False))  # refused: a non-zero command is in force
+    time.sleep(0.3)
+    assert not moving(ap, t_stop + 0.2)[:, 1].any(), "a refused release moved the car"
+    feeder.on["cmd"] = False  # the commander stops; once its command is stale the release is accepted
     time.sleep(0.7)
     feeder.pubs["estop"].put(encode_bool(False))
     time.sleep(0.2)
@@ -214,6 +217,7 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     assert {"no_command", "own_state_stale", "heartbeat", "estop"} <= set(status["stops"])
     assert status["counters"]["rejected_cmd_encapsulation"] > 0
     assert status["counters"]["estop_engaged"] == 1 and status["counters"]["estop_released"] == 1
+    assert status["counters"]["estop_release_refused"] == 1
     with ap.lock:
         received = list(ap.setpoints)
     assert all(s.type_mask == VELOCITY_ONLY and s.frame == mavutil.mavlink.MAV_FRAME_LOCAL_NED for s in received)

@@ -82,8 +82,7 @@ class CarNode(StateListener):
             for fleet_wide, value in events:
                 if not value:
                     self.safety.on_command(0.0, 0.0, now)  # a release starts from standstill
-                applied = self.safety.on_estop(fleet_wide, value, now)
-                self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
+                self.apply_estop(self.safety, fleet_wide, value, now)
             if self.car_id in states:
                 self.safety.own_state_time = states[self.car_id][1]
             for car, (_, received) in states.items():

@@ -87,10 +87,7 @@ class DriverNode(Node):
         target, value = got
         now = self.clock.now()
         with self.lock:
-            if not value:
-                self.safety.on_command(0.0, 0.0, now)  # a release starts from standstill
-            applied = self.safety.on_estop(target is None, value, now)
-        self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
+            self.apply_estop(self.safety, target is None, value, now)
 
     def setup(self) -> None:
         s, car = self.session, self.car_id

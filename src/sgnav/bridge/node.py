@@ -22,7 +22,7 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.messages import CarState, Rejected, check_car_id, decode_state, encoding
-from sgnav.bridge.safety import SafetyConfig
+from sgnav.bridge.safety import CarSafety, SafetyConfig
 
 T = TypeVar("T")
 
@@ -130,6 +130,11 @@ class Node:
     def count(self, what: str, n: int = 1) -> None:
         with self.lock:
             self.counters[what] += n
+
+    def apply_estop(self, safety: CarSafety, fleet_wide: bool, value: bool, now: float) -> None:
+        """An e-stop message to ``safety``, counted as engaged, released or (a release) refused."""
+        applied = safety.on_estop(fleet_wide, value, now)
+        self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
 
     def encoding_of(self, sample: zenoh.Sample) -> str | None:
         """The sample's encoding for strict decoding; None (unchecked) for untyped ones if configured."""

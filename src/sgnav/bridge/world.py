@@ -73,8 +73,7 @@ class WorldNode(StateListener):
         now = self.clock.now()
         with self.lock:
             for car in self.cars if target is None else [target]:
-                applied = self.drivers[car].on_estop(target is None, value, now)
-                self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
+                self.apply_estop(self.drivers[car], target is None, value, now)
 
     def setup(self) -> None:
         s = self.session
