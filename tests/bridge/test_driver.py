@@ -4,7 +4,6 @@ setpoint stream keeps its rate while the machine is loaded. Times are the test's
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import socket
@@ -37,11 +36,13 @@ from sgnav.bridge.node import control_publisher, zenoh_config
 from sgnav.bridge.sil import Fleet, collect, free_port, wait_for_port
 
 from .proxy import Proxy
+from .tables import report_fault
 
 RATE = 20.0
 PERIOD = 1.0 / RATE
 MARGIN = 0.1  # delivery and scheduling on a loaded 2-core box
 SPEED = 0.5
+CAR = "robot (driver, MAVLink)"  # the fault table's car column
 
 
 def test_setpoint_frames():
@@ -125,14 +126,6 @@ def wait_moving(ap: Autopilot, timeout: float = 60.0) -> None:
     raise AssertionError("the driver never streamed the commanded velocity")
 
 
-def report(fault: str, to_zero: float | None, counters: dict) -> None:
-    path = os.environ.get("SGNAV_FAULT_TABLE")
-    if path:
-        row = {"fault": fault, "car": "robot (driver, MAVLink)", "time_to_zero_s": to_zero, "counters": counters}
-        with open(path, "a") as f:
-            f.write(json.dumps(row) + "\n")
-
-
 @pytest.fixture
 def driver(tmp_path):
     """The driver connected to the test's router through a proxy (for link faults), its MAVLink to a
@@ -212,7 +205,7 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     procs.stop()
     status = collect(tmp_path)["robot_driver"]
     for name, to_zero, bound in rows:
-        report(name, to_zero, status["stops"])
+        report_fault(name, CAR, to_zero, status["stops"])
         assert to_zero <= bound, f"{name}: zero after {to_zero:.3f} s, bound {bound:.3f} s"
     assert {"no_command", "own_state_stale", "heartbeat", "estop"} <= set(status["stops"])
     assert status["counters"]["rejected_cmd_encapsulation"] > 0
@@ -241,9 +234,8 @@ def test_the_setpoint_stream_keeps_its_rate_under_load(driver):
     t = moving(ap, start)[:, 0]
     t = t[t <= end]
     gaps = np.diff(t)
-    report(
-        "setpoint stream under full CPU load", None, {"rate_hz": len(t) / (end - start), "max_gap_s": float(gaps.max())}
-    )
+    stream = {"rate_hz": len(t) / (end - start), "max_gap_s": float(gaps.max())}
+    report_fault("setpoint stream under full CPU load", CAR, None, stream)
     assert len(t) >= 0.9 * RATE * (end - start), f"{len(t)} setpoints in {end - start:.2f} s"
     assert gaps.max() <= 0.1, f"a {gaps.max():.3f} s gap: below the 10 Hz the autopilot's failsafe expects"
 

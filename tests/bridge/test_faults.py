@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import struct
 import threading
 import time
@@ -33,6 +32,7 @@ from sgnav.bridge.node import control_publisher, zenoh_config
 from sgnav.bridge.sil import collect, free_port, start_fleet
 
 from .proxy import Proxy
+from .tables import report_fault
 
 ROOT = Path(__file__).resolve().parents[2]
 CHECKPOINT = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
@@ -116,15 +116,6 @@ def finish(procs, probe, out: Path) -> dict:
     return status
 
 
-def report(fault: str, car: str, to_zero: float | None, counters: dict) -> None:
-    """Append a row to the fault table when ``SGNAV_FAULT_TABLE`` names a file (``make faults``)."""
-    path = os.environ.get("SGNAV_FAULT_TABLE")
-    if path:
-        row = {"fault": fault, "car": car, "time_to_zero_s": to_zero, "counters": counters}
-        with open(path, "a") as f:
-            f.write(json.dumps(row) + "\n")
-
-
 def time_to_zero(world: dict, car: str, t_fault: float) -> float:
     """World seconds from ``t_fault`` until the car's driver output is zero and stays zero."""
     t = np.asarray(world["trajectory"]["t"])
@@ -145,7 +136,7 @@ def test_killed_orca_car_is_stopped_by_the_watchdog(fleet_run, tmp_path):
     status = finish(procs, probe, tmp_path)
     world = status["world"]
     to_zero = time_to_zero(world, "car_0", t_kill)
-    report("ORCA car killed (SIGKILL)", "car_0", to_zero, {"world driver stops": world["driver_stops"]["car_0"]})
+    report_fault("ORCA car killed (SIGKILL)", "car_0", to_zero, {"world driver stops": world["driver_stops"]["car_0"]})
     assert to_zero <= WATCHDOG_TO_ZERO
     assert world["driver_stops"]["car_0"].get("no_command", 0) >= 1
     # The others noticed the silent car too (its state still comes from the world, so only the
@@ -159,7 +150,7 @@ def test_frozen_robot_state_stops_the_robot(fleet_run, tmp_path):
     status = finish(procs, probe, tmp_path)
     # Own state older than 0.3 s -> the robot node commands zero at once; the driver decelerates.
     to_zero = time_to_zero(status["world"], "robot", 2.0)
-    report("robot's state stream frozen", "robot", to_zero, {"robot node stops": status["robot"]["stops"]})
+    report_fault("robot's state stream frozen", "robot", to_zero, {"robot node stops": status["robot"]["stops"]})
     assert to_zero <= 0.3 + 0.05 + 1.0 / 8.0 + 0.25
     assert status["robot"]["stops"].get("own_state_stale", 0) >= 1
     assert all(code == 0 for code in status["exit_codes"].values())
@@ -215,7 +206,7 @@ def test_garbage_payloads_are_rejected_and_never_used(fleet_run, tmp_path):
     robot = np.asarray(world["trajectory"]["cmd"])[:, 0]
     rejected = {k: v for k, v in world["counters"].items() if k.startswith("rejected")}
     rejected.update({f"car_0 {k}": v for k, v in status["car_0"]["counters"].items() if k.startswith("rejected")})
-    report("garbage/empty/truncated/NaN/mistyped payloads", "robot", 0.0 if not robot.any() else None, rejected)
+    report_fault("garbage/empty/truncated/NaN/mistyped payloads", "robot", 0.0 if not robot.any() else None, rejected)
     assert not robot.any(), "a rejected command moved the robot"
     assert world["commands_received"].get("robot", 0) == 0
     for reason in ("decode", "size", "non_finite", "wrong_type"):
@@ -252,8 +243,8 @@ def test_link_stall_and_cut_stop_the_robot(fleet_run, tmp_path):
     moving = np.nonzero((t >= t_cut) & (robot > 0))[0]
     cut_zero = float(t[moving[-1] + 1] - t_cut) if moving.size else 0.0
     stops = {"world driver stops": world["driver_stops"]["robot"], "robot node stops": status["robot"]["stops"]}
-    report("robot's link stalled (proxy holds bytes)", "robot", stall_zero, stops)
-    report("robot's link cut (proxy resets)", "robot", cut_zero, stops)
+    report_fault("robot's link stalled (proxy holds bytes)", "robot", stall_zero, stops)
+    report_fault("robot's link cut (proxy resets)", "robot", cut_zero, stops)
     assert stalled.any() and not robot[stalled].any(), "the robot kept moving through a stalled link"
     assert robot[(t > t_cut + WATCHDOG_TO_ZERO)].max() == 0.0, "the robot kept moving after the link was cut"
     assert world["driver_stops"]["robot"].get("no_command", 0) >= 2
@@ -274,7 +265,7 @@ def test_estop_latches_and_releases(fleet_run, tmp_path):
     speed = np.linalg.norm(np.asarray(world["trajectory"]["cmd"]), axis=-1)
     held = (t > t_stop + 0.25) & (t < t_release)
     moving = np.nonzero((t >= t_stop) & (t < t_release) & (speed.max(-1) > 0))[0]
-    report(
+    report_fault(
         "fleet e-stop, then release",
         "all",
         float(t[moving[-1] + 1] - t_stop) if moving.size else 0.0,

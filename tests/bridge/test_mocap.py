@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import threading
 import time
 
@@ -20,6 +19,8 @@ from sgnav.bridge.messages import ODOMETRY, POSE_STAMPED, Pose2D, decode_state, 
 from sgnav.bridge.mocap import MocapNode, PoseTracker, TrackerConfig
 from sgnav.bridge.node import zenoh_config
 from sgnav.bridge.sil import free_port, wait_for_port
+
+from .tables import MOCAP_TABLE, append_row
 
 RATE = 100.0  # Hz, a typical NOKOV / OptiTrack / Vicon stream
 NOISE = 0.001  # m, marker noise of a calibrated system
@@ -36,13 +37,6 @@ def circle_stream(seconds: float, rng: np.random.Generator, speed: float = 1.0, 
         yield t, pos, vel, Pose2D(t, float(meas[0]), float(meas[1]), a + math.pi / 2)
 
 
-def report(name: str, figures: dict) -> None:
-    path = os.environ.get("SGNAV_MOCAP_TABLE")
-    if path:
-        with open(path, "a") as f:
-            f.write(json.dumps({"case": name, **figures}) + "\n")
-
-
 def test_velocity_error_is_bounded_on_a_noisy_stream():
     tracker, rng = PoseTracker(TrackerConfig()), np.random.default_rng(0)
     errors = []
@@ -53,7 +47,7 @@ def test_velocity_error_is_bounded_on_a_noisy_stream():
             errors.append(math.hypot(state.vx - vel[0], state.vy - vel[1]))
     errors = np.array(errors)
     rms, worst = float(np.sqrt((errors**2).mean())), float(errors.max())
-    report("1 m/s circle, 100 Hz, 1 mm noise", {"rms_m_s": rms, "max_m_s": worst})
+    append_row(MOCAP_TABLE, {"case": "1 m/s circle, 100 Hz, 1 mm noise", "rms_m_s": rms, "max_m_s": worst})
     # A 4 Hz low-pass lags a turning car by ~40 ms (0.02 m/s here) and passes ~0.06 m/s of noise.
     assert rms < 0.1 and worst < 0.25
 
@@ -79,7 +73,8 @@ def test_dropouts_are_never_published_stale_and_the_velocity_recovers():
     # short occlusion never outlives the limit.
     assert len(hidden) > 70 and 2.19 < min(hidden) and max(hidden) < 2.6
     assert max(errors) < 0.3
-    report("occlusions of 0.6 s and 0.1 s", {"max_age_s": max(ages), "max_error_after_m_s": max(errors)})
+    row = {"case": "occlusions of 0.6 s and 0.1 s", "max_age_s": max(ages), "max_error_after_m_s": max(errors)}
+    append_row(MOCAP_TABLE, row)
 
 
 def test_out_of_order_and_jumping_poses_are_rejected_and_counted():

@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from .cases import REPORTED
+
 
 def run(cwd, module: str, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True, timeout=300)
@@ -16,10 +18,7 @@ def run(cwd, module: str, *args: str) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize(
     "override, expected",
     [
-        ("env.robot_v_pref=-1", "env.robot_v_pref = -1: must be > 0 (m/s)"),
-        ("env.human_radius=nan", "env.human_radius = nan: must be a finite number"),
-        ("env.time_limit=-5", "env.time_limit = -5: must be > 0 (s)"),
-        ("env.time_step=0", "env.time_step = 0: must be > 0 (s)"),
+        *REPORTED,
         ("env.robot_vpref=-1", "env.robot_vpref: unknown key; did you mean 'env.robot_v_pref'?"),
     ],
 )

@@ -17,6 +17,8 @@ from sgnav._conf import CONF_DIR
 from sgnav.config import ConfigError, validate_as
 from sgnav.config.schema import SCHEMAS
 
+from .cases import REPORTED
+
 ROOT = Path(__file__).resolve().parents[2]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
 SWEEPS = ROOT / "experiments" / "sweeps"
@@ -63,10 +65,7 @@ def test_the_table1_sweep_configs_validate(name):
 @pytest.mark.parametrize(
     "override, expected",
     [
-        ("env.robot_v_pref=-1", "env.robot_v_pref = -1: must be > 0 (m/s)"),
-        ("env.human_radius=nan", "env.human_radius = nan: must be a finite number"),
-        ("env.time_limit=-5", "env.time_limit = -5: must be > 0 (s)"),
-        ("env.time_step=0", "env.time_step = 0: must be > 0 (s)"),
+        *REPORTED,
         ("env.time_limit=0.2", "env.time_limit = 0.2: must be > env.time_step (0.25 s)"),
         ("env.num_humans=-2", "env.num_humans = -2: must be >= 0 and <= 1000"),
         ("env.num_humans=2.5", "env.num_humans = 2.5: must be an integer"),

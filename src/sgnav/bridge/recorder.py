@@ -21,6 +21,7 @@ class RecorderNode(StateListener):
         self.out.mkdir(parents=True, exist_ok=True)
         self.file = (self.out / "recorder.jsonl").open("w")
         self.paths: dict[str, list[tuple[float, float]]] = {}
+        self.formats = {c: command_format(cfg, c) for c in self.cars}
 
     def write(self, row: dict) -> None:
         with self.lock:
@@ -34,11 +35,7 @@ class RecorderNode(StateListener):
 
     def on_command(self, sample: zenoh.Sample) -> None:
         now = self.clock.now()
-
-        def decode(payload: bytes, enc: str | None, car: str):
-            return command_format(self.cfg, car).decode(payload, enc, car, self.yaw(car), now)
-
-        got = self.accept(sample, "cmd", decode)
+        got = self.accept(sample, "cmd", lambda p, e, car: self.formats[car].decode(p, e, car, self.yaw(car), now))
         if got is not None:
             car, cmd = got
             self.write({"t": now, "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})

@@ -52,12 +52,12 @@ def unknown_overrides(overrides: list[str], schema: type) -> list[str]:
     return problems
 
 
-def run_cli(main: Callable[[], Any], schema: str, argv: list[str] | None = None) -> None:
+def run_cli(main: Callable[[], Any], schema: str) -> None:
     """Run the Hydra-decorated ``main`` of a CLI whose config follows ``SCHEMAS[schema]``, after checking
     the overrides on its command line."""
     from hydra._internal.utils import get_args_parser
 
-    args, _ = get_args_parser().parse_known_args(sys.argv[1:] if argv is None else argv)
+    args, _ = get_args_parser().parse_known_args(sys.argv[1:])
     problems = unknown_overrides(list(args.overrides or []), SCHEMAS[schema])
     if problems:
         refuse(ConfigError(problems))

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import torch
 from omegaconf import DictConfig
 from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
-from sgnav.config.schema import EnvSchema
 from sgnav.envs.crowd_env import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig, OrcaConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
+
+if TYPE_CHECKING:
+    from sgnav.config.schema import EnvSchema
 
 
 def crowdnav_config(env_cfg: DictConfig | EnvSchema) -> CrowdNavConfig:
