@@ -4,9 +4,9 @@ defaults:
   - env: circle_crossing
   - policy: sg_hdrl
   - logger: csv
-  - experiment: null
-  - override hydra/job_logging: stdout
   - _self_
+  - experiment: null         # after _self_: an experiment overrides the train defaults below
+  - override hydra/job_logging: stdout
 
 seed: 0
 device: cpu
@@ -17,6 +17,7 @@ train:
   save_buffers: false        # also dump the replay buffers beside the checkpoint (for exact resumption)
   time_budget_min: 60        # stop cleanly after this many minutes (null: no limit)
   total_frames: 2400000      # env frames; the epsilon and lr schedules are relative to this
+  collector: sync           # sync: collect and learn in one process; async: collect in a second process
   num_envs: 32
   steps_per_batch: 4         # collector batch = num_envs * steps_per_batch frames
   buffer_size: 200000

@@ -7,6 +7,7 @@ subgoal_distance: null
 embed_dim: null
 hidden_dim: null
 head_sizes: null
+demo_frames: null
 value_net: null
 local_map: null
 lookahead: null

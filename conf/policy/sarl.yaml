@@ -7,6 +7,7 @@ subgoal_distance: null
 embed_dim: null
 hidden_dim: null
 head_sizes: null
+demo_frames: null
 value_net:                 # CrowdNav policy.config [sarl]
   mlp1: [150, 100]         # pair embedding e (ReLU after the last layer)
   mlp2: [100, 50]          # pair feature f

@@ -47,6 +47,12 @@ def test_experiment_and_logger_options_validate(extra):
     validate_as(composed("config", *extra), "train")
 
 
+def test_the_paper_experiment_overrides_the_train_defaults():
+    cfg = composed("config", "experiment=paper")
+    assert (cfg.train.lr, cfg.train.lr_end, cfg.train.eps_fraction, cfg.train.total_frames) == (1e-5, None, 0.2, 4_000_000)
+    assert composed("config", "experiment=paper", "train.lr=3e-5").train.lr == 3e-5
+
+
 @pytest.mark.parametrize("policy", ["orca", "linear", "sg_hdrl"])
 def test_eval_bench_bridge_validate(policy):
     checkpoint = [f"checkpoint={SG_HDRL}"] if policy == "sg_hdrl" else []

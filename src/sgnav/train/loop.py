@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
-from torchrl.collectors import Collector
+from tensordict.nn import TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import DQNLoss, SoftUpdate
 
@@ -24,6 +24,8 @@ from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_check
 from sgnav.config import validate_as
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
+from sgnav.train.collectors import episodes_begun, make_collector
+from sgnav.train.demonstrator import OrcaDemonstrator
 from sgnav.train.logger import RunLogger
 from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_success
@@ -139,14 +141,19 @@ def train(cfg: DictConfig) -> Path:
 
     # Training episodes are scenario seeds 2000 + i (CrowdNav's train offset), in order; a resumed run
     # starts after the last episode begun before the checkpoint. Validation: seeds 0 .. val_episodes - 1.
-    env = make_env(cfg.env, int(tc.num_envs), counters["next_train_seed"], transforms=env_transforms(cfg.policy))
     val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
-    collector = Collector(
-        env,
-        modules.policy(explore=True),
-        frames_per_batch=int(tc.num_envs) * int(tc.steps_per_batch),
-        total_frames=-1,
-        auto_register_policy_transforms=False,
+    # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
+    # safety space); the networks learn from them as from any other transition.
+    demo_frames = int(cfg.policy.demo_frames or 0)
+    demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
+    demo.active.fill_(counters["frames"] < demo_frames)
+    collector, env = make_collector(
+        tc.collector,
+        cfg,
+        env_transforms,
+        counters["next_train_seed"],
+        TensorDictSequential(modules.policy(explore=True), demo),
+        worker_seed=int(cfg.seed) + counters["next_train_seed"],
     )
     greedy = modules.policy(explore=False)
     logger = RunLogger(out, cfg, counters["frames"] if tc.resume is not None else None)
@@ -165,7 +172,8 @@ def train(cfg: DictConfig) -> Path:
         return lr
 
     def save(path: Path) -> Path:
-        counters["next_train_seed"] = env.base_env.next_scenario_seed
+        if env is not None:  # async: counted from the batches received (episodes_begun)
+            counters["next_train_seed"] = env.base_env.next_scenario_seed
         state = {
             "nets": {k: v.state_dict() for k, v in modules.nets().items()},
             "low_loss": low_loss.state_dict(),
@@ -192,6 +200,9 @@ def train(cfg: DictConfig) -> Path:
     loss_l = loss_h = math.nan
     for data in collector:
         tracker.record(data)
+        if env is None:
+            counters["next_train_seed"] = episodes_begun(data)
+        demo.active.fill_(counters["frames"] < demo_frames)
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)

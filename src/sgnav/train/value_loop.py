@@ -17,13 +17,13 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig
 from torch import nn
-from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
+from sgnav.train.collectors import episodes_begun, make_collector
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
 from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule
@@ -111,24 +111,25 @@ def train_value(cfg: DictConfig) -> Path:
                 {"frames": 0, "wall_min": counters["wall_s"] / 60, "imitation_epoch": epoch + 1, "loss_imitation": loss}
             )
 
-    env = make_env(cfg.env, int(tc.num_envs), counters["next_train_seed"], transforms=env_transforms(cfg.policy))
     val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
-    sim = base_env(env)
-    explore, egreedy = lookahead_policy(value, cfg.policy, sim.cfg, explore=True)
-    greedy, _ = lookahead_policy(value, cfg.policy, sim.cfg)
-    collector = Collector(
-        env,
+    sim_cfg = base_env(val_env).cfg
+    explore, egreedy = lookahead_policy(value, cfg.policy, sim_cfg, explore=True)
+    greedy, _ = lookahead_policy(value, cfg.policy, sim_cfg)
+    collector, env = make_collector(
+        tc.collector,
+        cfg,
+        env_transforms,
+        counters["next_train_seed"],
         explore,
-        frames_per_batch=int(tc.num_envs) * int(tc.steps_per_batch),
-        total_frames=-1,
-        auto_register_policy_transforms=False,
+        worker_seed=int(cfg.seed) + counters["next_train_seed"],
     )
 
     def epsilon(frames: int) -> float:
         return linear_schedule(tc.eps_start, tc.eps_end, float(vc.eps_fraction) * total_frames, frames)
 
     def save(path: Path) -> Path:
-        counters["next_train_seed"] = sim.next_scenario_seed
+        if env is not None:  # async: counted from the batches received (episodes_begun)
+            counters["next_train_seed"] = base_env(env).next_scenario_seed
         state = {
             "nets": {"value": value.state_dict(), "target": target.state_dict()},
             "opt": opt.state_dict(),
@@ -150,6 +151,8 @@ def train_value(cfg: DictConfig) -> Path:
     loss = math.nan
     for data in collector:
         tracker.record(data)
+        if env is None:
+            counters["next_train_seed"] = episodes_begun(data)
         eps = epsilon(counters["frames"])
         egreedy.eps.fill_(eps)
         batch = data.select(*TRANSITION_KEYS).reshape(-1)

@@ -1,0 +1,41 @@
+"""ORCA-robot demonstrations for the DQN agents: while it is active, the collector's actions are the ORCA
+robot's velocity snapped to the nearest of the discrete actions, so the replay buffer holds episodes
+that reach the goal (CrowdNav warm-starts its value networks on ORCA demonstrations the same way)."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torch import Tensor
+
+from sgnav.policies.orca_robot import OrcaRobot
+from sgnav.sim.config import CrowdNavConfig
+
+
+def nearest_action(velocity: Tensor, actions: Tensor) -> Tensor:
+    """Index [B] of the action in ``actions`` [A, 2] (m/s) closest to each ``velocity`` [B, 2] (m/s)."""
+    return torch.cdist(velocity.to(actions.dtype), actions).argmin(-1)
+
+
+class OrcaDemonstrator(TensorDictModuleBase):
+    """Overwrites ``action`` with the ORCA robot's, snapped to ``actions``, while ``active`` is set.
+
+    Placed after the exploring policy, so the other keys that policy writes (SG-HDRL's subgoal) stay as
+    the policy chose them. ``active`` is a buffer, so it travels with the policy's state.
+    """
+
+    def __init__(self, env_cfg: CrowdNavConfig, safety_space: float, actions: Tensor) -> None:
+        super().__init__()
+        self.in_keys = ["robot_state", "human_states", "action"]
+        self.out_keys = ["action"]
+        self.orca = OrcaRobot(env_cfg, safety_space)
+        self.register_buffer("actions", actions.clone())
+        self.register_buffer("active", torch.tensor(False))
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if bool(self.active):
+            velocity = self.orca(tensordict["robot_state"], tensordict["human_states"])
+            action = nearest_action(velocity, self.actions)
+            tensordict.set("action", action.to(tensordict["action"].dtype).reshape(tensordict["action"].shape))
+        return tensordict
