@@ -31,6 +31,8 @@ train:
   alpha: 0.1                 # weight of the intrinsic reward in R_L = R_E + alpha * R_I
   tau: 0.005                 # soft target update per gradient step
   double_dqn: true
+  demo_weight: 1.0           # with policy.demo_frames: weight of DQfD's large-margin loss on the demonstrations
+  demo_margin: 0.8           # its margin (DQfD's), in Q units
   grad_clip: 10.0
   eps_start: 0.5
   eps_end: 0.1

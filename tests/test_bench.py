@@ -48,8 +48,16 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     orca = next(r for r in records if r["name"] == "orca_per_scene")
     assert orca["scenes"] == 30 and orca["rvo2_do_step"] > 0 and orca["kernel"] > 0
     names = [r["name"] for r in records]
-    for name in ("policy_decisions", "policy_latency_batch1", "train_frames", "train_updates"):
+    for name in ("policy_decisions", "policy_latency_batch1", "train_async_speedup"):
         assert [r["policy"] for r in records if r["name"] == name] == ["sg_hdrl_l", "sarl"]
+    for name in ("train_frames", "train_updates", "train_core_seconds"):
+        got = [(r["policy"], r["collector"]) for r in records if r["name"] == name]
+        assert got == [(p, c) for p in ("sg_hdrl_l", "sarl") for c in ("sync", "async")]
+        # A 1-second run may end inside the warm-up frames, before any update.
+        assert all(r["value"] >= 0 if name == "train_updates" else r["value"] > 0 for r in records if r["name"] == name)
+    frames = {(r["policy"], r["collector"]): r["value"] for r in records if r["name"] == "train_frames"}
+    for r in (r for r in records if r["name"] == "train_async_speedup"):
+        assert r["value"] == round(frames[r["policy"], "async"] / frames[r["policy"], "sync"], 2)
     assert names.count("bridge_cmd_latency") == 1
     latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
     assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]

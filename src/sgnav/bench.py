@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import logging
+import resource
 import statistics
 import tempfile
 import time
@@ -272,15 +273,23 @@ def policy_latency_ms(policy: str, repeats: int) -> float:
         torch.set_num_threads(threads)
 
 
-def training_throughput(policy: str, minutes: float) -> dict[str, float]:
-    """Env frames/s and gradient updates/s of the default training loop, over a short real run (for lm_sarl /
-    sarl: of the TD stage, after a short imitation stage that is not counted)."""
+def _cpu_seconds() -> float:
+    """CPU time (s) of this process and of its children that have ended (the async collector's worker)."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def training_throughput(policy: str, minutes: float, collector: str = "sync") -> dict[str, float]:
+    """Env frames/s, gradient updates/s and CPU core-seconds per 1M frames of the default training loop with
+    ``collector`` (sync or async), over a short real run (for lm_sarl / sarl: of the TD stage, after a short
+    imitation stage whose wall time is not counted; its CPU time is)."""
     with tempfile.TemporaryDirectory() as out:
         cfg = _train_config(
             policy,
             [
                 f"train.out={out}",
                 f"train.time_budget_min={minutes}",
+                f"train.collector={collector}",
                 "logger=none",
                 "train.progress=false",
                 "train.val_interval_frames=100000000",
@@ -290,13 +299,19 @@ def training_throughput(policy: str, minutes: float) -> dict[str, float]:
             ],
         )
         threads = torch.get_num_threads()  # training sets its own (train.threads); later measurements keep ours
+        cpu = _cpu_seconds()
         try:
             with torch.enable_grad():
                 counters = load_checkpoint((train_value if policy in VALUE_POLICIES else train)(cfg)).state["counters"]
         finally:
             torch.set_num_threads(threads)
+        cpu = _cpu_seconds() - cpu
     wall = counters["wall_s"] - counters.get("imitation_s", 0.0)
-    return {"frames_per_s": counters["frames"] / wall, "updates_per_s": counters["updates"] / wall}
+    return {
+        "frames_per_s": counters["frames"] / wall,
+        "updates_per_s": counters["updates"] / wall,
+        "core_s_per_1M_frames": cpu / counters["frames"] * 1e6,
+    }
 
 
 def _emit_summary(per_env: dict[tuple[str, int, int], float]) -> None:
@@ -429,24 +444,20 @@ def main(cfg: DictConfig) -> None:
         _emit(
             {"name": "policy_latency_batch1", "policy": policy, "value": round(latency, 3), "unit": "ms", "threads": 1}
         )
-        if b.train_minutes:
-            rates = training_throughput(policy, float(b.train_minutes))
-            _emit(
-                {
-                    "name": "train_frames",
-                    "policy": policy,
-                    "value": round(rates["frames_per_s"], 1),
-                    "unit": "env frames/s",
-                }
-            )
-            _emit(
-                {
-                    "name": "train_updates",
-                    "policy": policy,
-                    "value": round(rates["updates_per_s"], 2),
-                    "unit": "gradient updates/s (one per level)",
-                }
-            )
+        frames_per_s = {}
+        for collector in b.train_collectors if b.train_minutes else []:
+            rates = training_throughput(policy, float(b.train_minutes), collector)
+            frames_per_s[collector] = rates["frames_per_s"]
+            where = {"policy": policy, "collector": collector}
+            _emit({"name": "train_frames", **where, "value": round(rates["frames_per_s"], 1), "unit": "env frames/s"})
+            _emit({"name": "train_updates", **where, "value": round(rates["updates_per_s"], 2),
+                   "unit": "gradient updates/s (one per level)"})  # fmt: skip
+            _emit({"name": "train_core_seconds", **where, "value": round(rates["core_s_per_1M_frames"], 1),
+                   "unit": "CPU core-s per 1M frames (all processes)"})  # fmt: skip
+        if {"sync", "async"} <= frames_per_s.keys():
+            speedup = frames_per_s["async"] / frames_per_s["sync"]
+            _emit({"name": "train_async_speedup", "policy": policy, "value": round(speedup, 2),
+                   "unit": "x (async frames/s over sync)"})  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -49,7 +49,12 @@ def test_experiment_and_logger_options_validate(extra):
 
 def test_the_paper_experiment_overrides_the_train_defaults():
     cfg = composed("config", "experiment=paper")
-    assert (cfg.train.lr, cfg.train.lr_end, cfg.train.eps_fraction, cfg.train.total_frames) == (1e-5, None, 0.2, 4_000_000)
+    assert (cfg.train.lr, cfg.train.lr_end, cfg.train.eps_fraction, cfg.train.total_frames) == (
+        1e-5,
+        None,
+        0.2,
+        4_000_000,
+    )
     assert composed("config", "experiment=paper", "train.lr=3e-5").train.lr == 3e-5
 
 

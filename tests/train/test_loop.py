@@ -109,3 +109,35 @@ def test_finished_returns_carries_partial_episodes_across_batches():
     done = torch.tensor([[True, False, False], [False, True, False]])
     assert finished_returns(partial, torch.ones(2, 3), done) == [4.0, 3.5]
     assert partial.tolist() == [2.0, 1.0]
+
+
+def test_the_sg_hdrl_l_recipe_reaches_the_goal_with_no_humans(tmp_path):
+    # The default recipe (ORCA warm start with DQfD's margin loss) at a CI budget: 4k demonstration
+    # frames, 20k of its own. Without the margin loss the greedy agent picked actions the demonstrator
+    # never took and timed out on every validation episode of this task.
+    out = tmp_path / "run"
+    small = ["env.num_humans=0", "train.num_envs=16", "train.warmup_frames=512", "train.eps_fraction=0.3"]
+    run(
+        "sgnav.train",
+        "policy=sg_hdrl_l",
+        "policy.demo_frames=4096",
+        "train.total_frames=24576",
+        "train.val_interval_frames=4096",
+        "train.val_episodes=10",
+        "train.progress=false",
+        f"train.out={out}",
+        *small,
+    )
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert float(rows[-1]["train_success"]) >= 0.7  # epsilon 0.1 of its own after the demonstrations
+    run(
+        "sgnav.eval",
+        "policy=sg_hdrl_l",
+        "env.num_humans=0",
+        f"checkpoint={out / 'best.pt'}",
+        "eval.episodes=20",
+        f"eval.out={tmp_path / 'eval'}",
+        "eval.progress=false",
+    )
+    metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert metrics["success_rate"] >= 0.95

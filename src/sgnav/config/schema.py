@@ -215,6 +215,8 @@ class TrainSchema:
     alpha: float = spec(ge=0)
     tau: float = spec(gt=0, le=1)
     double_dqn: bool = spec()
+    demo_weight: float = spec(ge=0)
+    demo_margin: float = spec(ge=0)
     grad_clip: float | None = spec(gt=0)
     eps_start: float = spec(ge=0, le=1)
     eps_end: float = spec(ge=0, le=1)
@@ -299,6 +301,7 @@ class BenchSchema:
     policy_batches: list[int] = spec(ge=1)
     latency_repeats: int = spec(ge=1)
     train_minutes: float = spec(ge=0, unit="min")
+    train_collectors: list[Literal["sync", "async"]] = spec()
     bridge_messages: int = spec(ge=0)
 
     def rules(self, root: Any) -> Iterator[Problem]:

@@ -18,8 +18,18 @@ def nearest_action(velocity: Tensor, actions: Tensor) -> Tensor:
     return torch.cdist(velocity.to(actions.dtype), actions).argmin(-1)
 
 
+def margin_loss(action_value: Tensor, action: Tensor, margin: float) -> Tensor:
+    """DQfD's large-margin loss (Hester et al., AAAI 2018, Eq. 2), mean over the batch:
+    max_a [Q(s, a) + margin * (a != a_E)] - Q(s, a_E), for Q ``action_value`` [B, A] and the
+    demonstrator's ``action`` a_E [B]. It is 0 once a_E leads every other action by ``margin``."""
+    penalty = torch.full_like(action_value, margin).scatter(-1, action.unsqueeze(-1), 0.0)
+    chosen = action_value.gather(-1, action.unsqueeze(-1)).squeeze(-1)
+    return ((action_value + penalty).max(-1).values - chosen).mean()
+
+
 class OrcaDemonstrator(TensorDictModuleBase):
-    """Overwrites ``action`` with the ORCA robot's, snapped to ``actions``, while ``active`` is set.
+    """Overwrites ``action`` with the ORCA robot's, snapped to ``actions``, while ``active`` is set, and
+    writes ``demo`` [B] (True for those steps) so the learner can tell demonstrations apart.
 
     Placed after the exploring policy, so the other keys that policy writes (SG-HDRL's subgoal) stay as
     the policy chose them. ``active`` is a buffer, so it travels with the policy's state.
@@ -28,14 +38,15 @@ class OrcaDemonstrator(TensorDictModuleBase):
     def __init__(self, env_cfg: CrowdNavConfig, safety_space: float, actions: Tensor) -> None:
         super().__init__()
         self.in_keys = ["robot_state", "human_states", "action"]
-        self.out_keys = ["action"]
+        self.out_keys = ["action", "demo"]
         self.orca = OrcaRobot(env_cfg, safety_space)
         self.register_buffer("actions", actions.clone())
         self.register_buffer("active", torch.tensor(False))
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict["action"]
         if bool(self.active):
             velocity = self.orca(tensordict["robot_state"], tensordict["human_states"])
-            action = nearest_action(velocity, self.actions)
-            tensordict.set("action", action.to(tensordict["action"].dtype).reshape(tensordict["action"].shape))
+            tensordict.set("action", nearest_action(velocity, self.actions).to(action.dtype).reshape(action.shape))
+        tensordict.set("demo", self.active.expand(action.shape).clone())
         return tensordict

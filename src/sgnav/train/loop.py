@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictSequential
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import DQNLoss, SoftUpdate
 
@@ -25,7 +26,7 @@ from sgnav.config import validate_as
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
 from sgnav.train.collectors import episodes_begun, make_collector
-from sgnav.train.demonstrator import OrcaDemonstrator
+from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
 from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_success
@@ -52,10 +53,18 @@ def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) ->
 
 
 def _dqn_update(
-    loss: DQNLoss, opt: torch.optim.Optimizer, target: SoftUpdate, batch: TensorDictBase, grad_clip: float
+    loss: DQNLoss,
+    opt: torch.optim.Optimizer,
+    target: SoftUpdate,
+    batch: TensorDictBase,
+    grad_clip: float,
+    extra: Callable[[TensorDictBase], torch.Tensor] | None = None,
 ) -> float:
-    """One gradient step on a sampled batch, then the soft target update; returns the loss value."""
+    """One gradient step on a sampled batch (the DQN loss, plus ``extra(batch)`` when given), then the soft
+    target update; returns the loss value."""
     value = loss(batch)["loss"]
+    if extra is not None:
+        value = value + extra(batch)
     opt.zero_grad()
     value.backward()
     torch.nn.utils.clip_grad_norm_(loss.parameters(), grad_clip)
@@ -64,9 +73,26 @@ def _dqn_update(
     return value.item()
 
 
+def demo_margin_term(
+    value_net: TensorDictModuleBase, weight: float, margin: float
+) -> Callable[[TensorDictBase], torch.Tensor]:
+    """``weight`` x DQfD's large-margin loss of ``value_net`` on a batch's demonstration rows (``demo``; 0
+    without any), so the demonstrator's action leads the actions it never took."""
+
+    def term(batch: TensorDictBase) -> torch.Tensor:
+        demos = batch[batch["demo"].reshape(-1)]
+        if demos.numel() == 0:
+            return torch.zeros(())
+        q = value_net(demos.select(*value_net.in_keys).clone())["action_value"]
+        return weight * margin_loss(q, demos["action"], margin)
+
+    return term
+
+
 def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDictBase:
     """Low-level transitions [B*T]: the subgoal is held across the step (h-DQN), reward R_E + alpha * R_I."""
-    keys = [*OBS_KEYS, "action", *(("next", k) for k in (*OBS_KEYS, "reward", "done", "terminated", "truncated"))]
+    nxt = (*OBS_KEYS, "reward", "done", "terminated", "truncated")
+    keys = [*OBS_KEYS, "action", "demo", *(("next", k) for k in nxt)]
     if hier:
         keys += ["subgoal_offset", "subgoal_pos", ("next", "intrinsic_reward")]
     low = data.select(*keys)
@@ -147,6 +173,7 @@ def train(cfg: DictConfig) -> Path:
     demo_frames = int(cfg.policy.demo_frames or 0)
     demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
     demo.active.fill_(counters["frames"] < demo_frames)
+    margin = demo_margin_term(modules.low_value, float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
     collector, env = make_collector(
         tc.collector,
         cfg,
@@ -216,7 +243,7 @@ def train(cfg: DictConfig) -> Path:
 
         if counters["frames"] >= tc.warmup_frames:
             for _ in range(int(tc.updates_per_batch)):
-                loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip)
+                loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip, margin)
                 if hier and len(high_rb) >= tc.batch_size:
                     loss_h = _dqn_update(high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
                 counters["updates"] += 1
