@@ -15,6 +15,7 @@ eval:
   out: outputs/eval
   progress: true
   threads: null    # torch threads (null: torch's default); 1 per job in parallel sweeps
+  method: null     # the row this evaluation fills in the result tables (null: the policy's name)
 
 hydra:
   callbacks:

@@ -217,6 +217,7 @@ class TrainSchema:
     double_dqn: bool = spec()
     demo_weight: float = spec(ge=0)
     demo_margin: float = spec(ge=0)
+    demo_updates: int = spec(ge=0)
     grad_clip: float | None = spec(gt=0)
     eps_start: float = spec(ge=0, le=1)
     eps_end: float = spec(ge=0, le=1)
@@ -263,6 +264,7 @@ class EvalSchema:
     out: str = spec()
     progress: bool = spec()
     threads: int | None = spec(ge=1)
+    method: str | None = spec(pattern=r"[A-Za-z0-9_]+")
 
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.seed + self.episodes - 1 > SEED_MAX:

@@ -162,6 +162,7 @@ def evaluate(cfg: DictConfig) -> dict:
     metrics = compute_metrics(rec, base.cfg.time_step, base.cfg.time_limit)
     metrics.update(
         policy=entry.name,
+        method=cfg.eval.method or entry.name,
         scenario=cfg.env.scenario,
         num_humans=int(cfg.env.num_humans),
         robot_visible=bool(cfg.env.robot_visible),

@@ -10,9 +10,8 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from sgnav.eval.claims import BOOTSTRAP_SAMPLES, Verdict, claims, claims_markdown
 from sgnav.eval.evaluate import evaluate
-
-BOOTSTRAP_SAMPLES = 2000
 
 
 def bootstrap_interval(values: np.ndarray, *, samples: int = BOOTSTRAP_SAMPLES, seed: int = 0) -> tuple[float, float]:
@@ -120,6 +119,7 @@ TABLE1_METHODS = (
     ("sarl", "SARL"),
     ("sg_hdrl_l", "RN-ST-GANet (SG-HDRL-L)"),
     ("sg_hdrl", "SG-HDRL"),
+    ("sg_hdrl_paper_hp", "SG-HDRL (paper hyper-parameters)"),
 )
 
 
@@ -253,8 +253,9 @@ def table1_gaps(summaries: dict[str, dict]) -> list[str]:
     return gaps
 
 
-def table1_markdown(summaries: dict[str, dict], notes: str = "") -> str:
-    """Table 1 in the paper's columns, our row (sgnav) above the paper's for each method."""
+def table1_markdown(summaries: dict[str, dict], notes: str = "", verdicts: list[Verdict] | None = None) -> str:
+    """Table 1 in the paper's columns, our row (sgnav) above the paper's for each method, then the
+    paper's claims decided on our evaluations (``verdicts``, see :mod:`sgnav.eval.claims`)."""
     lines = [
         "| method | source | failures % (collision / time-out) | time to goal avg / p75 / p90 (s) | "
         "avg. return | discounted return | danger frequency % | avg. min distance (m) | path length (m) |",
@@ -285,11 +286,20 @@ def table1_markdown(summaries: dict[str, dict], notes: str = "") -> str:
         + ("\n".join(f"- {g}" for g in gaps) if gaps else "- none")
         + "\n"
     )
+    if verdicts is not None:
+        text += (
+            "\n## The paper's claims\n\n"
+            "Each claim is held when the 95% interval of the difference lies on its side of 0: a hierarchical "
+            f"bootstrap ({BOOTSTRAP_SAMPLES} resamples of the training seeds, then of the test episodes within "
+            "each; time to goal over successful episodes).\n\n" + claims_markdown(verdicts) + "\n"
+        )
     return text + (f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else "")
 
 
-def collect_table1(results: str | Path) -> dict[str, dict]:
-    """Summaries of every method under ``results`` (one folder per evaluated run, as the sweep writes)."""
+def collect_runs(results: str | Path) -> dict[str, list[tuple[dict, Path]]]:
+    """Every evaluation under ``results`` (one folder per evaluated run, as the sweep writes), by method:
+    ``[(metrics.json dict, episodes.csv path)]``, one per training seed. The method is the metrics'
+    ``method`` (the eval's ``eval.method`` label), which defaults to the policy."""
     runs: dict[str, list[tuple[dict, Path]]] = {}
     for metrics_file in sorted(Path(results).glob("*/metrics.json")):
         m = json.loads(metrics_file.read_text())
@@ -298,18 +308,25 @@ def collect_table1(results: str | Path) -> dict[str, dict]:
                 f"{metrics_file}: Table 1 is circle crossing with 5 humans, found {m.get('scenario')} "
                 f"with {m.get('num_humans')}"
             )
-        runs.setdefault(m["policy"], []).append((m, metrics_file.with_name("episodes.csv")))
+        runs.setdefault(m.get("method") or m["policy"], []).append((m, metrics_file.with_name("episodes.csv")))
     if not runs:
         raise ValueError(f"no evaluations (*/metrics.json) under {results}: run the table1 sweep first")
-    return {name: table1_summary(r) for name, r in runs.items()}
+    return runs
+
+
+def collect_table1(results: str | Path) -> dict[str, dict]:
+    """Summaries of every method under ``results`` (see :func:`collect_runs`)."""
+    return {name: table1_summary(r) for name, r in collect_runs(results).items()}
 
 
 def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
     """Write ``out/table1.md`` and ``out/table1.csv`` from the evaluations under ``results``."""
     out = Path(out)
-    summaries = collect_table1(results)
+    runs = collect_runs(results)
+    summaries = {name: table1_summary(r) for name, r in runs.items()}
+    verdicts = claims({name: [path for _, path in r] for name, r in runs.items()}, dict(TABLE1_METHODS))
     md = out / "table1.md"
-    md.write_text(table1_markdown(summaries, notes))
+    md.write_text(table1_markdown(summaries, notes, verdicts))
     with (out / "table1.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "source", "seeds", "interval", *TABLE1_KEYS, *(f"{k}_spread" for k in TABLE1_KEYS)])

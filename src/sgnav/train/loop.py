@@ -241,8 +241,13 @@ def train(cfg: DictConfig) -> Path:
             if decisions.numel():
                 high_rb.extend(decisions)
 
+        updates = int(tc.updates_per_batch)
+        if counters["frames"] - data.numel() < demo_frames <= counters["frames"]:
+            # The buffer holds the demonstrations alone: pre-train on them once (DQfD's pre-training phase).
+            updates += int(tc.demo_updates)
+            log.info("pre-training on %d demonstration frames: %d updates", counters["frames"], updates)
         if counters["frames"] >= tc.warmup_frames:
-            for _ in range(int(tc.updates_per_batch)):
+            for _ in range(updates):
                 loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip, margin)
                 if hier and len(high_rb) >= tc.batch_size:
                     loss_h = _dqn_update(high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
