@@ -34,6 +34,7 @@ train:
   demo_weight: 1.0           # with policy.demo_frames: weight of DQfD's large-margin loss on the demonstrations
   demo_margin: 0.8           # its margin (DQfD's), in Q units
   demo_updates: 10000        # extra updates (per level) on the demonstrations alone when they end (pre-training)
+  demo_ratio: 0.25           # share of each low-level batch drawn from the demonstrations, kept for the whole run
   grad_clip: 10.0
   eps_start: 0.5
   eps_end: 0.1

@@ -112,15 +112,17 @@ def test_finished_returns_carries_partial_episodes_across_batches():
 
 
 def test_the_sg_hdrl_l_recipe_reaches_the_goal_with_no_humans(tmp_path):
-    # The default recipe (ORCA warm start with DQfD's margin loss) at a CI budget: 4k demonstration
-    # frames, 20k of its own. Without the margin loss the greedy agent picked actions the demonstrator
-    # never took and timed out on every validation episode of this task.
+    # The default recipe (ORCA demonstrations kept in replay, DQfD's margin loss and pre-training) at a
+    # CI budget: 4k demonstration frames, 1000 pre-training updates, 20k frames of its own. Without the
+    # margin loss the greedy agent picked actions the demonstrator never took and timed out on every
+    # validation episode of this task.
     out = tmp_path / "run"
     small = ["env.num_humans=0", "train.num_envs=16", "train.warmup_frames=512", "train.eps_fraction=0.3"]
     run(
         "sgnav.train",
         "policy=sg_hdrl_l",
         "policy.demo_frames=4096",
+        "train.demo_updates=1000",
         "train.total_frames=24576",
         "train.val_interval_frames=4096",
         "train.val_episodes=10",

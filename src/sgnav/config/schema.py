@@ -218,6 +218,7 @@ class TrainSchema:
     demo_weight: float = spec(ge=0)
     demo_margin: float = spec(ge=0)
     demo_updates: int = spec(ge=0)
+    demo_ratio: float = spec(ge=0, le=1)
     grad_clip: float | None = spec(gt=0)
     eps_start: float = spec(ge=0, le=1)
     eps_end: float = spec(ge=0, le=1)

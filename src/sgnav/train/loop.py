@@ -28,6 +28,7 @@ from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hier
 from sgnav.train.collectors import episodes_begun, make_collector
 from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
+from sgnav.train.mixed_replay import MixedReplay
 from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_success
 
@@ -81,7 +82,7 @@ def demo_margin_term(
 
     def term(batch: TensorDictBase) -> torch.Tensor:
         demos = batch[batch["demo"].reshape(-1)]
-        if demos.numel() == 0:
+        if demos.shape[0] == 0:
             return torch.zeros(())
         q = value_net(demos.select(*value_net.in_keys).clone())["action_value"]
         return weight * margin_loss(q, demos["action"], margin)
@@ -120,7 +121,10 @@ def train(cfg: DictConfig) -> Path:
     low_keys = {"reward": "low_reward"} if hier else {}
     low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, **low_keys)
     low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr)
-    low_rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
+    # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
+    # safety space), kept for the whole run in their own buffer (DQfD).
+    demo_frames = int(cfg.policy.demo_frames or 0)
+    low_rb = MixedReplay(int(tc.buffer_size), demo_frames, int(tc.batch_size), float(tc.demo_ratio))
     if hier:
         high_loss, high_target = _make_loss(
             modules.high_value,
@@ -163,14 +167,16 @@ def train(cfg: DictConfig) -> Path:
             low_rb.loads(buffers / "low")
             if hier:
                 high_rb.loads(buffers / "high")
+        kept = Path(tc.resume).parent / "demos"
+        if demo_frames and not low_rb.num_demos and kept.is_dir():
+            low_rb.load_demos(kept)
+        if demo_frames and not low_rb.num_demos and counters["frames"] >= demo_frames:
+            log.warning("resumed past the demonstrations without %s: none are replayed", kept)
         log.info("resumed %s at %d frames from %s", name, counters["frames"], tc.resume)
 
     # Training episodes are scenario seeds 2000 + i (CrowdNav's train offset), in order; a resumed run
     # starts after the last episode begun before the checkpoint. Validation: seeds 0 .. val_episodes - 1.
     val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
-    # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
-    # safety space); the networks learn from them as from any other transition.
-    demo_frames = int(cfg.policy.demo_frames or 0)
     demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
     demo.active.fill_(counters["frames"] < demo_frames)
     margin = demo_margin_term(modules.low_value, float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
@@ -237,13 +243,15 @@ def train(cfg: DictConfig) -> Path:
         if hier:
             modules.high_greedy.eps.fill_(eps)
             decisions = options(data)
-            counters["decisions"] += decisions.numel()
-            if decisions.numel():
+            counters["decisions"] += decisions.shape[0]
+            if decisions.shape[0]:
                 high_rb.extend(decisions)
 
         updates = int(tc.updates_per_batch)
         if counters["frames"] - data.numel() < demo_frames <= counters["frames"]:
-            # The buffer holds the demonstrations alone: pre-train on them once (DQfD's pre-training phase).
+            # The buffer holds the demonstrations alone: pre-train on them once (DQfD's pre-training phase),
+            # and keep them beside the run, so a resumed run replays them too.
+            low_rb.dump_demos(out / "demos")
             updates += int(tc.demo_updates)
             log.info("pre-training on %d demonstration frames: %d updates", counters["frames"], updates)
         if counters["frames"] >= tc.warmup_frames:
