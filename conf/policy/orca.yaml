@@ -8,6 +8,7 @@ embed_dim: null
 hidden_dim: null
 head_sizes: null
 demo_frames: null
+goal_shaping: null
 value_net: null
 local_map: null
 lookahead: null

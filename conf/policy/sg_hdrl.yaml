@@ -8,6 +8,7 @@ embed_dim: 50              # state embeddings and W_q, W_k, W_v, W_p
 hidden_dim: 50             # LSTM hidden size
 head_sizes: [150, 100]     # hidden layers of the three-layer Q head
 demo_frames: null
+goal_shaping: null
 value_net: null
 local_map: null
 lookahead: null

@@ -8,6 +8,7 @@ embed_dim: 50              # state embeddings and W_q, W_k, W_v, W_p
 hidden_dim: 50             # LSTM hidden size
 head_sizes: [150, 100]     # hidden layers of the three-layer Q head
 demo_frames: 100000         # training: the first frames are the ORCA robot's (warm start; null: none)
+goal_shaping: null         # training: potential-based shaping -weight * distance to goal (per m; null: none)
 value_net: null
 local_map: null
 lookahead: null

@@ -151,6 +151,7 @@ class PolicySchema:
     hidden_dim: int | None = spec(ge=1)
     head_sizes: list[int] | None = spec(ge=1, nonempty=True)
     demo_frames: int | None = spec(ge=0)
+    goal_shaping: float | None = spec(ge=0)
     value_net: ValueNetSchema | None = spec()
     local_map: LocalMapSchema | None = spec()
     lookahead: LookaheadSchema | None = spec()

@@ -90,8 +90,22 @@ def demo_margin_term(
     return term
 
 
-def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDictBase:
-    """Low-level transitions [B*T]: the subgoal is held across the step (h-DQN), reward R_E + alpha * R_I."""
+def goal_shaping(robot_state: torch.Tensor, next_robot_state: torch.Tensor, terminated: torch.Tensor, gamma: float,
+                 weight: float) -> torch.Tensor:  # fmt: skip
+    """Potential-based shaping (Ng et al., ICML 1999) with Phi(s) = -weight * |goal - p| (per m):
+    F = gamma * Phi(s') - Phi(s) [B, 1], Phi(s') = 0 after a terminal step, so the optimal policy of
+    R_E + F is R_E's. ``robot_state`` and ``next_robot_state`` are [B, 8] (goal 0:2, position 3:5)."""
+
+    def phi(state: torch.Tensor) -> torch.Tensor:
+        return -weight * torch.linalg.vector_norm(state[..., 0:2] - state[..., 3:5], dim=-1, keepdim=True)
+
+    return gamma * torch.where(terminated, 0.0, phi(next_robot_state)) - phi(robot_state)
+
+
+def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float, shaping: float, gamma: float) -> TensorDictBase:
+    """Low-level transitions [B*T] whose reward ``low_reward`` is R_E + alpha * R_I for SG-HDRL (the
+    subgoal held across the step, h-DQN), and R_E plus ``goal_shaping`` (weight ``shaping``, 0: none) for
+    the flat agent."""
     nxt = (*OBS_KEYS, "reward", "done", "terminated", "truncated")
     keys = [*OBS_KEYS, "action", "demo", *(("next", k) for k in nxt)]
     if hier:
@@ -101,6 +115,10 @@ def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float) -> TensorDi
         low.set(("next", "subgoal_offset"), low["subgoal_pos"] - low["next", "robot_state"][..., 3:5])
         low.set(("next", "low_reward"), low["next", "reward"] + alpha * low["next", "intrinsic_reward"])
         low = low.exclude("subgoal_pos", ("next", "intrinsic_reward"))
+    else:
+        nrs, term = low["next", "robot_state"], low["next", "terminated"]
+        bonus = goal_shaping(low["robot_state"], nrs, term, gamma, shaping) if shaping else 0.0
+        low.set(("next", "low_reward"), low["next", "reward"] + bonus)
     return low.reshape(-1)
 
 
@@ -118,8 +136,7 @@ def train(cfg: DictConfig) -> Path:
 
     # Networks, losses, optimisers.
     modules = build_modules(cfg.policy)
-    low_keys = {"reward": "low_reward"} if hier else {}
-    low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, **low_keys)
+    low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
     low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr)
     # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
     # safety space), kept for the whole run in their own buffer (DQfD).
@@ -177,6 +194,7 @@ def train(cfg: DictConfig) -> Path:
     # Training episodes are scenario seeds 2000 + i (CrowdNav's train offset), in order; a resumed run
     # starts after the last episode begun before the checkpoint. Validation: seeds 0 .. val_episodes - 1.
     val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
+    shaping = float(cfg.policy.goal_shaping or 0.0)
     demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
     demo.active.fill_(counters["frames"] < demo_frames)
     margin = demo_margin_term(modules.low_value, float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
@@ -239,7 +257,7 @@ def train(cfg: DictConfig) -> Path:
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)
-        low_rb.extend(_low_level_batch(data, hier, float(tc.alpha)))
+        low_rb.extend(_low_level_batch(data, hier, float(tc.alpha), shaping, float(tc.gamma_l)))
         if hier:
             modules.high_greedy.eps.fill_(eps)
             decisions = options(data)
