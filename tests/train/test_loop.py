@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.train.loop import linear_schedule
+from sgnav.train.loop import goal_shaping, linear_schedule
 from sgnav.train.tracker import finished_returns
 
 TINY = [
@@ -143,3 +143,14 @@ def test_the_sg_hdrl_l_recipe_reaches_the_goal_with_no_humans(tmp_path):
     )
     metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
     assert metrics["success_rate"] >= 0.95
+
+
+def test_goal_shaping_by_hand():
+    state = torch.tensor([[0.0, 4.0, 1.0, 0.0, -4.0, 0.0, 0.0, 0.3]])  # goal (0, 4), at (0, -4): 8 m
+    after = state.clone()
+    after[0, 4] = -3.75  # 0.25 m closer
+    running, ended = torch.tensor([[False]]), torch.tensor([[True]])
+    assert goal_shaping(state, after, running, 0.9, 1.0).item() == pytest.approx(0.9 * -7.75 + 8.0)
+    assert goal_shaping(state, after, running, 0.9, 2.0).item() == pytest.approx(2 * (0.9 * -7.75 + 8.0))
+    # After a terminal step the potential is 0: the shaped return telescopes to -Phi(s_0) whatever the end.
+    assert goal_shaping(state, after, ended, 0.9, 1.0).item() == pytest.approx(8.0)
