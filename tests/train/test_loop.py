@@ -154,3 +154,40 @@ def test_goal_shaping_by_hand():
     assert goal_shaping(state, after, running, 0.9, 2.0).item() == pytest.approx(2 * (0.9 * -7.75 + 8.0))
     # After a terminal step the potential is 0: the shaped return telescopes to -Phi(s_0) whatever the end.
     assert goal_shaping(state, after, ended, 0.9, 1.0).item() == pytest.approx(8.0)
+
+
+def test_the_two_process_loop_trains_resumes_and_takes_a_sync_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    common = [*TINY[:-2], "train.threads=1", "train.eps_fraction=1.0", f"train.out={out}"]
+    run("sgnav.train", "policy=sg_hdrl_l", "train.collector=sync", "train.total_frames=128", *common)
+    first = load_checkpoint(out / "last.pt").state["counters"]
+    # Resume the sync run's checkpoint with the collector in a second process, then resume that one.
+    for frames in (256, 384):
+        run(
+            "sgnav.train",
+            "policy=sg_hdrl_l",
+            "train.collector=async",
+            f"train.total_frames={frames}",
+            f"train.resume={out / 'last.pt'}",
+            *common,
+        )
+        counters = load_checkpoint(out / "last.pt").state["counters"]
+        assert counters["frames"] == frames and counters["updates"] > first["updates"]
+        # The worker began no training scenario before the ones the learner received.
+        assert counters["next_train_seed"] > first["next_train_seed"]
+        first = counters
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert [int(r["frames"]) for r in rows] == list(range(16, 385, 16))
+    assert [int(r["frames"]) for r in rows if r["val_success"]] == [128, 256, 384]
+
+
+def test_a_resumed_run_replays_the_demonstrations_kept_beside_it(tmp_path):
+    out = tmp_path / "run"
+    common = [*TINY[:-2], "train.threads=1", "policy.demo_frames=64", "train.demo_updates=4", f"train.out={out}"]
+    run("sgnav.train", "policy=sg_hdrl_l", "train.total_frames=128", *common)
+    assert (out / "demos").is_dir()
+    proc = run("sgnav.train", "policy=sg_hdrl_l", "train.total_frames=192", f"train.resume={out / 'last.pt'}", *common)
+    assert "without" not in proc.stdout  # no warning that the demonstrations are missing (logs go to stdout)
+    (out / "demos").rename(tmp_path / "elsewhere")
+    proc = run("sgnav.train", "policy=sg_hdrl_l", "train.total_frames=256", f"train.resume={out / 'last.pt'}", *common)
+    assert "resumed past the demonstrations without" in proc.stdout
