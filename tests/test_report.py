@@ -63,6 +63,12 @@ def test_curves_and_argument_errors(tmp_path):
     main(["curves", str(ROOT / "experiments/results/sg_hdrl_circle5_seed1/train_log.csv"), "--out", str(tmp_path)])
     assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
     assert (tmp_path / "training_curves_wall_min.png").is_file()
+    rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
+    log = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_circle5_seed1/train_log.csv").open()))
+    validated = [r for r in log if r["val_success"]]
+    assert [int(r["frames"]) for r in rows] == [int(r["frames"]) for r in validated]
+    assert float(rows[-1]["val_success"]) == pytest.approx(float(validated[-1]["val_success"]), abs=1e-4)
+    assert {r["run"] for r in rows} == {"sg_hdrl_circle5_seed1"}
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
         main(["curves", "a.csv", "--label", "x", "--label", "y", "--out", str(tmp_path)])
     assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)

@@ -105,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("animate", "an episode as .gif or .mp4", policies="one")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
-    p = add("curves", "training curves of one or more runs from their log.csv")
+    p = add("curves", "training curves of one or more runs from their log.csv, and their validation rows")
     p.add_argument("logs", nargs="+", type=Path)
     p.add_argument("--label", action="append", default=None, help="one per log (default: the run folder)")
     p.add_argument("--out", type=Path, required=True)
@@ -180,6 +180,7 @@ def run(args: argparse.Namespace) -> list[Path]:
         logs = dict(zip(labels, args.logs, strict=True))
         for x in ("frames", "wall_min"):
             written.append(_save(plots.training_curves(logs, x=x), args.out / f"training_curves_{x}.png"))
+        written.append(plots.write_validations(logs, args.out / "validation.csv"))
     elif args.command == "learning-curve":
         from sgnav.eval.learning_curve import learning_curve, write_curve
 

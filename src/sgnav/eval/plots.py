@@ -181,6 +181,23 @@ def read_log(path: str | Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) if r.get(k) not in ("", None) else np.nan for r in rows]) for k in rows[0]}
 
 
+def write_validations(logs: dict[str, str | Path], path: str | Path) -> Path:
+    """The validation rows of several runs' logs in one CSV: run, frames, wall_min, train_success,
+    train_collision, val_success (success on the validation seeds); empty where a log lacks the column."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = ("frames", "wall_min", "train_success", "train_collision", "val_success")
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["run", *columns])
+        for label, log in logs.items():
+            cols = read_log(log)
+            for i in np.flatnonzero(~np.isnan(cols["val_success"])):
+                values = (f"{cols[c][i]:.4g}" if c in cols else "" for c in columns[1:])  # older logs lack some
+                w.writerow([label, int(cols["frames"][i]), *values])
+    return path
+
+
 def training_curves(logs: dict[str, str | Path], x: str = "frames") -> Figure:
     """Success, collision, return, epsilon and losses of several runs overlaid, against ``x``
     (``frames`` or ``wall_min``). Columns a log lacks are skipped; an empty panel says so."""
