@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.report import main, parse_policy
+from sgnav.report import eval_config, main, parse_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
@@ -101,3 +101,32 @@ def test_report_arguments_are_checked(capsys, args, expected):
     with pytest.raises(SystemExit) as exit_:
         main(args)
     assert exit_.value.code == 2 and expected in capsys.readouterr().err
+
+
+def test_values_writes_the_q_values_of_the_step(tmp_path):
+    from sgnav.envs.factory import make_env
+    from sgnav.policies.sg_hdrl import build_modules, env_transforms
+
+    shipped = ROOT / "experiments/checkpoints/sg_hdrl_l_circle5.pt"
+    main(
+        [
+            "values",
+            "--policy",
+            f"sg_hdrl_l={shipped}",
+            "--seed",
+            "1000",
+            "--step",
+            "0",
+            "--out",
+            str(tmp_path / "q.png"),
+        ]
+    )
+    rows = list(csv.DictReader((tmp_path / "q.csv").open()))
+    ckpt = load_checkpoint(shipped)
+    modules = build_modules(ckpt.config.policy)
+    ckpt.load_nets(modules.nets())
+    env = make_env(eval_config([]).env, 1, 1000, transforms=env_transforms(ckpt.config.policy))
+    q = modules.low_value(env.reset())["action_value"][0]
+    assert [int(r["action"]) for r in rows] == list(range(81))
+    assert [float(r["value"]) for r in rows] == pytest.approx(q.tolist(), rel=1e-5, abs=1e-6)
+    assert (float(rows[25]["vx"]), float(rows[25]["vy"])) == pytest.approx((0.0, 1.0), abs=1e-4)  # straight up, v_pref

@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=index, default=1000, help="scenario seed (test episodes start at 1000)")
     p.add_argument("--every", type=count, default=8, help="draw discs every this many steps")
     p.add_argument("--out", type=Path, required=True)
-    p = add("values", "low-level Q polar map and high-level Q bars at one step (paper Fig. 7)", policies="one")
+    p = add("values", "low-level Q polar map, high-level Q bars at one step (paper Fig. 7), values CSV", policies="one")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--step", type=index, default=None, help="step index (default: the decision closest to a human)")
     p.add_argument("--out", type=Path, required=True)
@@ -164,6 +164,7 @@ def run(args: argparse.Namespace) -> list[Path]:
         trace = _trace(args.policy, args.seed, args.overrides)
         step = interesting_step(trace) if args.step is None else args.step
         written.append(_save(plots.action_value_figure(trace, step), args.out))
+        written.append(plots.write_action_values(trace, step, args.out.with_suffix(".csv")))
     elif args.command == "animate":
         from sgnav.eval.animate import save_animation
 

@@ -147,6 +147,21 @@ def draw_subgoal_values(ax, trace: EpisodeTrace, step: int) -> None:
     ax.set_title(f"high-level Q at the decision at t = {k * trace.time_step:.2f} s", fontsize=9)
 
 
+def write_action_values(trace: EpisodeTrace, step: int, path: str | Path) -> Path:
+    """The low level's value of each action at ``step`` as CSV: action, vx, vy (m/s, world frame), value."""
+    if trace.action_value is None:
+        raise ValueError(f"{trace.policy} gives no action values")
+    sets = (trace.v_pref, trace.speed_samples, trace.rotation_samples)
+    velocities = action_velocities(*sets, dtype=torch.float64).numpy()
+    path = Path(path)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["action", "vx", "vy", "value"])
+        for a, ((vx, vy), q) in enumerate(zip(velocities, trace.action_value[step], strict=True)):
+            w.writerow([a, f"{vx:.4f}", f"{vy:.4f}", f"{q:.6g}"])
+    return path
+
+
 def action_value_figure(trace: EpisodeTrace, step: int) -> Figure:
     """The low level's values at ``step`` (polar) and, for SG-HDRL, the high level's beside them."""
     if not 0 <= step < trace.steps:
