@@ -69,6 +69,9 @@ def test_curves_and_argument_errors(tmp_path):
     assert [int(r["frames"]) for r in rows] == [int(r["frames"]) for r in validated]
     assert float(rows[-1]["val_success"]) == pytest.approx(float(validated[-1]["val_success"]), abs=1e-4)
     assert {r["run"] for r in rows} == {"sg_hdrl_circle5_seed1"}
+    two = [str(ROOT / f"experiments/results/sg_hdrl_circle5_seed{k}/train_log.csv") for k in (1, 2)]
+    main(["curves", *two, "--label", "one", "--label", "two", "--out", str(tmp_path / "two")])
+    assert {r["run"] for r in csv.DictReader((tmp_path / "two" / "validation.csv").open())} == {"one", "two"}
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
         main(["curves", "a.csv", "--label", "x", "--label", "y", "--out", str(tmp_path)])
     assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)

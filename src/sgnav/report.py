@@ -84,14 +84,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m sgnav.report", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def add(name: str, help: str, *, policies: str | None = None) -> argparse.ArgumentParser:
+    def add(name: str, help: str, *, policies: str | None = None, overrides: bool = True) -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help)
         if policies == "many":
             p.add_argument("--policy", type=parse_policy, action="append", required=True, help="NAME[=CHECKPOINT]")
         elif policies == "one":
             p.add_argument("--policy", type=parse_policy, required=True, help="NAME[=CHECKPOINT]")
         p.add_argument("--show", action="store_true", help="open a window instead of only writing files")
-        p.add_argument("overrides", nargs="*", help="Hydra overrides of the eval config, e.g. env.num_humans=8")
+        if overrides:  # not beside another variadic positional, which argparse could not tell apart
+            p.add_argument("overrides", nargs="*", help="Hydra overrides of the eval config, e.g. env.num_humans=8")
         return p
 
     p = add("trajectories", "one panel per policy on the same episode (paper Fig. 6)", policies="many")
@@ -105,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("animate", "an episode as .gif or .mp4", policies="one")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
-    p = add("curves", "training curves of one or more runs from their log.csv, and their validation rows")
+    p = add("curves", "training curves of runs from their log.csv, and their validation rows", overrides=False)
     p.add_argument("logs", nargs="+", type=Path)
     p.add_argument("--label", action="append", default=None, help="one per log (default: the run folder)")
     p.add_argument("--out", type=Path, required=True)
