@@ -26,7 +26,7 @@ train:
   updates_per_batch: 2       # gradient updates per collector batch (per level)
   lr: 0.0002
   lr_end: 0.00002            # Adam lr decays linearly to this over total_frames (null: constant lr)
-  gamma_l: 0.9               # low level, per step
+  gamma_l: ${policy.gamma_l} # low level, per step: the policy's (sg_hdrl 0.9, the paper's; sg_hdrl_l 0.974)
   gamma_h: 0.98              # high level, per decision
   alpha: 0.1                 # weight of the intrinsic reward in R_L = R_E + alpha * R_I
   tau: 0.005                 # soft target update per gradient step

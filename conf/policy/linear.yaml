@@ -9,6 +9,7 @@ hidden_dim: null
 head_sizes: null
 demo_frames: null
 goal_shaping: null
+gamma_l: null
 value_net: null
 local_map: null
 lookahead: null

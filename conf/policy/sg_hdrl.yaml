@@ -9,6 +9,7 @@ hidden_dim: 50             # LSTM hidden size
 head_sizes: [150, 100]     # hidden layers of the three-layer Q head
 demo_frames: null
 goal_shaping: null
+gamma_l: 0.9               # training: the low level's discount per step (paper: gamma_l 0.9)
 value_net: null
 local_map: null
 lookahead: null

@@ -9,6 +9,7 @@ hidden_dim: 50             # LSTM hidden size
 head_sizes: [150, 100]     # hidden layers of the three-layer Q head
 demo_frames: 100000         # training: the first frames are the ORCA robot's (warm start; null: none)
 goal_shaping: null         # training: potential-based shaping -weight * distance to goal (per m; null: none)
+gamma_l: 0.974             # training: discount per step, CrowdNav's 0.9 per second (0.9^(dt v_pref))
 value_net: null
 local_map: null
 lookahead: null

@@ -152,6 +152,7 @@ class PolicySchema:
     head_sizes: list[int] | None = spec(ge=1, nonempty=True)
     demo_frames: int | None = spec(ge=0)
     goal_shaping: float | None = spec(ge=0)
+    gamma_l: float | None = spec(ge=0, le=1)
     value_net: ValueNetSchema | None = spec()
     local_map: LocalMapSchema | None = spec()
     lookahead: LookaheadSchema | None = spec()
@@ -211,7 +212,7 @@ class TrainSchema:
     updates_per_batch: int = spec(ge=1)
     lr: float = spec(gt=0)
     lr_end: float | None = spec(gt=0)
-    gamma_l: float = spec(ge=0, le=1)
+    gamma_l: float | None = spec(ge=0, le=1)
     gamma_h: float = spec(ge=0, le=1)
     alpha: float = spec(ge=0)
     tau: float = spec(gt=0, le=1)
@@ -491,6 +492,8 @@ class TrainConfig:
     def rules(self, root: Any) -> Iterator[Problem]:
         if not learns(self.policy.name):
             yield "policy.name", self.policy.name, "must be a learned policy (one that runs from a checkpoint)"
+        if self.policy.name in ("sg_hdrl", "sg_hdrl_l") and self.train.gamma_l is None:
+            yield "train.gamma_l", None, f"must be set: policy {self.policy.name} learns with a per-step discount"
         yield from device_problems(self.device)
 
 
