@@ -3,6 +3,7 @@ run starts after the last training scenario it received."""
 
 from __future__ import annotations
 
+import pytest
 import torch
 from tensordict import TensorDict
 
@@ -12,19 +13,22 @@ from sgnav.train.collectors import episodes_begun, make_collector
 from .agents import config, force_action
 
 
-def test_the_async_worker_acts_with_the_learners_weights_and_buffers():
-    cfg = config("train.collector=async")
+@pytest.mark.parametrize("kind", ["sync", "async"])
+def test_the_collector_acts_with_the_learners_weights_and_buffers_as_they_change(kind):
+    # No explicit weight push: the training loops rely on the collector reading the learner's parameters
+    # and buffers in place (the same module for sync, shared memory for async).
+    cfg = config(f"train.collector={kind}")
     modules = build_modules(cfg.policy)
     modules.low_greedy.eps.fill_(0.0)
     force_action(modules, 7)
-    collector, env = make_collector("async", cfg, env_transforms, 2000, modules.policy(explore=True), worker_seed=0)
-    assert env is None
+    collector, env = make_collector(kind, cfg, env_transforms, 2000, modules.policy(explore=True), worker_seed=0)
+    assert (env is None) == (kind == "async")
     seen = []
     try:
         for i, data in enumerate(collector):
             seen.append(set(data["action"].unique().tolist()))
             if i == 1:
-                force_action(modules, 3)  # in place, as the optimiser writes: no explicit weight push
+                force_action(modules, 3)  # in place, as the optimiser writes
             if i == 4:
                 modules.low_greedy.eps.fill_(1.0)
             if i == 7:

@@ -69,7 +69,7 @@ def make_collector(
     make = functools.partial(
         worker_env, cfg.env, cfg.policy, transforms, num_envs, first_seed, int(worker_seed), int(tc.threads)
     )
-    return AsyncCollector(make, policy, frames_per_batch=frames, total_frames=-1, update_at_each_batch=True), None
+    return AsyncCollector(make, policy, frames_per_batch=frames, total_frames=-1, update_at_each_batch=False), None
 
 
 def episodes_begun(data: TensorDictBase) -> int:

@@ -278,7 +278,8 @@ def train(cfg: DictConfig) -> Path:
                 if hier and len(high_rb) >= tc.batch_size:
                     loss_h = _dqn_update(high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
                 counters["updates"] += 1
-            collector.update_policy_weights_()
+            # No weight push: the collector acts with these modules (sync) or reads them from shared
+            # memory (async); update_policy_weights_ would only copy them again, every batch.
 
         if tracker.finish_batch(data.numel(), eps, lr, loss_l, loss_h):
             break

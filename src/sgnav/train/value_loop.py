@@ -165,7 +165,7 @@ def train_value(cfg: DictConfig) -> Path:
         if counters["frames"] - counters["last_target_frames"] >= int(vc.target_update_frames):
             target.load_state_dict(value.state_dict())
             counters["last_target_frames"] = counters["frames"]
-        collector.update_policy_weights_()
+        # No weight push: the collector reads the value network in place (see loop.py).
 
         if tracker.finish_batch(data.numel(), eps, float(vc.lr), loss):
             break
