@@ -19,7 +19,7 @@ from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.objectives import DQNLoss, SoftUpdate
+from torchrl.objectives import DQNLoss
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.config import validate_as
@@ -45,18 +45,37 @@ def linear_schedule(start: float, end: float, duration: float, t: float) -> floa
     return start + min(t / duration, 1.0) * (end - start)
 
 
-def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, SoftUpdate]:
+class PolyakUpdate:
+    """Soft target update of a DQN loss: target <- (1 - tau) * target + tau * online, per parameter, as
+    torchrl's ``SoftUpdate(loss, tau=tau)`` does, in one foreach lerp over cached parameter lists (the
+    per-call TensorDict bookkeeping of ``SoftUpdate`` cost more than the update itself)."""
+
+    def __init__(self, loss: DQNLoss, tau: float) -> None:
+        online, target = loss.value_network_params, loss.target_value_network_params
+        keys = list(online.keys(include_nested=True, leaves_only=True))
+        self.online = [online.get(k).data for k in keys]
+        self.target = [target.get(k).data for k in keys]
+        if any(t.data_ptr() == o.data_ptr() for t, o in zip(self.target, self.online, strict=True)):
+            raise ValueError("the loss's target parameters are its online ones: build it with delay_value=True")
+        self.tau = float(tau)
+        torch._foreach_copy_(self.target, self.online)
+
+    def step(self) -> None:
+        torch._foreach_lerp_(self.target, self.online, self.tau)
+
+
+def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, PolyakUpdate]:
     loss = DQNLoss(value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical")
     if keys:
         loss.set_keys(**keys)
     loss.make_value_estimator(gamma=gamma)
-    return loss, SoftUpdate(loss, tau=tau)
+    return loss, PolyakUpdate(loss, tau)
 
 
 def _dqn_update(
     loss: DQNLoss,
     opt: torch.optim.Optimizer,
-    target: SoftUpdate,
+    target: PolyakUpdate,
     batch: TensorDictBase,
     grad_clip: float,
     extra: Callable[[TensorDictBase], torch.Tensor] | None = None,
@@ -137,7 +156,7 @@ def train(cfg: DictConfig) -> Path:
     # Networks, losses, optimisers.
     modules = build_modules(cfg.policy)
     low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
-    low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr)
+    low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr, foreach=True)
     # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
     # safety space), kept for the whole run in their own buffer (DQfD).
     demo_frames = int(cfg.policy.demo_frames or 0)
@@ -152,7 +171,7 @@ def train(cfg: DictConfig) -> Path:
             action_value="subgoal_value",
             value="chosen_subgoal_value",
         )
-        high_opt = torch.optim.Adam(high_loss.parameters(), lr=tc.lr)
+        high_opt = torch.optim.Adam(high_loss.parameters(), lr=tc.lr, foreach=True)
         high_rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
         options = OptionTransitions(int(cfg.policy.option_period), OBS_KEYS)
 
