@@ -34,7 +34,7 @@ eval: $(STAMP)
 table1: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl,lm_sarl table1.seed=1,2
-	$(PY) -m sgnav.eval --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl eval.method=sg_hdrl_paper_hp table1.run=sg_hdrl_paperhp_circle5
+	$(PY) -m sgnav.eval --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl eval.method=sg_hdrl_paper_hp table1.run=sg_hdrl_circle5_paperhp
 	$(PY) -m sgnav.report table1
 
 # The shipped checkpoints under the paper's conditions (env=paper: diverse ORCA humans), beside Table 1.

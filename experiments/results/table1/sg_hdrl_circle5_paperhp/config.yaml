@@ -55,21 +55,22 @@ policy:
   - 100
   demo_frames: null
   goal_shaping: null
+  gamma_l: 0.9
   value_net: null
   local_map: null
   lookahead: null
-checkpoint: experiments/checkpoints/sg_hdrl_paperhp_circle5.pt
+checkpoint: experiments/checkpoints/sg_hdrl_circle5_paperhp.pt
 device: cpu
 eval:
   episodes: 500
   seed: 1000
   num_envs: 500
   gamma: 0.9
-  out: experiments/results/table1/sg_hdrl_paperhp_circle5
+  out: experiments/results/table1/sg_hdrl_circle5_paperhp
   progress: false
   threads: 1
   method: sg_hdrl_paper_hp
 table1:
   seed: 0
-  run: sg_hdrl_paperhp_circle5
-  checkpoint: experiments/checkpoints/sg_hdrl_paperhp_circle5.pt
+  run: sg_hdrl_circle5_paperhp
+  checkpoint: experiments/checkpoints/sg_hdrl_circle5_paperhp.pt
