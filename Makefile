@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint train eval bench demo table1 table1-paper table1-slurm table2 sil sil-driver faults slurm-up slurm-down slurm-status clean
+.PHONY: install test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 sil sil-driver faults slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -80,6 +80,11 @@ faults: $(STAMP)
 bench: $(STAMP)
 	mkdir -p experiments/results/bench
 	$(PY) -m sgnav.bench | tee experiments/results/bench/bench.jsonl
+
+# The training loops alone: frames/s, updates/s and core-seconds of sync and async collection.
+bench-train: $(STAMP)
+	mkdir -p experiments/results/bench
+	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 | tee experiments/results/bench/train.jsonl
 
 clean:
 	rm -rf $(VENV) outputs multirun .pytest_cache .ruff_cache

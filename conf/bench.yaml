@@ -9,6 +9,7 @@ bench:
   torch_num_envs: [1, 1024, 4096]             # the tensor step (backend torch, what CUDA runs)
   backends: [numba, torch]
   # 20 humans do not fit CrowdNav's 4 m circle (its rejection sampler cannot place them): use 6 m.
+  # [] skips the simulator measurements (make bench-train: the training loops alone).
   crowds:
     - {num_humans: 5, circle_radius: 4.0}
     - {num_humans: 10, circle_radius: 4.0}

@@ -281,8 +281,8 @@ def _cpu_seconds() -> float:
 
 def training_throughput(policy: str, minutes: float, collector: str = "sync") -> dict[str, float]:
     """Env frames/s, gradient updates/s and CPU core-seconds per 1M frames of the default training loop with
-    ``collector`` (sync or async), over a short real run (for lm_sarl / sarl: of the TD stage, after a short
-    imitation stage whose wall time is not counted; its CPU time is)."""
+    ``collector`` (sync or async), over a short real run without demonstrations (for lm_sarl / sarl: of the
+    TD stage, after a short imitation stage whose wall time is not counted; its CPU time is)."""
     with tempfile.TemporaryDirectory() as out:
         cfg = _train_config(
             policy,
@@ -290,6 +290,7 @@ def training_throughput(policy: str, minutes: float, collector: str = "sync") ->
                 f"train.out={out}",
                 f"train.time_budget_min={minutes}",
                 f"train.collector={collector}",
+                "policy.demo_frames=null",  # the steady loop, not the ORCA warm start of sg_hdrl_l
                 "logger=none",
                 "train.progress=false",
                 "train.val_interval_frames=100000000",

@@ -290,7 +290,7 @@ class BenchSchema:
     num_envs: list[int] = spec(ge=1, nonempty=True)
     torch_num_envs: list[int] = spec(ge=1)
     backends: list[Literal["numba", "torch"]] = spec(nonempty=True)
-    crowds: list[BenchCrowdSchema] = spec(nonempty=True)
+    crowds: list[BenchCrowdSchema] = spec()  # [] skips the simulator measurements
     action: int = spec(ge=0, le=80)
     min_seconds: float = spec(gt=0, unit="s")
     warmup_steps: int = spec(ge=0)

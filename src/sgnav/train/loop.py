@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -33,6 +34,8 @@ from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_success
 
 log = logging.getLogger("sgnav.train")
+# PolyakUpdate updates the target networks; torchrl's losses only recognise its own updaters.
+warnings.filterwarnings("ignore", message="No target network updater has been associated", category=UserWarning)
 
 POLICIES = ("sg_hdrl", "sg_hdrl_l")
 TRAIN_SEED_OFFSET = 2000
