@@ -10,7 +10,10 @@ depends on the two processes' timing, so an ``async`` run is not bit-reproducibl
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+from collections.abc import Iterator
 from typing import Literal
 
 import torch
@@ -69,7 +72,28 @@ def make_collector(
     make = functools.partial(
         worker_env, cfg.env, cfg.policy, transforms, num_envs, first_seed, int(worker_seed), int(tc.threads)
     )
-    return AsyncCollector(make, policy, frames_per_batch=frames, total_frames=-1, update_at_each_batch=False), None
+    # torchrl leaves the worker's thread count at the spawned interpreter's default (all cores), and
+    # the compiled step follows torch's count: the worker would contend with the learner. The spawned
+    # process reads its counts from the environment, so give it train.threads there.
+    with _thread_env(int(tc.threads)):
+        collector = AsyncCollector(make, policy, frames_per_batch=frames, total_frames=-1, update_at_each_batch=False)
+    return collector, None
+
+
+@contextlib.contextmanager
+def _thread_env(threads: int) -> Iterator[None]:
+    """OMP_NUM_THREADS and NUMBA_NUM_THREADS set to ``threads`` for processes started inside."""
+    names = ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS")
+    saved = {name: os.environ.get(name) for name in names}
+    os.environ.update({name: str(threads) for name in names})
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def episodes_begun(data: TensorDictBase) -> int:
