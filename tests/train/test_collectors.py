@@ -8,7 +8,7 @@ import torch
 from tensordict import TensorDict
 
 from sgnav.policies.sg_hdrl import build_modules, env_transforms
-from sgnav.train.collectors import episodes_begun, make_collector
+from sgnav.train.collectors import episodes_begun, make_collector, next_train_seed
 
 from .agents import config, force_action
 
@@ -50,7 +50,8 @@ def test_the_sync_collector_steps_the_learners_env():
     finally:
         collector.shutdown()
     assert data.shape == (4, 2)
-    assert env.base_env.next_scenario_seed == episodes_begun(data) == 2004  # no episode ended yet
+    # No episode ended yet: the env's next seed and the last one received agree.
+    assert next_train_seed(env, data) == next_train_seed(None, data) == episodes_begun(data) == 2004
 
 
 def test_episodes_begun_is_one_past_the_last_scenario_seen():

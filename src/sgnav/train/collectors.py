@@ -23,7 +23,7 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import AsyncCollector, BaseCollector, Collector
 from torchrl.envs import EnvBase
 
-from sgnav.envs.factory import make_env
+from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.registry import Transforms
 
 CollectorKind = Literal["sync", "async"]
@@ -36,12 +36,10 @@ def worker_env(
     num_envs: int,
     first_seed: int,
     torch_seed: int,
-    threads: int,
 ) -> EnvBase:
     """The training env, built in the collector's worker process: seeds that process's torch RNG (the
-    exploration noise) with ``torch_seed`` and gives it ``threads`` torch threads first."""
+    exploration noise) with ``torch_seed`` first."""
     torch.manual_seed(torch_seed)
-    torch.set_num_threads(threads)
     return make_env(env_cfg, num_envs, first_seed, transforms=transforms(policy_cfg))
 
 
@@ -69,9 +67,7 @@ def make_collector(
         return collector, env
     if kind != "async":
         raise ValueError(f"train.collector must be 'sync' or 'async', got {kind!r}")
-    make = functools.partial(
-        worker_env, cfg.env, cfg.policy, transforms, num_envs, first_seed, int(worker_seed), int(tc.threads)
-    )
+    make = functools.partial(worker_env, cfg.env, cfg.policy, transforms, num_envs, first_seed, int(worker_seed))
     # torchrl leaves the worker's thread count at the spawned interpreter's default (all cores), and
     # the compiled step follows torch's count: the worker would contend with the learner. The spawned
     # process reads its counts from the environment, so give it train.threads there.
@@ -97,5 +93,12 @@ def _thread_env(threads: int) -> Iterator[None]:
 
 
 def episodes_begun(data: TensorDictBase) -> int:
-    """One past the largest training scenario seed in a collector batch: where a resumed run starts."""
+    """One past the largest training scenario seed in a collector batch."""
     return int(torch.maximum(data["scenario_seed"].max(), data["next", "scenario_seed"].max())) + 1
+
+
+def next_train_seed(env: EnvBase | None, data: TensorDictBase) -> int:
+    """Where a run resumed after collector batch ``data`` starts: the next scenario seed of ``env`` (sync:
+    the env is here, and this is exact), else one past the last scenario received (async: the worker may
+    have begun episodes the learner has not seen; those are collected again)."""
+    return base_env(env).next_scenario_seed if env is not None else episodes_begun(data)

@@ -26,7 +26,7 @@ from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_check
 from sgnav.config import validate_as
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
-from sgnav.train.collectors import episodes_begun, make_collector
+from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
 from sgnav.train.mixed_replay import MixedReplay
@@ -58,8 +58,6 @@ class PolyakUpdate:
         keys = list(online.keys(include_nested=True, leaves_only=True))
         self.online = [online.get(k).data for k in keys]
         self.target = [target.get(k).data for k in keys]
-        if any(t.data_ptr() == o.data_ptr() for t, o in zip(self.target, self.online, strict=True)):
-            raise ValueError("the loss's target parameters are its online ones: build it with delay_value=True")
         self.tau = float(tau)
         torch._foreach_copy_(self.target, self.online)
 
@@ -245,8 +243,6 @@ def train(cfg: DictConfig) -> Path:
         return lr
 
     def save(path: Path) -> Path:
-        if env is not None:  # async: counted from the batches received (episodes_begun)
-            counters["next_train_seed"] = env.base_env.next_scenario_seed
         state = {
             "nets": {k: v.state_dict() for k, v in modules.nets().items()},
             "low_loss": low_loss.state_dict(),
@@ -273,8 +269,7 @@ def train(cfg: DictConfig) -> Path:
     loss_l = loss_h = math.nan
     for data in collector:
         tracker.record(data)
-        if env is None:
-            counters["next_train_seed"] = episodes_begun(data)
+        counters["next_train_seed"] = next_train_seed(env, data)
         demo.active.fill_(counters["frames"] < demo_frames)
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])

@@ -23,7 +23,7 @@ from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_check
 from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
-from sgnav.train.collectors import episodes_begun, make_collector
+from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
 from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule
@@ -128,8 +128,6 @@ def train_value(cfg: DictConfig) -> Path:
         return linear_schedule(tc.eps_start, tc.eps_end, float(vc.eps_fraction) * total_frames, frames)
 
     def save(path: Path) -> Path:
-        if env is not None:  # async: counted from the batches received (episodes_begun)
-            counters["next_train_seed"] = base_env(env).next_scenario_seed
         state = {
             "nets": {"value": value.state_dict(), "target": target.state_dict()},
             "opt": opt.state_dict(),
@@ -151,8 +149,7 @@ def train_value(cfg: DictConfig) -> Path:
     loss = math.nan
     for data in collector:
         tracker.record(data)
-        if env is None:
-            counters["next_train_seed"] = episodes_begun(data)
+        counters["next_train_seed"] = next_train_seed(env, data)
         eps = epsilon(counters["frames"])
         egreedy.eps.fill_(eps)
         batch = data.select(*TRANSITION_KEYS).reshape(-1)
