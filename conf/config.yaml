@@ -16,7 +16,8 @@ train:
   resume: null               # path of a checkpoint to continue from (counters, epsilon, optimisers, RNG, buffers)
   save_buffers: false        # also dump the replay buffers beside the checkpoint (for exact resumption)
   time_budget_min: 60        # stop cleanly after this many minutes (null: no limit)
-  total_frames: 4800000      # env frames (the paper: 4-5M); the epsilon and lr schedules are relative to this
+  # env frames (the paper: 4-5M), the policy's own if it names one (sg_hdrl_l: 6M); epsilon and lr are relative to it
+  total_frames: ${sgnav_default:${policy.total_frames},4800000}
   collector: sync           # sync: collect and learn in one process; async: collect in a second process
   num_envs: 32
   steps_per_batch: 4         # collector batch = num_envs * steps_per_batch frames
@@ -38,7 +39,8 @@ train:
   grad_clip: 10.0
   eps_start: 0.5
   eps_end: 0.1
-  eps_fraction: 0.0625       # epsilon decays linearly over this fraction of total_frames (300k frames)
+  # epsilon decays linearly over this fraction of total_frames (300k frames), the policy's own if it names one
+  eps_fraction: ${sgnav_default:${policy.eps_fraction},0.0625}
   val_interval_frames: 100000
   val_episodes: 200          # validation scenario seeds 0 .. 199 (best.pt is chosen on them)
   success_window: 200        # training success rate over the last episodes

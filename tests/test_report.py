@@ -13,6 +13,7 @@ import pytest
 from PIL import Image
 
 from sgnav.checkpoint import load_checkpoint
+from sgnav.eval.learning_curve import snapshot_paths
 from sgnav.report import eval_config, main, parse_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,6 +58,17 @@ def test_learning_curve_evaluates_each_snapshot(tmp_path):
     assert float(rows[0]["success_rate"]) == sum(e["outcome"] == "success" for e in episodes) / 4
     with pytest.raises(FileNotFoundError, match="train.snapshots=true"):
         main(["learning-curve", str(tmp_path), "--out", str(tmp_path / "x")])
+
+
+def test_learning_curve_takes_every_kth_snapshot_and_the_last(tmp_path):
+    snaps = tmp_path / "snapshots"
+    snaps.mkdir()
+    for frames in range(1, 8):
+        (snaps / f"frames_{frames:09d}.pt").touch()
+    names = [p.name[7:-3] for p in snapshot_paths(tmp_path, every=3)]
+    assert names == ["000000001", "000000004", "000000007"]
+    assert [p.name[7:-3] for p in snapshot_paths(tmp_path, every=4)] == ["000000001", "000000005", "000000007"]
+    assert len(snapshot_paths(tmp_path)) == 7
 
 
 def test_curves_and_argument_errors(tmp_path):

@@ -10,6 +10,8 @@ head_sizes: null
 demo_frames: null
 goal_shaping: null
 gamma_l: null
+total_frames: null
+eps_fraction: null
 value_net: null
 local_map: null
 lookahead: null

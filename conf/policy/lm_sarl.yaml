@@ -10,6 +10,8 @@ head_sizes: null
 demo_frames: null
 goal_shaping: null
 gamma_l: null
+total_frames: null
+eps_fraction: null
 value_net:                 # CrowdNav policy.config [sarl]
   mlp1: [150, 100]         # pair embedding e (ReLU after the last layer)
   mlp2: [100, 50]          # pair feature f

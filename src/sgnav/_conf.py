@@ -24,5 +24,11 @@ def checkpoint_for(policy: str, path: str) -> str | None:
     return path if get_policy(policy).needs_checkpoint else None
 
 
+def first_set(value: object, default: object) -> object:
+    """``value`` unless it is None (a policy that leaves a training default as it is), else ``default``."""
+    return default if value is None else value
+
+
+OmegaConf.register_new_resolver("sgnav_default", first_set, replace=True)
 OmegaConf.register_new_resolver("sgnav_run", run_name, replace=True)
 OmegaConf.register_new_resolver("sgnav_checkpoint", checkpoint_for, replace=True)

@@ -4,7 +4,7 @@
     python -m sgnav.report values --policy sg_hdrl=CKPT --seed 1000 [--step K] --out values.png
     python -m sgnav.report animate --policy sg_hdrl=CKPT --seed 1000 --out episode.gif   (or .mp4)
     python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
-    python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --out DIR
+    python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --every 5 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
     python -m sgnav.report table1 [--results experiments/results/table1] [--out experiments/results] [--notes FILE]
     python -m sgnav.report table2 [--checkpoint CKPT] [--humans 2 4 5 6 8] [--episodes 500] [--out experiments/results]
@@ -113,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("learning-curve", "evaluate a run's snapshots on the test episodes")
     p.add_argument("run", type=Path)
     p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--every", type=count, default=1, help="every this many snapshots, and the last")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
     p = add("demo", "evaluate the shipped SG-HDRL and draw its figures")
@@ -187,7 +188,7 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.learning_curve import learning_curve, write_curve
 
         cfg = eval_config(args.overrides)
-        out = write_curve(learning_curve(args.run, cfg.env, args.episodes, args.seed), args.out)
+        out = write_curve(learning_curve(args.run, cfg.env, args.episodes, args.seed, args.every), args.out)
         written += [out / "learning_curve.csv", out / "learning_curve.png"]
     elif args.command == "demo":
         from sgnav.eval.demo import run_demo

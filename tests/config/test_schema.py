@@ -58,6 +58,17 @@ def test_the_paper_experiment_overrides_the_train_defaults():
     assert composed("config", "experiment=paper", "train.lr=3e-5").train.lr == 3e-5
 
 
+def test_a_policy_that_names_a_schedule_sets_it_and_overrides_still_win():
+    def schedule(*overrides: str) -> tuple[int, float]:
+        train = validate_as(composed("config", *overrides), "train").train
+        return train.total_frames, train.eps_fraction
+
+    assert schedule("policy=sg_hdrl") == schedule("policy=sarl") == (4_800_000, 0.0625)
+    assert schedule("policy=sg_hdrl_l") == (6_000_000, 0.05)
+    assert schedule("policy=sg_hdrl_l", "train.total_frames=1000000") == (1_000_000, 0.05)
+    assert schedule("policy=sg_hdrl_l", "experiment=paper") == (4_000_000, 0.2)
+
+
 @pytest.mark.parametrize("policy", ["orca", "linear", "sg_hdrl"])
 def test_eval_bench_bridge_validate(policy):
     checkpoint = [f"checkpoint={SG_HDRL}"] if policy == "sg_hdrl" else []

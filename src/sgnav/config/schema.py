@@ -153,6 +153,8 @@ class PolicySchema:
     demo_frames: int | None = spec(ge=0)
     goal_shaping: float | None = spec(ge=0)
     gamma_l: float | None = spec(ge=0, le=1)
+    total_frames: int | None = spec(ge=1)
+    eps_fraction: float | None = spec(ge=0, le=1)
     value_net: ValueNetSchema | None = spec()
     local_map: LocalMapSchema | None = spec()
     lookahead: LookaheadSchema | None = spec()

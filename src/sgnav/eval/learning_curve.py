@@ -22,17 +22,24 @@ log = logging.getLogger("sgnav.report")
 CURVE_COLUMNS = ("frames", "wall_min", "success_rate", "collision_rate", "timeout_rate", "time_to_goal_mean")
 
 
-def snapshot_paths(run: str | Path) -> list[Path]:
-    """The run's snapshots in training order; a clear error when there are none."""
+def snapshot_paths(run: str | Path, every: int = 1) -> list[Path]:
+    """The run's snapshots in training order, every ``every``-th from the first and always the last (a
+    6M-frame run validated every 100k frames has 60); a clear error when there are none."""
+    if every < 1:
+        raise ValueError(f"every must be >= 1, got {every}")
     snapshots = sorted((Path(run) / "snapshots").glob("frames_*.pt"))
     if not snapshots:
         raise FileNotFoundError(f"{run}/snapshots/ has no frames_*.pt; train with train.snapshots=true")
-    return snapshots
+    picked = snapshots[::every]
+    return picked if picked[-1] == snapshots[-1] else [*picked, snapshots[-1]]
 
 
-def learning_curve(run: str | Path, env_cfg: DictConfig, episodes: int = 500, seed: int = 1000) -> list[dict]:
-    """Evaluate each snapshot of ``run`` greedily on scenario seeds ``seed .. seed + episodes - 1``."""
-    paths = snapshot_paths(run)
+def learning_curve(
+    run: str | Path, env_cfg: DictConfig, episodes: int = 500, seed: int = 1000, every: int = 1
+) -> list[dict]:
+    """Evaluate every ``every``-th snapshot of ``run`` (and the last) greedily on scenario seeds
+    ``seed .. seed + episodes - 1``."""
+    paths = snapshot_paths(run, every)
     first = load_checkpoint(paths[0])
     entry = get_policy(first.policy)
     policy_cfg = first.config.policy
