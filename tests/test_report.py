@@ -104,6 +104,13 @@ def test_report_refuses_bad_overrides_and_writes_nothing(tmp_path, capsys, args,
     assert not (tmp_path / "out").exists()
 
 
+def test_a_figure_without_a_suffix_is_a_png_and_named_so(tmp_path, caplog):
+    with caplog.at_level("INFO", logger="sgnav.report"):
+        main(["trajectories", "--policy", "orca", "--seed", "1000", "--out", str(tmp_path / "traj")])
+    assert (tmp_path / "traj.png").is_file() and not (tmp_path / "traj").exists()
+    assert f"wrote {tmp_path / 'traj.png'}" in caplog.text
+
+
 @pytest.mark.parametrize(
     "args, expected",
     [

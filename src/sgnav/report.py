@@ -144,6 +144,9 @@ def _trace(spec: tuple[str, str | None], seed: int, overrides: list[str]):
 
 
 def _save(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` (``.png`` added when it names no format, as matplotlib does); returns
+    the file written."""
+    path = path if path.suffix else path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
