@@ -16,8 +16,10 @@ from sgnav.checkpoint import FORMAT, FORMAT_VERSION, format_version, load_checkp
 
 SHIPPED = Path(__file__).resolve().parents[1] / "experiments" / "checkpoints"
 SHIPPED_NAMES = {
-    "lm_sarl_circle5", "lm_sarl_circle5_seed1", "lm_sarl_circle5_seed2", "sarl_circle5",
-    "sg_hdrl_circle5", "sg_hdrl_circle5_seed1", "sg_hdrl_circle5_seed2", "sg_hdrl_l_circle5",
+    "lm_sarl_circle5", "lm_sarl_circle5_seed1", "lm_sarl_circle5_seed2",
+    "sarl_circle5", "sarl_circle5_seed1", "sarl_circle5_seed2",
+    "sg_hdrl_circle5", "sg_hdrl_circle5_seed1", "sg_hdrl_circle5_seed2",
+    "sg_hdrl_l_circle5", "sg_hdrl_l_circle5_seed1", "sg_hdrl_l_circle5_seed2",
     "sg_hdrl_circle5_paperhp",  # SG-HDRL trained with experiment=paper
 }  # fmt: skip
 
