@@ -53,6 +53,11 @@ policy:
   head_sizes:
   - 150
   - 100
+  demo_frames: 100000
+  goal_shaping: null
+  gamma_l: 0.974
+  total_frames: 6000000
+  eps_fraction: 0.05
   value_net: null
   local_map: null
   lookahead: null
@@ -66,6 +71,7 @@ eval:
   out: experiments/results/paper/sg_hdrl_l_circle5
   progress: false
   threads: 1
+  method: null
 table1:
   seed: 0
   run: sg_hdrl_l_circle5
