@@ -10,7 +10,7 @@ head_sizes: [150, 100]     # hidden layers of the three-layer Q head
 demo_frames: null
 goal_shaping: null
 gamma_l: 0.9               # training: the low level's discount per step (paper: gamma_l 0.9)
-total_frames: null         # training: its schedule's length (null: train's default, 4.8M frames)
+total_frames: null         # training: its schedule's length (null: train.total_frames's default)
 eps_fraction: null         # training: epsilon's share of the schedule (null: train's default)
 value_net: null
 local_map: null
