@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 
 def test_bench_prints_json_lines_with_reference_and_ratio():
     cmd = [
@@ -57,7 +59,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         assert all(r["value"] >= 0 if name == "train_updates" else r["value"] > 0 for r in records if r["name"] == name)
     frames = {(r["policy"], r["collector"]): r["value"] for r in records if r["name"] == "train_frames"}
     for r in (r for r in records if r["name"] == "train_async_speedup"):
-        assert r["value"] == round(frames[r["policy"], "async"] / frames[r["policy"], "sync"], 2)
+        # The ratio is of the unrounded rates, the printed rates are rounded to 0.1 frame/s: the two
+        # agree to the ratio's last digit (a ratio of 1.485 printed as 1.49 beside 462.5 / 311.5 = 1.4848).
+        assert r["value"] == pytest.approx(frames[r["policy"], "async"] / frames[r["policy"], "sync"], abs=0.01)
     assert names.count("bridge_cmd_latency") == 1
     latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
     assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]
