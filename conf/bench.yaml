@@ -28,7 +28,6 @@ bench:
   policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput
   policy_batches: [64, 1024]
   latency_repeats: 200
-  update_repeats: 50        # CPU ms per DQN update, torchrl's loss vs the fused one (sg_hdrl*; 0: skip)
   train_minutes: 0.5        # length of the training-throughput run per policy and collector (0: skip)
   train_collectors: [sync, async]   # one process, or collection in a second process (train.collector)
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)

@@ -27,7 +27,6 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.policies=[sg_hdrl_l,sarl]",
         "bench.policy_batches=[2]",
         "bench.latency_repeats=5",
-        "bench.update_repeats=2",
         "bench.train_minutes=0.02",
         "bench.bridge_messages=20",
     ]
@@ -63,10 +62,6 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         # The ratio is of the unrounded rates, the printed rates are rounded to 0.1 frame/s: the two
         # agree to the ratio's last digit (a ratio of 1.485 printed as 1.49 beside 462.5 / 311.5 = 1.4848).
         assert r["value"] == pytest.approx(frames[r["policy"], "async"] / frames[r["policy"], "sync"], abs=0.01)
-    update = [r for r in records if r["name"] == "dqn_update_ms"]
-    assert [r["policy"] for r in update] == ["sg_hdrl_l"]  # the DQN policies only
-    assert update[0]["value"] > 0 and update[0]["torchrl"] > 0
-    assert update[0]["ratio"] == pytest.approx(update[0]["torchrl"] / update[0]["value"], abs=0.02)
     assert names.count("bridge_cmd_latency") == 1
     latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
     assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]

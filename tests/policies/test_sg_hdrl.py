@@ -11,7 +11,7 @@ from sgnav._conf import CONF_DIR
 from sgnav.envs.factory import make_env
 from sgnav.policies import get_policy
 from sgnav.policies.sg_hdrl import build_modules, env_transforms
-from sgnav.train.loop import make_dqn_loss
+from sgnav.train.loop import _make_loss
 from sgnav.train.option_buffer import OptionTransitions
 
 
@@ -53,7 +53,7 @@ def test_ablation_has_no_high_level():
 
 def test_low_and_high_dqn_targets_are_the_hand_computed_ones():
     cfg, modules, td = rollout(steps=6)
-    low_loss, _ = make_dqn_loss(modules.low_value, 0.9, 0.005, False, reward="low_reward")
+    low_loss, _ = _make_loss(modules.low_value, 0.9, 0.005, False, reward="low_reward")
     low = td.reshape(-1).clone()
     low.set(("next", "subgoal_offset"), low["subgoal_pos"] - low["next", "robot_state"][..., 3:5])
     low.set(("next", "low_reward"), low["next", "reward"] + 0.1 * low["next", "intrinsic_reward"])
@@ -66,7 +66,7 @@ def test_low_and_high_dqn_targets_are_the_hand_computed_ones():
         expected = ((q - target) ** 2).mean()
         torch.testing.assert_close(low_loss(low)["loss"], expected, rtol=1e-5, atol=1e-6)
 
-    high_loss, _ = make_dqn_loss(
+    high_loss, _ = _make_loss(
         modules.high_value,
         0.98,
         0.005,

@@ -197,7 +197,7 @@ def test_polyak_update_matches_torchrls_soft_update():
     from torchrl.objectives import SoftUpdate
 
     from sgnav.policies.sg_hdrl import build_modules
-    from sgnav.train.loop import make_dqn_loss
+    from sgnav.train.loop import _make_loss
 
     from .agents import config
 
@@ -205,8 +205,8 @@ def test_polyak_update_matches_torchrls_soft_update():
     torch.manual_seed(0)
     ours, theirs = build_modules(cfg.policy), build_modules(cfg.policy)
     theirs.low_value.load_state_dict(ours.low_value.state_dict())
-    ours_loss, ours_target = make_dqn_loss(ours.low_value, 0.9, 0.05, True)
-    theirs_loss, _ = make_dqn_loss(theirs.low_value, 0.9, 0.05, True)
+    ours_loss, ours_target = _make_loss(ours.low_value, 0.9, 0.05, True)
+    theirs_loss, _ = _make_loss(theirs.low_value, 0.9, 0.05, True)
     theirs_target = SoftUpdate(theirs_loss, tau=0.05)
     for _ in range(3):  # move the online weights, then update the targets
         for loss in (ours_loss, theirs_loss):

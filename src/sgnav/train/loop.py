@@ -18,8 +18,9 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictSequential
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.objectives import DQNLoss
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.config import validate_as
@@ -27,7 +28,6 @@ from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
 from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
-from sgnav.train.dqn_loss import FusedDQNLoss
 from sgnav.train.logger import RunLogger
 from sgnav.train.mixed_replay import MixedReplay
 from sgnav.train.option_buffer import OptionTransitions
@@ -53,7 +53,7 @@ class PolyakUpdate:
     torchrl's ``SoftUpdate(loss, tau=tau)`` does, in one foreach lerp over cached parameter lists (the
     per-call TensorDict bookkeeping of ``SoftUpdate`` cost more than the update itself)."""
 
-    def __init__(self, loss: FusedDQNLoss, tau: float) -> None:
+    def __init__(self, loss: DQNLoss, tau: float) -> None:
         online, target = loss.value_network_params, loss.target_value_network_params
         keys = list(online.keys(include_nested=True, leaves_only=True))
         self.online = [online.get(k).data for k in keys]
@@ -65,10 +65,8 @@ class PolyakUpdate:
         torch._foreach_lerp_(self.target, self.online, self.tau)
 
 
-def make_dqn_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[FusedDQNLoss, PolyakUpdate]:
-    loss = FusedDQNLoss(
-        value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical"
-    )
+def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, PolyakUpdate]:
+    loss = DQNLoss(value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical")
     if keys:
         loss.set_keys(**keys)
     loss.make_value_estimator(gamma=gamma)
@@ -76,19 +74,18 @@ def make_dqn_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys)
 
 
 def _dqn_update(
-    loss: FusedDQNLoss,
+    loss: DQNLoss,
     opt: torch.optim.Optimizer,
     target: PolyakUpdate,
     batch: TensorDictBase,
     grad_clip: float,
-    extra: Callable[[TensorDictBase, torch.Tensor], torch.Tensor] | None = None,
+    extra: Callable[[TensorDictBase], torch.Tensor] | None = None,
 ) -> float:
-    """One gradient step on a sampled batch (the DQN loss, plus ``extra(batch, q)`` when given, q the online
-    Q-values of the batch's states), then the soft target update; returns the loss value."""
-    out = loss(batch)
-    value = out["loss"]
+    """One gradient step on a sampled batch (the DQN loss, plus ``extra(batch)`` when given), then the soft
+    target update; returns the loss value."""
+    value = loss(batch)["loss"]
     if extra is not None:
-        value = value + extra(batch, out["action_value"])
+        value = value + extra(batch)
     opt.zero_grad()
     value.backward()
     torch.nn.utils.clip_grad_norm_(loss.parameters(), grad_clip)
@@ -97,16 +94,18 @@ def _dqn_update(
     return value.item()
 
 
-def demo_margin_term(weight: float, margin: float) -> Callable[[TensorDictBase, torch.Tensor], torch.Tensor]:
-    """``weight`` x DQfD's large-margin loss on a batch's demonstration rows (``demo``; 0 without any), of
-    the online Q-values ``q`` [B, A] of the batch, so the demonstrator's action leads the actions it never
-    took."""
+def demo_margin_term(
+    value_net: TensorDictModuleBase, weight: float, margin: float
+) -> Callable[[TensorDictBase], torch.Tensor]:
+    """``weight`` x DQfD's large-margin loss of ``value_net`` on a batch's demonstration rows (``demo``; 0
+    without any), so the demonstrator's action leads the actions it never took."""
 
-    def term(batch: TensorDictBase, q: torch.Tensor) -> torch.Tensor:
-        demos = batch["demo"].reshape(-1)
-        if not demos.any():
+    def term(batch: TensorDictBase) -> torch.Tensor:
+        demos = batch[batch["demo"].reshape(-1)]
+        if demos.shape[0] == 0:
             return torch.zeros(())
-        return weight * margin_loss(q[demos], batch["action"][demos], margin)
+        q = value_net(demos.select(*value_net.in_keys).clone())["action_value"]
+        return weight * margin_loss(q, demos["action"], margin)
 
     return term
 
@@ -123,7 +122,7 @@ def goal_shaping(robot_state: torch.Tensor, next_robot_state: torch.Tensor, term
     return gamma * torch.where(terminated, 0.0, phi(next_robot_state)) - phi(robot_state)
 
 
-def low_level_batch(data: TensorDictBase, hier: bool, alpha: float, shaping: float, gamma: float) -> TensorDictBase:
+def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float, shaping: float, gamma: float) -> TensorDictBase:
     """Low-level transitions [B*T] whose reward ``low_reward`` is R_E + alpha * R_I for SG-HDRL (the
     subgoal held across the step, h-DQN), and R_E plus ``goal_shaping`` (weight ``shaping``, 0: none) for
     the flat agent."""
@@ -157,14 +156,14 @@ def train(cfg: DictConfig) -> Path:
 
     # Networks, losses, optimisers.
     modules = build_modules(cfg.policy)
-    low_loss, low_target = make_dqn_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
+    low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
     low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr, foreach=True)
     # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
     # safety space), kept for the whole run in their own buffer (DQfD).
     demo_frames = int(cfg.policy.demo_frames or 0)
     low_rb = MixedReplay(int(tc.buffer_size), demo_frames, int(tc.batch_size), float(tc.demo_ratio))
     if hier:
-        high_loss, high_target = make_dqn_loss(
+        high_loss, high_target = _make_loss(
             modules.high_value,
             tc.gamma_h,
             tc.tau,
@@ -218,7 +217,7 @@ def train(cfg: DictConfig) -> Path:
     shaping = float(cfg.policy.goal_shaping or 0.0)
     demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
     demo.active.fill_(counters["frames"] < demo_frames)
-    margin = demo_margin_term(float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
+    margin = demo_margin_term(modules.low_value, float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
     collector, env = make_collector(
         tc.collector,
         cfg,
@@ -275,7 +274,7 @@ def train(cfg: DictConfig) -> Path:
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)
-        low_rb.extend(low_level_batch(data, hier, float(tc.alpha), shaping, float(tc.gamma_l)))
+        low_rb.extend(_low_level_batch(data, hier, float(tc.alpha), shaping, float(tc.gamma_l)))
         if hier:
             modules.high_greedy.eps.fill_(eps)
             decisions = options(data)
