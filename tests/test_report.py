@@ -53,8 +53,8 @@ def test_learning_curve_evaluates_each_snapshot(tmp_path):
     counters = load_checkpoint(SG_HDRL).state["counters"]
     assert len(rows) == 1 and int(rows[0]["frames"]) == counters["frames"]
     assert float(rows[0]["wall_min"]) == pytest.approx(counters["wall_s"] / 60)
-    # The shipped checkpoint's own result on test seeds 1000..1003 (experiments/results/sg_hdrl_circle5).
-    episodes = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_circle5/episodes.csv").open()))[:4]
+    # The shipped checkpoint's own result on test seeds 1000..1003 (experiments/results/table1/sg_hdrl_circle5).
+    episodes = list(csv.DictReader((ROOT / "experiments/results/table1/sg_hdrl_circle5/episodes.csv").open()))[:4]
     assert float(rows[0]["success_rate"]) == sum(e["outcome"] == "success" for e in episodes) / 4
     with pytest.raises(FileNotFoundError, match="train.snapshots=true"):
         main(["learning-curve", str(tmp_path), "--out", str(tmp_path / "x")])
@@ -72,16 +72,23 @@ def test_learning_curve_takes_every_kth_snapshot_and_the_last(tmp_path):
 
 
 def test_curves_and_argument_errors(tmp_path):
-    main(["curves", str(ROOT / "experiments/results/sg_hdrl_circle5_seed1/train_log.csv"), "--out", str(tmp_path)])
+    main(
+        [
+            "curves",
+            str(ROOT / "experiments/results/sg_hdrl_schedule/schedule_2.4M_seed1/train_log.csv"),
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
     assert (tmp_path / "training_curves_wall_min.png").is_file()
     rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
-    log = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_circle5_seed1/train_log.csv").open()))
+    log = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_schedule/schedule_2.4M_seed1/train_log.csv").open()))
     validated = [r for r in log if r["val_success"]]
     assert [int(r["frames"]) for r in rows] == [int(r["frames"]) for r in validated]
     assert float(rows[-1]["val_success"]) == pytest.approx(float(validated[-1]["val_success"]), abs=1e-4)
-    assert {r["run"] for r in rows} == {"sg_hdrl_circle5_seed1"}
-    two = [str(ROOT / f"experiments/results/sg_hdrl_circle5_seed{k}/train_log.csv") for k in (1, 2)]
+    assert {r["run"] for r in rows} == {"schedule_2.4M_seed1"}  # the run folder
+    two = [str(ROOT / f"experiments/results/sg_hdrl_schedule/schedule_2.4M_seed{k}/train_log.csv") for k in (1, 2)]
     main(["curves", *two, "--label", "one", "--label", "two", "--out", str(tmp_path / "two")])
     assert {r["run"] for r in csv.DictReader((tmp_path / "two" / "validation.csv").open())} == {"one", "two"}
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):

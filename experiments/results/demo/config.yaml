@@ -20,6 +20,28 @@ env:
     max_neighbors: 10
     time_horizon: 5.0
     radius_margin: 0.01
+  diversity:
+    mode: none
+    v_pref:
+      mean: 1.0
+      std: 0.0
+      low: 1.0
+      high: 1.0
+    radius:
+      mean: 0.3
+      std: 0.0
+      low: 0.3
+      high: 0.3
+    time_horizon:
+      mean: 5.0
+      std: 0.0
+      low: 5.0
+      high: 5.0
+    neighbor_dist:
+      mean: 10.0
+      std: 0.0
+      low: 10.0
+      high: 10.0
 policy:
   name: sg_hdrl
   safety_space: null
@@ -31,6 +53,11 @@ policy:
   head_sizes:
   - 150
   - 100
+  demo_frames: null
+  goal_shaping: null
+  gamma_l: 0.9
+  total_frames: null
+  eps_fraction: null
   value_net: null
   local_map: null
   lookahead: null
@@ -44,3 +71,4 @@ eval:
   out: experiments/results/demo
   progress: false
   threads: null
+  method: null
