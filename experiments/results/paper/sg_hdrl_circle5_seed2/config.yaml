@@ -53,6 +53,11 @@ policy:
   head_sizes:
   - 150
   - 100
+  demo_frames: null
+  goal_shaping: null
+  gamma_l: 0.9
+  total_frames: null
+  eps_fraction: null
   value_net: null
   local_map: null
   lookahead: null
@@ -66,6 +71,7 @@ eval:
   out: experiments/results/paper/sg_hdrl_circle5_seed2
   progress: false
   threads: 1
+  method: null
 table1:
   seed: 2
   run: sg_hdrl_circle5_seed2
