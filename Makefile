@@ -4,6 +4,8 @@ VENV ?= .venv
 TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The training seeds beyond the shipped seed 0 that Table 1 evaluates, for every learned method.
+MORE_SEEDS := policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=1,2
 
 .PHONY: install test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 sil sil-driver faults slurm-up slurm-down slurm-status clean
 
@@ -33,14 +35,14 @@ eval: $(STAMP)
 # Table 1: evaluate the shipped checkpoints of every method (Hydra multirun), then build the table.
 table1: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=1,2
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 $(MORE_SEEDS)
 	$(PY) -m sgnav.eval --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl eval.method=sg_hdrl_paper_hp table1.run=sg_hdrl_circle5_paperhp
 	$(PY) -m sgnav.report table1
 
 # The shipped checkpoints under the paper's conditions (env=paper: diverse ORCA humans), beside Table 1.
 table1-paper: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=1,2
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper $(MORE_SEEDS)
 	$(PY) -m sgnav.report table1 --results experiments/results/paper --out experiments/results/paper --notes experiments/sweeps/table1_paper_notes.md
 
 # A single-node SLURM cluster on this machine (root; installs slurm-wlm and munge with apt when missing).
@@ -56,7 +58,7 @@ slurm-status:
 # Table 1's evaluations as SLURM array jobs (make slurm-up first, or point hydra.launcher at your cluster).
 table1-slurm: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1 policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=1,2
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1 $(MORE_SEEDS)
 	$(PY) -m sgnav.report table1
 
 table2: $(STAMP)

@@ -71,24 +71,22 @@ def test_learning_curve_takes_every_kth_snapshot_and_the_last(tmp_path):
     assert len(snapshot_paths(tmp_path)) == 7
 
 
+def _train_log(seed: int) -> Path:
+    """A committed SG-HDRL training log (the 2.4M-frame schedule's runs)."""
+    return ROOT / f"experiments/results/sg_hdrl_schedule/schedule_2.4M_seed{seed}/train_log.csv"
+
+
 def test_curves_and_argument_errors(tmp_path):
-    main(
-        [
-            "curves",
-            str(ROOT / "experiments/results/sg_hdrl_schedule/schedule_2.4M_seed1/train_log.csv"),
-            "--out",
-            str(tmp_path),
-        ]
-    )
+    main(["curves", str(_train_log(1)), "--out", str(tmp_path)])
     assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
     assert (tmp_path / "training_curves_wall_min.png").is_file()
     rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
-    log = list(csv.DictReader((ROOT / "experiments/results/sg_hdrl_schedule/schedule_2.4M_seed1/train_log.csv").open()))
+    log = list(csv.DictReader(_train_log(1).open()))
     validated = [r for r in log if r["val_success"]]
     assert [int(r["frames"]) for r in rows] == [int(r["frames"]) for r in validated]
     assert float(rows[-1]["val_success"]) == pytest.approx(float(validated[-1]["val_success"]), abs=1e-4)
     assert {r["run"] for r in rows} == {"schedule_2.4M_seed1"}  # the run folder
-    two = [str(ROOT / f"experiments/results/sg_hdrl_schedule/schedule_2.4M_seed{k}/train_log.csv") for k in (1, 2)]
+    two = [str(_train_log(k)) for k in (1, 2)]
     main(["curves", *two, "--label", "one", "--label", "two", "--out", str(tmp_path / "two")])
     assert {r["run"] for r in csv.DictReader((tmp_path / "two" / "validation.csv").open())} == {"one", "two"}
     with pytest.raises(SystemExit, match="--label given 2 times for 1 logs"):
