@@ -42,7 +42,7 @@ train:
   # epsilon decays linearly over this fraction of total_frames (300k frames), the policy's own if it names one
   eps_fraction: ${sgnav_default:${policy.eps_fraction},0.0625}
   val_interval_frames: 100000
-  val_episodes: 200          # validation scenario seeds 0 .. 199 (best.pt is chosen on them)
+  val_episodes: 1000         # validation scenario seeds 0 .. 999 (best.pt is chosen on them; test seeds start at 1000)
   success_window: 200        # training success rate over the last episodes
   threads: 1                 # torch threads; on 2 cores one is as fast as two and leaves a core free
   snapshots: false           # keep a copy of every validated checkpoint in snapshots/ (test-set learning curve)
@@ -62,6 +62,7 @@ train:
     updates_per_batch: 32    # batches of batch_size per collector batch of 128 frames (CrowdNav: 100 per episode)
     target_update_frames: 2500   # copy V into the target every this many frames (CrowdNav: 50 episodes)
     val_interval_frames: 50000
+    val_episodes: 200        # validation seeds 0 .. 199 (the lookahead makes each episode dearer than a DQN step)
 
 hydra:
   callbacks:

@@ -196,6 +196,7 @@ class ValueTrainSchema:
     updates_per_batch: int = spec(ge=1)
     target_update_frames: int = spec(ge=1)
     val_interval_frames: int = spec(ge=1)
+    val_episodes: int = spec(ge=1, le=1000)
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,7 @@ class TrainSchema:
     eps_end: float = spec(ge=0, le=1)
     eps_fraction: float = spec(ge=0, le=1)
     val_interval_frames: int = spec(ge=1)
-    val_episodes: int = spec(ge=1)
+    val_episodes: int = spec(ge=1, le=1000)  # seeds 0 .. 999: the test seeds start at 1000
     success_window: int = spec(ge=1)
     threads: int = spec(ge=1)
     snapshots: bool = spec()

@@ -111,7 +111,7 @@ def train_value(cfg: DictConfig) -> Path:
                 {"frames": 0, "wall_min": counters["wall_s"] / 60, "imitation_epoch": epoch + 1, "loss_imitation": loss}
             )
 
-    val_env = make_env(cfg.env, int(tc.val_episodes), 0, transforms=env_transforms(cfg.policy))
+    val_env = make_env(cfg.env, int(vc.val_episodes), 0, transforms=env_transforms(cfg.policy))
     sim_cfg = base_env(val_env).cfg
     explore, egreedy = lookahead_policy(value, cfg.policy, sim_cfg, explore=True)
     greedy, _ = lookahead_policy(value, cfg.policy, sim_cfg)
@@ -141,7 +141,7 @@ def train_value(cfg: DictConfig) -> Path:
         return save_checkpoint(path, name, cfg, state)
 
     def validate() -> float:
-        return validation_success(val_env, greedy, int(tc.val_episodes))
+        return validation_success(val_env, greedy, int(vc.val_episodes))
 
     tracker = TrainingTracker(
         name, counters, tc, total_frames, int(vc.val_interval_frames), out, logger, validate, save
