@@ -80,9 +80,11 @@ estop:
 
 sil:
   timeout: 120           # wall seconds for the whole episode
+  stop_grace: 20         # wall seconds a node has to exit after SIGTERM before it is killed (~2 s when quiet)
   driver: none           # none | mavlink: the robot's commands go through role=driver and MAVLink to the world
   recorder: true
   compare: true          # also run the same seed in the in-process simulator and report the deviation
+  track_tolerance: 0.5   # m: the SIL path tracks the in-process one until they are this far apart
 
 hydra:
   callbacks:

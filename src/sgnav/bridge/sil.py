@@ -46,9 +46,10 @@ def free_port(kind: int = socket.SOCK_STREAM) -> int:
 class Fleet:
     """Child processes of one SIL run; ``stop()`` ends every one (SIGTERM, then SIGKILL)."""
 
-    def __init__(self, out: Path, overrides: list[str]) -> None:
-        """Children run ``python -m sgnav.bridge *overrides role=...``; their output goes to ``out/log_<name>.txt``."""
-        self.out, self.overrides = out, overrides
+    def __init__(self, out: Path, overrides: list[str], grace: float = 20.0) -> None:
+        """Children run ``python -m sgnav.bridge *overrides role=...``; their output goes to ``out/log_<name>.txt``.
+        ``grace`` (wall s): how long ``stop()`` waits for them to exit after SIGTERM before it kills them."""
+        self.out, self.overrides, self.grace = out, overrides, grace
         self.procs: dict[str, subprocess.Popen] = {}
         out.mkdir(parents=True, exist_ok=True)
 
@@ -59,13 +60,13 @@ class Fleet:
         self.procs[name] = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT, env=env)
         return self.procs[name]
 
-    def stop(self, names: list[str] | None = None, grace: float = 8.0) -> dict[str, int | None]:
+    def stop(self, names: list[str] | None = None) -> dict[str, int | None]:
         """Terminate ``names`` (default: all) together, wait up to ``grace`` s, then kill; returns exit codes."""
         names = list(self.procs) if names is None else names
         for n in names:
             if self.procs[n].poll() is None:
                 self.procs[n].send_signal(signal.SIGTERM)
-        deadline = time.monotonic() + grace
+        deadline = time.monotonic() + self.grace
         for n in names:
             try:
                 self.procs[n].wait(max(deadline - time.monotonic(), 0.1))
@@ -102,7 +103,7 @@ def start_fleet(
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     per_node = per_node or {}
-    procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint))
+    procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint), float(cfg.sil.stop_grace))
     world = ["role=world"]
     driver = []
     if cfg.sil.driver == "mavlink":  # the robot's commands: robot -> cmd_vel -> driver -> MAVLink -> world
@@ -127,25 +128,38 @@ def start_fleet(
     return procs, endpoint
 
 
+def path_deviation(
+    steps: np.ndarray, reference: np.ndarray, t: np.ndarray, pos: np.ndarray, tolerance: float
+) -> dict[str, float]:
+    """Error of a recorded path (``t`` [N] s, ``pos`` [N, 2] m) against ``reference`` [K, 2] at the
+    times ``steps`` [K] (within ``t``). ``tracked_until`` (s) is the last step before the two first
+    differ by more than ``tolerance`` (m)."""
+    at = np.stack([np.interp(steps, t, pos[:, i]) for i in range(2)], -1)
+    err = np.linalg.norm(at - reference, axis=-1)
+    apart = np.flatnonzero(err > tolerance)
+    return {
+        "robot_position_error_mean": float(err.mean()),
+        "robot_position_error_max": float(err.max()),
+        "tracked_until": float(steps[max(apart[0] - 1, 0)] if len(apart) else steps[-1]),
+        "compared_until": float(steps[-1]),
+    }
+
+
 def deviation(world: dict, cfg: DictConfig) -> dict:
     """Robot position in SIL against the in-process simulation of the same seed and policy, at the
-    simulator's steps k*dt while both episodes run (m)."""
-    from sgnav.eval.trace import trace_policy
+    simulator's steps k*dt while both episodes run. Around humans the two routes can branch on the
+    asynchronous processes' few-centimetre differences; after ``tracked_until`` the error measures the
+    policy's choice of route, not the bridge."""
+    from sgnav.eval.trace import outcome_name, trace_policy
 
     trace = trace_policy(cfg.env, cfg.policy, cfg.checkpoint, int(cfg.seed))[0]
     t = np.asarray(world["trajectory"]["t"])
-    robot = np.asarray(world["trajectory"]["pos"])[:, 0]
     steps = trace.times[trace.times <= t[-1]]
-    sil = np.stack([np.interp(steps, t, robot[:, i]) for i in range(2)], -1)
-    err = np.linalg.norm(sil - trace.robot_pos[: len(steps)], axis=-1)
-    from sgnav.eval.trace import outcome_name
-
+    robot = np.asarray(world["trajectory"]["pos"])[:, 0]
     return {
         "in_process_outcome": outcome_name(trace.outcome),
         "in_process_time": trace.steps * trace.time_step,
-        "robot_position_error_mean": float(err.mean()),
-        "robot_position_error_max": float(err.max()),
-        "compared_until": float(steps[-1]),
+        **path_deviation(steps, trace.robot_pos[: len(steps)], t, robot, float(cfg.sil.track_tolerance)),
     }
 
 

@@ -432,9 +432,11 @@ class EstopSchema:
 @dataclass(frozen=True)
 class SilSchema:
     timeout: float = spec(gt=0, unit="s")
+    stop_grace: float = spec(gt=0, unit="s")
     driver: Literal["none", "mavlink"] = spec()
     recorder: bool = spec()
     compare: bool = spec()
+    track_tolerance: float = spec(gt=0, unit="m")
 
 
 def writable(key: str, path: str) -> Iterator[Problem]:
