@@ -5,6 +5,7 @@
     python -m sgnav.report animate --policy sg_hdrl=CKPT --seed 1000 --out episode.gif   (or .mp4)
     python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --every 5 --out DIR
+    python -m sgnav.report select-best RUN --episodes 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
     python -m sgnav.report table1 [--results experiments/results/table1] [--out experiments/results] [--notes FILE]
     python -m sgnav.report table2 [--checkpoint CKPT] [--humans 2 4 5 6 8] [--episodes 500] [--out experiments/results]
@@ -116,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=count, default=1, help="every this many snapshots, and the last")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
+    p = add("select-best", "validate a run's snapshots on validation seeds 0 .. N-1 and pick best.pt as training does")
+    p.add_argument("run", type=Path)
+    p.add_argument("--episodes", type=count, default=1000)
+    p.add_argument("--out", type=Path, required=True)
     p = add("demo", "evaluate the shipped SG-HDRL and draw its figures")
     p.add_argument("--episodes", type=count, default=100)
     p.add_argument("--seed", type=index, default=1000, help="first test seed; the figures use this episode")
@@ -193,6 +198,14 @@ def run(args: argparse.Namespace) -> list[Path]:
         cfg = eval_config(args.overrides)
         out = write_curve(learning_curve(args.run, cfg.env, args.episodes, args.seed, args.every), args.out)
         written += [out / "learning_curve.csv", out / "learning_curve.png"]
+    elif args.command == "select-best":
+        from sgnav.eval.learning_curve import select_best
+
+        if args.overrides:
+            raise SystemExit(f"select-best validates in the run's training env, without overrides: {args.overrides}")
+        select_best(args.run, args.episodes, args.out)
+        names = ("learning_curve.csv", "learning_curve.png", "best.pt", "selection.json")
+        written += [args.out / name for name in names]
     elif args.command == "demo":
         from sgnav.eval.demo import run_demo
 

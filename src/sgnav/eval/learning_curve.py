@@ -1,10 +1,14 @@
 """Test-set learning curve of a training run: every snapshot (``train.snapshots=true``) evaluated on the
-test episodes, against env frames and wall-clock minutes."""
+test episodes, against env frames and wall-clock minutes; and best.pt chosen again among the snapshots on
+a larger validation set, by training's own rule."""
 
 from __future__ import annotations
 
 import csv
+import json
 import logging
+import shutil
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -19,6 +23,7 @@ from sgnav.policies import get_policy
 
 log = logging.getLogger("sgnav.report")
 
+VAL_SEEDS = 1000  # validation scenarios are seeds 0 .. 999; test episodes start at 1000
 CURVE_COLUMNS = ("frames", "wall_min", "success_rate", "collision_rate", "timeout_rate", "time_to_goal_mean")
 
 
@@ -60,22 +65,51 @@ def learning_curve(
     return rows
 
 
-def write_curve(rows: list[dict], out: str | Path) -> Path:
-    """``out/learning_curve.csv`` and ``out/learning_curve.png``; returns ``out``."""
+def latest_best(success_rates: Sequence[float]) -> int:
+    """Index of the checkpoint training's best.pt holds after these validations: the highest success
+    rate, the latest of ties (``TrainingTracker`` replaces best.pt on ``>=``)."""
+    if not success_rates:
+        raise ValueError("no validations to choose from")
+    best = max(success_rates)
+    return max(i for i, s in enumerate(success_rates) if s == best)
+
+
+def select_best(run: str | Path, episodes: int, out: str | Path) -> dict:
+    """Validate every snapshot of ``run`` on scenario seeds 0 .. episodes - 1 of its own training env
+    (as ``train.val_episodes=episodes`` would have) and pick best.pt by training's rule. Writes
+    ``out/learning_curve.{csv,png}`` (the validation curve), ``out/best.pt`` (a copy of the chosen
+    snapshot) and ``out/selection.json``; returns the selection."""
+    if not 1 <= episodes <= VAL_SEEDS:
+        raise ValueError(f"episodes must be 1 .. {VAL_SEEDS} (validation seeds 0 .. 999; test starts at 1000)")
+    paths = snapshot_paths(run)
+    env_cfg = load_checkpoint(paths[0]).config.env
+    rows = learning_curve(run, env_cfg, episodes, seed=0)
+    out = write_curve(rows, out, episodes="validation")
+    i = latest_best([r["success_rate"] for r in rows])
+    shutil.copyfile(paths[i], out / "best.pt")
+    selection = {"run": str(run), "val_episodes": episodes, "snapshot": paths[i].name} | rows[i]
+    (out / "selection.json").write_text(json.dumps(selection, indent=2) + "\n")
+    log.info("best of %d snapshots on %d validation episodes: %s", len(rows), episodes, paths[i].name)
+    return selection
+
+
+def write_curve(rows: list[dict], out: str | Path, episodes: str = "test") -> Path:
+    """``out/learning_curve.csv`` and ``out/learning_curve.png`` (``episodes`` names the set on its
+    y axis); returns ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "learning_curve.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=CURVE_COLUMNS)
         w.writeheader()
         w.writerows({k: ("" if r[k] is None else r[k]) for k in CURVE_COLUMNS} for r in rows)
-    fig = curve_figure(rows)
+    fig = curve_figure(rows, episodes)
     fig.savefig(out / "learning_curve.png", dpi=110)
     plt.close(fig)
     return out
 
 
-def curve_figure(rows: list[dict]) -> Figure:
-    """Test success and collision rates against env frames and against wall-clock minutes."""
+def curve_figure(rows: list[dict], episodes: str = "test") -> Figure:
+    """Success and collision rates on the ``episodes`` set against env frames and wall-clock minutes."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     for ax, x, label in ((axes[0], "frames", "env frames"), (axes[1], "wall_min", "wall-clock (min)")):
         xs = [r[x] for r in rows]
@@ -83,7 +117,7 @@ def curve_figure(rows: list[dict]) -> Figure:
         ax.plot(xs, [r["collision_rate"] for r in rows], "s-", label="collision")
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("rate on the test episodes")
+    axes[0].set_ylabel(f"rate on the {episodes} episodes")
     axes[0].legend()
     fig.tight_layout()
     return fig
