@@ -64,6 +64,17 @@ def wait_for_training(out, resumed: int, proc: subprocess.Popen) -> None:
     raise AssertionError(f"the run did not start training: {proc.stderr.read()[-3000:]}")
 
 
+def wait_for_checkpoint(out, resumed: int, proc: subprocess.Popen) -> None:
+    """Until last.pt holds more frames than the run resumed from: on a slow machine, runs killed at
+    random within a few seconds might otherwise never get that far."""
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "last.pt").exists() and load_checkpoint(out / "last.pt").state["counters"]["frames"] > resumed:
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"the run wrote no checkpoint: {proc.stderr.read()[-3000:]}")
+
+
 def test_sigkill_at_random_points_resumes_consistently(tmp_path):
     rng = random.Random(0)
     out = tmp_path / "run"
@@ -75,6 +86,9 @@ def test_sigkill_at_random_points_resumes_consistently(tmp_path):
         proc = subprocess.Popen([*cmd, *resume], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if trial % 3 == 0:
             time.sleep(rng.uniform(0.2, 3.0))  # during start-up (or a resume's first steps)
+        elif trial % 3 == 2:
+            wait_for_checkpoint(out, resumed, proc)
+            time.sleep(rng.uniform(0.0, 1.0))  # just after a checkpoint, or in the next one's write
         else:
             wait_for_training(out, resumed, proc)
             time.sleep(rng.uniform(0.0, 2.5))  # collection, an update, a validation or a checkpoint write
