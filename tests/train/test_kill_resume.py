@@ -54,25 +54,33 @@ def check_run(out) -> int:
     return last["frames"]
 
 
-def wait_for_training(out, resumed: int, proc: subprocess.Popen) -> None:
-    """Until the run logs a batch beyond the frames it resumed from."""
-    deadline = time.monotonic() + 120
+def wait_until(done, proc: subprocess.Popen, what: str, timeout: float) -> None:
+    """Poll ``done()`` until it holds; fail with the run's stderr if the run ends or ``timeout`` (s) passes."""
+    deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "log.csv").exists() and max(log_frames(out), default=0) > resumed:
+        if done():
             return
         time.sleep(0.05)
-    raise AssertionError(f"the run did not start training: {proc.stderr.read()[-3000:]}")
+    raise AssertionError(f"the run {what}: {proc.stderr.read()[-3000:]}")
+
+
+def wait_for_training(out, resumed: int, proc: subprocess.Popen) -> None:
+    """Until the run logs a batch beyond the frames it resumed from."""
+
+    def logged() -> bool:
+        return (out / "log.csv").exists() and max(log_frames(out), default=0) > resumed
+
+    wait_until(logged, proc, "did not start training", 120)
 
 
 def wait_for_checkpoint(out, resumed: int, proc: subprocess.Popen) -> None:
     """Until last.pt holds more frames than the run resumed from: on a slow machine, runs killed at
     random within a few seconds might otherwise never get that far."""
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "last.pt").exists() and load_checkpoint(out / "last.pt").state["counters"]["frames"] > resumed:
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"the run wrote no checkpoint: {proc.stderr.read()[-3000:]}")
+
+    def saved() -> bool:
+        return (out / "last.pt").exists() and load_checkpoint(out / "last.pt").state["counters"]["frames"] > resumed
+
+    wait_until(saved, proc, "wrote no checkpoint", 300)
 
 
 def test_sigkill_at_random_points_resumes_consistently(tmp_path):

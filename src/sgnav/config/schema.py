@@ -21,6 +21,8 @@ SEED_MAX = 2**32 - 1
 """numpy's RandomState takes seeds in [0, 2**32 - 1]; scenario k of a run is its first seed + k."""
 PLACEMENT_SEEDS = 16
 """Scenes generated before any work to check that the crowd fits the scene (CrowdNav's rejection sampler)."""
+VAL_SEEDS = 1000
+"""Validation scenarios are seeds 0 .. VAL_SEEDS - 1; CrowdNav's test episodes start at seed 1000."""
 
 REQUIRED = {
     "linear": (),
@@ -196,7 +198,7 @@ class ValueTrainSchema:
     updates_per_batch: int = spec(ge=1)
     target_update_frames: int = spec(ge=1)
     val_interval_frames: int = spec(ge=1)
-    val_episodes: int = spec(ge=1, le=1000)
+    val_episodes: int = spec(ge=1, le=VAL_SEEDS)
 
 
 @dataclass(frozen=True)
@@ -229,7 +231,7 @@ class TrainSchema:
     eps_end: float = spec(ge=0, le=1)
     eps_fraction: float = spec(ge=0, le=1)
     val_interval_frames: int = spec(ge=1)
-    val_episodes: int = spec(ge=1, le=1000)  # seeds 0 .. 999: the test seeds start at 1000
+    val_episodes: int = spec(ge=1, le=VAL_SEEDS)
     success_window: int = spec(ge=1)
     threads: int = spec(ge=1)
     snapshots: bool = spec()

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 from omegaconf import DictConfig
 
 from sgnav.checkpoint import load_checkpoint
+from sgnav.config.schema import VAL_SEEDS
 from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
@@ -23,7 +24,6 @@ from sgnav.policies import get_policy
 
 log = logging.getLogger("sgnav.report")
 
-VAL_SEEDS = 1000  # validation scenarios are seeds 0 .. 999; test episodes start at 1000
 CURVE_COLUMNS = ("frames", "wall_min", "success_rate", "collision_rate", "timeout_rate", "time_to_goal_mean")
 
 
@@ -80,7 +80,7 @@ def select_best(run: str | Path, episodes: int, out: str | Path) -> dict:
     ``out/learning_curve.{csv,png}`` (the validation curve), ``out/best.pt`` (a copy of the chosen
     snapshot) and ``out/selection.json``; returns the selection."""
     if not 1 <= episodes <= VAL_SEEDS:
-        raise ValueError(f"episodes must be 1 .. {VAL_SEEDS} (validation seeds 0 .. 999; test starts at 1000)")
+        raise ValueError(f"episodes must be 1 .. {VAL_SEEDS}: validation seeds end where test starts at 1000")
     paths = snapshot_paths(run)
     env_cfg = load_checkpoint(paths[0]).config.env
     rows = learning_curve(run, env_cfg, episodes, seed=0)

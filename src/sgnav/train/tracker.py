@@ -52,8 +52,8 @@ class TrainingTracker:
     Args:
         name: the policy, for the progress bar.
         counters: the run's counters (restored ones when resuming).
-        tc: the ``train`` config (num_envs, success_window, val_episodes, snapshots, progress,
-            time_budget_min).
+        tc: the ``train`` config (num_envs, success_window, snapshots, progress, time_budget_min,
+            resume).
         total_frames: length of the frame schedule.
         val_interval: frames between validations.
         out: the run folder (best.pt, last.pt, snapshots/). last.pt is written first and best.pt is its
