@@ -4,10 +4,20 @@ VENV ?= .venv
 TORCH ?= torch==2.13.0
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-# The training seeds beyond the shipped seed 0 that Table 1 evaluates, for every learned method.
-MORE_SEEDS := policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=1,2
+# The training seeds beyond the shipped seed 0 that the tables evaluate, for every learned method
+# (SEEDS= evaluates seed 0 only).
+SEEDS ?= 1,2
+MORE_SEEDS := policy=lm_sarl,sarl,sg_hdrl_l,sg_hdrl table1.seed=$(SEEDS)
+# The condition of make table1 / make table2: circle (CrowdNav's identical humans) or paper (env=paper).
+# Only a command-line ENV counts: sh uses an environment variable of that name for its startup file.
+ifneq ($(origin ENV),command line)
+ENV := circle
+endif
+ifeq ($(filter $(ENV),circle paper),)
+$(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
+endif
 
-.PHONY: install test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 sil sil-driver faults slurm-up slurm-down slurm-status clean
+.PHONY: install test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -33,17 +43,33 @@ eval: $(STAMP)
 	$(PY) -m sgnav.eval policy=orca env.num_humans=5 eval.episodes=500 eval.seed=1000 eval.out=experiments/results/orca_circle5
 
 # Table 1: evaluate the shipped checkpoints of every method (Hydra multirun), then build the table.
+# ENV=paper: the checkpoints trained under the paper's conditions (<policy>_paper5), tested there.
+ifeq ($(ENV),paper)
+table1: $(STAMP)
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5
+	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5 $(MORE_SEEDS))
+	$(PY) -m sgnav.report table1 --condition paper --results experiments/results/paper_trained/paper --out experiments/results/paper_trained --notes experiments/sweeps/table1_paper5_notes.md
+else
 table1: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 $(MORE_SEEDS)
+	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 $(MORE_SEEDS))
 	$(PY) -m sgnav.eval --config-dir experiments/sweeps --config-name table1 policy=sg_hdrl eval.method=sg_hdrl_paper_hp table1.run=sg_hdrl_circle5_paperhp
 	$(PY) -m sgnav.report table1
+endif
 
-# The shipped checkpoints under the paper's conditions (env=paper: diverse ORCA humans), beside Table 1.
+# The checkpoints trained under CrowdNav's conditions tested under the paper's (env=paper: diverse ORCA humans).
 table1-paper: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper
-	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper $(MORE_SEEDS)
-	$(PY) -m sgnav.report table1 --results experiments/results/paper --out experiments/results/paper --notes experiments/sweeps/table1_paper_notes.md
+	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper $(MORE_SEEDS))
+	$(PY) -m sgnav.report table1 --condition paper --results experiments/results/paper --out experiments/results/paper --notes experiments/sweeps/table1_paper_notes.md
+
+# Each method trained under one condition, tested under each: the paper-trained checkpoints under CrowdNav's
+# conditions, then the 2x2 per method from these and the evaluations of make table1, table1-paper and
+# table1 ENV=paper (experiments/results/cross.md).
+cross: $(STAMP)
+	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle
+	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle $(MORE_SEEDS))
+	$(PY) -m sgnav.report cross
 
 # A single-node SLURM cluster on this machine (root; installs slurm-wlm and munge with apt when missing).
 slurm-up:
@@ -61,8 +87,15 @@ table1-slurm: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1 hydra/launcher=slurm hydra.launcher.cpus_per_task=1 $(MORE_SEEDS)
 	$(PY) -m sgnav.report table1
 
+# Table 2: trained with 5 humans, tested on other crowds; ENV=paper: SG-HDRL and LM-SARL trained and tested
+# under the paper's conditions, with 10 and 15 humans on a 5 m circle.
+ifeq ($(ENV),paper)
+table2: $(STAMP)
+	$(PY) -m sgnav.report table2 --policy sg_hdrl=experiments/checkpoints/sg_hdrl_paper5.pt --policy lm_sarl=experiments/checkpoints/lm_sarl_paper5.pt --large 10 15 --large-radius 5 --out experiments/results/paper_trained env=paper
+else
 table2: $(STAMP)
 	$(PY) -m sgnav.report table2
+endif
 
 demo: $(STAMP)
 	$(PY) -m sgnav.report demo --episodes 100 --out experiments/results/demo

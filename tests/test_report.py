@@ -140,11 +140,60 @@ def test_a_figure_without_a_suffix_is_a_png_and_named_so(tmp_path, caplog):
     assert f"wrote {tmp_path / 'traj.png'}" in caplog.text
 
 
+def test_table2_cli_evaluates_each_policy_on_each_column_under_the_given_env(tmp_path):
+    main(
+        [
+            "table2",
+            "--policy",
+            "orca",
+            "--policy",
+            "linear",
+            "--humans",
+            "2",
+            "--large",
+            "6",
+            "--large-radius",
+            "4.5",
+            "--square",
+            "3",
+            "--episodes",
+            "2",
+            "--out",
+            str(tmp_path),
+            "env=paper",
+        ]
+    )
+    md = (tmp_path / "table2.md").read_text()
+    assert (
+        md.index("## ORCA") < md.index("## linear")
+        and md.count("| metric | circle 2 | circle 6 (r 4.5 m) | square 3 |") == 2
+    )
+    for policy in ("orca", "linear"):
+        for column, scenario, humans in (
+            ("circle_2", "circle_crossing", 2),
+            ("circle_6_r4.5m", "circle_crossing", 6),
+            ("square_3", "square_crossing", 3),
+        ):
+            m = json.loads((tmp_path / "table2" / policy / column / "metrics.json").read_text())
+            assert (m["policy"], m["scenario"], m["num_humans"], m["condition"]) == (policy, scenario, humans, "paper")
+    large = (tmp_path / "table2" / "orca" / "circle_6_r4.5m" / "config.yaml").read_text()
+    assert "circle_radius: 4.5" in large and "mode: gaussian" in large
+    rows = list(csv.DictReader((tmp_path / "table2.csv").open()))
+    assert [(r["method"], r["column"]) for r in rows][:3] == [
+        ("orca", "circle 2"),
+        ("orca", "circle 6 (r 4.5 m)"),
+        ("orca", "square 3"),
+    ]
+    with pytest.raises(SystemExit, match="--policy orca given twice"):
+        main(["table2", "--policy", "orca", "--policy", "orca", "--out", str(tmp_path)])
+
+
 @pytest.mark.parametrize(
     "args, expected",
     [
         (["table2", "--episodes", "0"], "argument --episodes: must be >= 1, got 0"),
         (["table2", "--humans", "5", "-3"], "argument --humans: must be >= 0, got -3"),
+        (["table2", "--large", "10", "--large-radius", "0"], "argument --large-radius: must be > 0 m, got 0.0"),
         (["animate", "--policy", "orca", "--seed", "x", "--out", "o"], "argument --seed: expected an integer, got 'x'"),
     ],
 )

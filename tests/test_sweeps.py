@@ -27,6 +27,20 @@ def test_paper_sweep_tests_the_shipped_checkpoints_under_diverse_humans():
     assert cfg.eval.out == "experiments/results/paper/sg_hdrl_circle5_seed1"
 
 
+def test_paper5_sweeps_test_the_checkpoints_trained_under_the_paper_conditions():
+    cfg = sweep_cfg("table1_paper5", "policy=lm_sarl", "table1.seed=2")
+    assert cfg.env.condition == "paper" and cfg.env.diversity.mode == "gaussian"
+    assert cfg.checkpoint == "experiments/checkpoints/lm_sarl_paper5_seed2.pt"
+    assert cfg.eval.out == "experiments/results/paper_trained/paper/lm_sarl_paper5_seed2"
+    assert sweep_cfg("table1_paper5", "policy=orca").checkpoint is None
+    assert cfg.hydra.sweeper.params.policy.split(",") == list(TABLE1)
+    across = sweep_cfg("table1_paper5_circle", "policy=sg_hdrl")
+    assert across.env.condition == "circle" and across.env.diversity.mode == "none"
+    assert across.checkpoint == "experiments/checkpoints/sg_hdrl_paper5.pt"
+    assert across.eval.out == "experiments/results/paper_trained/circle/sg_hdrl_paper5"
+    assert across.hydra.sweeper.params.policy.split(",") == list(TABLE1[1:])
+
+
 def test_table1_sweep_lists_every_method():
     cfg = sweep_cfg("table1")
     assert cfg.hydra.sweeper.params.policy.split(",") == list(TABLE1)
@@ -52,10 +66,13 @@ def test_training_sweep_composes_for_every_learned_policy(policy):
     assert cfg.hydra.sweep.subdir == f"{policy}_circle5_seed1"
     assert cfg.hydra.launcher._target_.endswith("SlurmLauncher") and cfg.hydra.launcher.gpus_per_node == 0
     assert set(cfg.hydra.sweeper.params.policy.split(",")) == set(TABLE1[1:])
+    paper = sweep_cfg("table1_train", f"policy={policy}", "env=paper", "seed=2")
+    assert paper.hydra.sweep.subdir == f"{policy}_paper5_seed2" and paper.env.diversity.mode == "gaussian"
 
 
 def test_resolvers():
-    assert run_name("sg_hdrl", 5) == "sg_hdrl_circle5" and run_name("sarl", 8, 1) == "sarl_circle8_seed1"
+    assert run_name("sg_hdrl", "circle", 5) == "sg_hdrl_circle5"
+    assert run_name("sarl", "paper", 8, 1) == "sarl_paper8_seed1"
     assert checkpoint_for("orca", "x.pt") is None and checkpoint_for("lm_sarl", "x.pt") == "x.pt"
     with pytest.raises(ValueError, match="unknown policy"):
         checkpoint_for("nope", "x.pt")

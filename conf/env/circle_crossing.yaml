@@ -1,5 +1,6 @@
 # CrowdNav's CrowdSim (circle_crossing); lengths m, speeds m/s, times s. Reward: paper Eq. 8 (CrowdNav's / 10).
 scenario: circle_crossing
+condition: circle   # this condition's name in run names (<policy>_circle5) and result tables
 num_humans: 5
 robot_visible: false
 time_step: 0.25

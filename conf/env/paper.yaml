@@ -11,6 +11,7 @@ defaults:
   - circle_crossing
   - _self_
 
+condition: paper    # run names <policy>_paper5[_seedK]
 diversity:
   mode: gaussian
   v_pref: {mean: 1.0, std: 0.15, low: 0.7, high: 1.3}

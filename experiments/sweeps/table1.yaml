@@ -10,7 +10,8 @@ defaults:
 
 table1:
   seed: 0                                            # training seed of the checkpoint
-  run: ${sgnav_run:${policy.name},${env.num_humans},${table1.seed}}
+  train: circle                                      # condition the checkpoint was trained in (env.condition)
+  run: ${sgnav_run:${policy.name},${table1.train},${env.num_humans},${table1.seed}}
   checkpoint: experiments/checkpoints/${table1.run}.pt
 
 checkpoint: ${sgnav_checkpoint:${policy.name},${table1.checkpoint}}   # null for ORCA

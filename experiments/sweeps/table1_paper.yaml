@@ -1,7 +1,8 @@
-# The shipped checkpoints (trained under CrowdNav's identical humans) tested under the paper's conditions
-# (env=paper: diverse ORCA humans), 500 test episodes, beside Table 1:
+# The checkpoints trained under CrowdNav's identical humans (<policy>_circle5) tested under the paper's
+# conditions (env=paper: diverse ORCA humans), 500 test episodes, beside Table 1:
 #   python -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper
 #   -> experiments/results/paper/<policy>_circle5[_seedK]/metrics.json
+# table1_paper5.yaml tests the checkpoints trained under the paper's conditions there.
 defaults:
   - table1
   - override env: paper

@@ -11,10 +11,11 @@ _PACKAGED = Path(__file__).resolve().parent / "conf"
 CONF_DIR = str(_PACKAGED if _PACKAGED.is_dir() else Path(__file__).resolve().parents[2] / "conf")
 
 
-def run_name(policy: str, num_humans: int, seed: int = 0) -> str:
-    """A trained policy's name: ``<policy>_circle<N>``, plus ``_seed<k>`` for training seeds other than 0
-    (the names of the shipped checkpoints and of the Table 1 result folders)."""
-    return f"{policy}_circle{int(num_humans)}" + ("" if int(seed) == 0 else f"_seed{int(seed)}")
+def run_name(policy: str, condition: str, num_humans: int, seed: int = 0) -> str:
+    """A trained policy's name: ``<policy>_<condition><N>`` (``env.condition``: ``sg_hdrl_circle5``,
+    ``lm_sarl_paper5``), plus ``_seed<k>`` for training seeds other than 0 (the names of the shipped
+    checkpoints and of the Table 1 result folders)."""
+    return f"{policy}_{condition}{int(num_humans)}" + ("" if int(seed) == 0 else f"_seed{int(seed)}")
 
 
 def checkpoint_for(policy: str, path: str) -> str | None:

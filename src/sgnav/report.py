@@ -7,8 +7,11 @@
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --every 5 --out DIR
     python -m sgnav.report select-best RUN --episodes 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
-    python -m sgnav.report table1 [--results experiments/results/table1] [--out experiments/results] [--notes FILE]
-    python -m sgnav.report table2 [--checkpoint CKPT] [--humans 2 4 5 6 8] [--episodes 500] [--out experiments/results]
+    python -m sgnav.report table1 [--condition circle] [--results experiments/results/table1] [--out DIR]
+        [--notes FILE]   (--out: experiments/results)
+    python -m sgnav.report table2 [--policy sg_hdrl=CKPT ...] [--humans 2 4 5 6 8] [--large 10 15 --large-radius 5]
+        [--episodes 500] [--out experiments/results] [env=paper]
+    python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
 ``env=square_crossing``). Figures are drawn headless (Agg) unless ``--show`` opens a window.
@@ -71,6 +74,17 @@ def index(text: str) -> int:
     return _int_at_least(text, 0)
 
 
+def radius(text: str) -> float:
+    """An argparse type: a length in m, > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a length in m, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0 m, got {value}")
+    return value
+
+
 def _int_at_least(text: str, low: int) -> int:
     try:
         value = int(text)
@@ -91,6 +105,10 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--policy", type=parse_policy, action="append", required=True, help="NAME[=CHECKPOINT]")
         elif policies == "one":
             p.add_argument("--policy", type=parse_policy, required=True, help="NAME[=CHECKPOINT]")
+        elif policies == "table2":
+            p.add_argument(
+                "--policy", type=parse_policy, action="append", help="NAME=CHECKPOINT (default: the shipped SG-HDRL)"
+            )
         p.add_argument("--show", action="store_true", help="open a window instead of only writing files")
         if overrides:  # not beside another variadic positional, which argparse could not tell apart
             p.add_argument("overrides", nargs="*", help="Hydra overrides of the eval config, e.g. env.num_humans=8")
@@ -130,12 +148,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--results", type=Path, default=Path("experiments/results/table1"), help="one folder per run")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p.add_argument("--notes", type=Path, default=Path("experiments/sweeps/table1_notes.md"), help="appended if present")
-    p = add("table2", "SG-HDRL trained on 5 humans, tested on other crowd sizes and square crossing")
-    p.add_argument("--checkpoint", type=Path, default=SHIPPED / "sg_hdrl_circle5.pt")
+    p.add_argument("--condition", default="circle", help="env.condition the evaluations were tested under")
+    p = add("table2", "methods trained on 5 humans, tested on other crowd sizes and square crossing", policies="table2")
     p.add_argument("--humans", type=index, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
+    p.add_argument("--large", type=index, nargs="*", default=[], help="crowd sizes on a circle of --large-radius")
+    p.add_argument("--large-radius", type=radius, default=5.0, help="m, the circle radius of the --large columns")
     p.add_argument("--square", type=index, default=5, help="humans of the square-crossing column (0: none)")
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
+    p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
     return parser
 
@@ -155,6 +178,34 @@ def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
+
+
+def table2_configs(args: argparse.Namespace) -> dict[str, dict]:
+    """The eval configs of Table 2, ``{policy: {column: cfg}}``: each ``--policy`` on circle crossing with
+    each of ``--humans``, each of ``--large`` on a circle of ``--large-radius``, and square crossing with
+    ``--square`` humans, all on the env the overrides give (``env=paper``: the paper's humans)."""
+    policies = args.policy or [("sg_hdrl", str(SHIPPED / "sg_hdrl_circle5.pt"))]
+    cfgs: dict[str, dict] = {}
+    for name, checkpoint in policies:
+        if name in cfgs:
+            raise SystemExit(f"--policy {name} given twice")
+        common = [
+            f"policy={name}",
+            f"checkpoint={checkpoint}" if checkpoint else "checkpoint=null",
+            f"eval.episodes={args.episodes}",
+            f"eval.seed={args.seed}",
+            "eval.progress=false",
+            *args.overrides,
+        ]
+        columns = {f"circle {n}": [f"env.num_humans={n}"] for n in args.humans}
+        columns |= {
+            f"circle {n} (r {args.large_radius:g} m)": [f"env.num_humans={n}", f"env.circle_radius={args.large_radius}"]
+            for n in args.large
+        }
+        if args.square:
+            columns[f"square {args.square}"] = ["env.scenario=square_crossing", f"env.num_humans={args.square}"]
+        cfgs[name] = {column: eval_config([*common, *extra]) for column, extra in columns.items()}
+    return cfgs
 
 
 def run(args: argparse.Namespace) -> list[Path]:
@@ -236,24 +287,15 @@ def run(args: argparse.Namespace) -> list[Path]:
             raise SystemExit(f"table1 reads finished evaluations and takes no Hydra overrides, got {args.overrides}")
 
         notes = args.notes.read_text() if args.notes.is_file() else ""
-        written += [table1(args.results, args.out, notes), args.out / "table1.csv"]
+        written += [table1(args.results, args.out, notes, args.condition), args.out / "table1.csv"]
     elif args.command == "table2":
         from sgnav.eval.report import table2
 
-        common = [
-            "policy=sg_hdrl",
-            f"checkpoint={args.checkpoint}",
-            f"eval.episodes={args.episodes}",
-            f"eval.seed={args.seed}",
-            "eval.progress=false",
-            *args.overrides,
-        ]
-        cfgs = {f"circle {n}": eval_config([*common, f"env.num_humans={n}"]) for n in args.humans}
-        if args.square:
-            cfgs[f"square {args.square}"] = eval_config(
-                [*common, "env=square_crossing", f"env.num_humans={args.square}"]
-            )
-        written += [table2(cfgs, args.out), args.out / "table2.csv"]
+        written += [table2(table2_configs(args), args.out), args.out / "table2.csv"]
+    elif args.command == "cross":
+        from sgnav.eval.report import cross_table
+
+        written += [cross_table(args.results, args.out), args.out / "cross.csv"]
     if args.show:
         plt.show()
         del live

@@ -8,7 +8,16 @@ import json
 import numpy as np
 import pytest
 
-from sgnav.eval.report import bootstrap_interval, collect_table1, outcome_intervals, table1, table2_markdown
+from sgnav.eval.report import (
+    bootstrap_interval,
+    collect_table1,
+    cross_markdown,
+    cross_summaries,
+    cross_table,
+    outcome_intervals,
+    table1,
+    table2_markdown,
+)
 from sgnav.report import main
 
 
@@ -51,13 +60,28 @@ def test_table2_markdown_from_fixture_metrics():
         "circle 2": (metrics(1.0, 0.0, 0.0), {"success": (1.0, 1.0)}),
         "circle 8": (metrics(0.75, 0.25, 0.0, time_to_goal_p90=None), {"success": (0.5, 1.0)}),
     }
-    md = table2_markdown(cols)
+    md = table2_markdown({"sg_hdrl": cols})
+    assert "## " not in md  # one method: one table, no section per method
     assert "| metric | circle 2 | circle 8 |" in md
     assert "| failures % (collision / time-out) | 0.0 [0.0, 0.0] (0.0 / 0.0) | 25.0 [0.0, 50.0] (25.0 / 0.0) |" in md
     assert "| success % | 100.0 [100.0, 100.0] | 75.0 [50.0, 100.0] |" in md
     assert "| time to goal avg / p75 / p90 (s) | 10.50 / 11.00 / 11.75 | 10.50 / 11.00 / n/a |" in md
     assert "| danger frequency % | 3.1 | 3.1 |" in md and "| avg. min distance in danger (m) | 0.123 |" in md
     assert "4 test episodes per column (scenario seeds 1000..)" in md
+
+
+def test_table2_markdown_has_a_table_per_method_and_one_condition():
+    col = lambda s, **kw: (metrics(s, 1 - s, 0.0, condition="paper", **kw), {"success": (s, s)})  # noqa: E731
+    md = table2_markdown(
+        {"sg_hdrl": {"circle 5": col(1.0), "circle 15 (r 5 m)": col(0.5)}, "lm_sarl": {"circle 5": col(0.75)}},
+        {"sg_hdrl": "a.pt", "lm_sarl": "b.pt"},
+    )
+    sg, lm = md.index("## SG-HDRL\n"), md.index("## LM-SARL\n")
+    assert sg < md.index("| metric | circle 5 | circle 15 (r 5 m) |") < lm < md.index("| metric | circle 5 |", lm)
+    assert "| success % | 75.0 [75.0, 75.0] |" in md[lm:]
+    assert "SG-HDRL: `a.pt`; LM-SARL: `b.pt`" in md and "the paper's diverse humans (env=paper)" in md
+    with pytest.raises(ValueError, match="different conditions"):
+        table2_markdown({"sg_hdrl": {"a": col(1.0), "b": (metrics(1.0, 0.0, 0.0, condition="circle"), {})}})
 
 
 def write_run(folder, policy, outcomes, times, returns, **kw):
@@ -74,7 +98,7 @@ def write_run(folder, policy, outcomes, times, returns, **kw):
             episodes=n,
             scenario="circle_crossing",
             num_humans=5,
-            time_to_goal_mean=float(np.mean(success)),
+            time_to_goal_mean=float(np.mean(success)) if success else None,
             return_undiscounted_mean=float(np.mean(returns)),
         )
         | kw
@@ -161,3 +185,77 @@ def test_table1_refuses_other_scenarios_and_empty_folders(tmp_path):
 def test_table1_cli_refuses_overrides(tmp_path):
     with pytest.raises(SystemExit, match="takes no Hydra overrides"):
         main(["table1", "--results", str(tmp_path), "--out", str(tmp_path), "env.num_humans=8"])
+
+
+def test_table1_names_and_checks_its_condition(tmp_path):
+    write_run(tmp_path / "r" / "sg_hdrl_paper5", "sg_hdrl", ["success"] * 2, [10, 11], [10, 10], condition="paper")
+    md = table1(tmp_path / "r", tmp_path / "out", condition="paper").read_text()
+    assert md.startswith("# Table 1: circle crossing, 5 humans, the paper's diverse humans (env=paper)\n")
+    with pytest.raises(ValueError, match="evaluated under condition 'paper', this table is 'circle'"):
+        collect_table1(tmp_path / "r")
+
+
+def cross_fixture(root):
+    """Fixture evaluations in the four folders of CROSS_ROOTS: SG-HDRL with two seeds trained in each
+    condition, LM-SARL with one (trained in circle only), ORCA tested under both."""
+    ok = lambda n: ["success"] * n  # noqa: E731
+    for trained, tested, folder in (
+        ("circle", "circle", "table1"),
+        ("circle", "paper", "paper"),
+        ("paper", "paper", "paper_trained/paper"),
+        ("paper", "circle", "paper_trained/circle"),
+    ):
+        loss = 0 if trained == tested else 1  # one collision of four away from the training condition
+        for seed, suffix in ((0, ""), (1, "_seed1")):
+            outcomes = ok(4 - loss) + ["collision"] * loss
+            times = [10 + seed + (tested == "paper")] * (4 - loss) + [3] * loss
+            write_run(
+                root / folder / f"sg_hdrl_{trained}5{suffix}", "sg_hdrl", outcomes, times, [10] * 4, condition=tested
+            )
+        if trained == "circle":
+            write_run(root / folder / "lm_sarl_circle5", "lm_sarl", ok(4), [12] * 4, [10] * 4, condition=tested)
+            write_run(root / folder / "orca_circle5", "orca", ["collision"] * 4, [2] * 4, [-2.5] * 4, condition=tested)
+
+
+def test_cross_table_from_fixture_runs(tmp_path):
+    cross_fixture(tmp_path)
+    cells = cross_summaries(tmp_path)
+    assert set(cells) == {("sg_hdrl", "circle"), ("sg_hdrl", "paper"), ("lm_sarl", "circle"), ("orca", None)}
+    sg = cells[("sg_hdrl", "paper")]
+    assert sg["paper"]["value"]["failures"] == 0.0 and sg["circle"]["value"]["failures"] == 25.0
+    assert sg["circle"]["value"]["time_avg"] == pytest.approx(10.5) and sg["paper"]["value"]["time_avg"] == 11.5
+    md = cross_table(tmp_path, tmp_path).read_text()
+    assert md == (tmp_path / "cross.md").read_text() == cross_markdown(cells)
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert [r.split(" | ")[:2] for r in rows] == [
+        ["| ORCA", "not trained"],
+        ["| LM-SARL", "CrowdNav's identical humans"],
+        ["| SG-HDRL", "CrowdNav's identical humans"],
+        ["| SG-HDRL", "the paper's diverse humans (env=paper)"],
+    ]
+    # Two seeds: mean ± sample std (both seeds 100%; times 10 and 11 s), (n) the seeds.
+    assert rows[2].split(" | ")[2] == "100.0 ± 0.0 (2) / 10.50 ± 0.71 (2)"
+    assert rows[3].split(" | ")[2] == "75.0 ± 0.0 (2) / 10.50 ± 0.71 (2)"
+    # One seed: success % and its 95% bootstrap interval, flipped from the failures'.
+    assert rows[0].split(" | ")[2] == "0.0 [0.0, 0.0] (1) / n/a"
+    assert rows[1].split(" | ")[3].startswith("100.0 [100.0, 100.0] (1) / 12.00 [12.00, 12.00] (1)")
+    out = list(csv.DictReader((tmp_path / "cross.csv").open()))
+    assert {(r["method"], r["trained_in"], r["tested_in"]) for r in out} >= {
+        ("orca", "", "paper"),
+        ("sg_hdrl", "paper", "circle"),
+    }
+    assert len(out) == 8
+
+
+def test_cross_table_shows_missing_cells_and_refuses_no_evaluations(tmp_path):
+    with pytest.raises(ValueError, match="run the Table 1 sweeps first"):
+        cross_summaries(tmp_path)
+    write_run(tmp_path / "table1" / "sg_hdrl_circle5", "sg_hdrl", ["success"], [10], [10], condition="circle")
+    md = cross_markdown(cross_summaries(tmp_path))
+    assert (
+        "| SG-HDRL | CrowdNav's identical humans | 100.0 [100.0, 100.0] (1) / 10.00 [10.00, 10.00] (1) | "
+        "not evaluated / not evaluated |" in md
+    )
+    write_run(tmp_path / "paper" / "sg_hdrl_circle5", "sg_hdrl", ["success"], [10], [10], condition="circle")
+    with pytest.raises(ValueError, match="evaluated under condition 'circle', this table is 'paper'"):
+        cross_summaries(tmp_path)

@@ -21,6 +21,8 @@ SEED_MAX = 2**32 - 1
 """numpy's RandomState takes seeds in [0, 2**32 - 1]; scenario k of a run is its first seed + k."""
 PLACEMENT_SEEDS = 16
 """Scenes generated before any work to check that the crowd fits the scene (CrowdNav's rejection sampler)."""
+CONDITION = r"[a-z][a-z0-9]*"
+"""An env condition's name (``env.condition``): lower-case letters and digits, as run names embed it."""
 VAL_SEEDS = 1000
 """Validation scenarios are seeds 0 .. VAL_SEEDS - 1; CrowdNav's test episodes start at seed 1000."""
 
@@ -80,6 +82,7 @@ class DiversitySchema:
 @dataclass(frozen=True)
 class EnvSchema:
     scenario: Literal["circle_crossing", "square_crossing"] = spec()
+    condition: str = spec(pattern=CONDITION)
     num_humans: int = spec(ge=0, le=1000)
     robot_visible: bool = spec()
     time_step: float = spec(gt=0, unit="s")
@@ -259,6 +262,7 @@ class Table1Schema:
     """The keys the Table 1 sweeps (``experiments/sweeps/table1*.yaml``) add to the eval config."""
 
     seed: int = spec(ge=0, le=SEED_MAX)
+    train: str = spec(pattern=CONDITION)
     run: str = spec(pattern=r"[A-Za-z0-9_.\-]+")
     checkpoint: str = spec()
 

@@ -164,6 +164,7 @@ def evaluate(cfg: DictConfig) -> dict:
         policy=entry.name,
         method=cfg.eval.method or entry.name,
         scenario=cfg.env.scenario,
+        condition=cfg.env.condition,
         num_humans=int(cfg.env.num_humans),
         robot_visible=bool(cfg.env.robot_visible),
         first_seed=int(cfg.eval.seed),

@@ -32,6 +32,18 @@ def outcome_intervals(episodes_csv: str | Path) -> dict[str, tuple[float, float]
     return {k: bootstrap_interval(outcomes == k) for k in ("success", "collision", "timeout")}
 
 
+CONDITIONS = {
+    "circle": "CrowdNav's identical humans",
+    "paper": "the paper's diverse humans (env=paper)",
+}
+"""The env conditions the tables compare (``env.condition``) and how the tables name them."""
+
+
+def condition_label(condition: str) -> str:
+    """How the tables name ``condition`` (its own name where it is not one of :data:`CONDITIONS`)."""
+    return CONDITIONS.get(condition, f"env condition {condition!r}")
+
+
 TABLE2_ROWS = (
     ("failures % (collision / time-out)", None),
     ("success %", "success_rate"),
@@ -64,20 +76,36 @@ def _cell(metrics: dict, ci: dict, label: str, key: str | None) -> str:
     return f"{value:.2f}" if key != "min_dist_mean" else f"{value:.3f}"
 
 
-def table2_markdown(columns: dict[str, tuple[dict, dict]]) -> str:
-    """The Table 2 markdown for ``{column: (metrics.json dict, outcome_intervals)}``."""
+def _table2_block(columns: dict[str, tuple[dict, dict]]) -> list[str]:
     lines = ["| metric | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for label, key in TABLE2_ROWS:
         lines.append(f"| {label} | " + " | ".join(_cell(m, ci, label, key) for m, ci in columns.values()) + " |")
-    first = next(iter(columns.values()))[0]
+    return lines
+
+
+def table2_markdown(methods: dict[str, dict[str, tuple[dict, dict]]], checkpoints: dict[str, str] | None = None) -> str:
+    """The Table 2 markdown for ``{method: {column: (metrics.json dict, outcome_intervals)}}``: one table
+    per method, columns in the given order; ``checkpoints`` names each method's checkpoint in the notes."""
+    firsts = [next(iter(cols.values()))[0] for cols in methods.values()]
+    conditions = {m.get("condition") for cols in methods.values() for m, _ in cols.values()}
+    if len(conditions) != 1:
+        raise ValueError(f"Table 2 columns were evaluated under different conditions {sorted(map(str, conditions))}")
+    condition = conditions.pop()
+    blocks = []
+    for name, columns in methods.items():
+        label = dict(TABLE1_METHODS).get(name, name)
+        blocks.append((f"## {label}\n\n" if len(methods) > 1 else "") + "\n".join(_table2_block(columns)))
+    where = "" if condition is None else f" The humans: {condition_label(condition)}."
+    trained = "; ".join(f"{dict(TABLE1_METHODS).get(n, n)}: `{c}`" for n, c in (checkpoints or {}).items())
     notes = (
-        f"\n{first['policy']} trained on circle crossing with 5 humans, tested without fine-tuning on "
-        f"{first['episodes']} test episodes per column (scenario seeds {first['first_seed']}..). Brackets: 95% "
+        f"\nEach method trained on circle crossing with 5 humans ({trained or 'its checkpoint'}), tested without "
+        f"fine-tuning on {firsts[0]['episodes']} test episodes per column (scenario seeds {firsts[0]['first_seed']}..)."
+        f"{where} Columns: the crowd size, and the circle radius where it is not the env's. Brackets: 95% "
         f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Return: CrowdNav's discounted "
         "return at the paper's reward scale. The paper's Table 2 values are not in the paper text this "
         "project has (only its caption), so no paper row is shown.\n"
     )
-    return "# Table 2: generalisation of SG-HDRL to other crowds\n\n" + "\n".join(lines) + "\n" + notes
+    return "# Table 2: generalisation to other crowds\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
 CSV_KEYS = (
@@ -94,23 +122,33 @@ CSV_KEYS = (
 )
 
 
-def table2(cfgs: dict[str, DictConfig], out: str | Path) -> Path:
-    """Evaluate each column's eval config (results under ``out/table2/<column>/``), then write
-    ``out/table2.md`` and ``out/table2.csv``; returns the markdown path."""
+def table2(cfgs: dict[str, dict[str, DictConfig]], out: str | Path) -> Path:
+    """Evaluate each method's column eval configs ``{method: {column: cfg}}`` (results under
+    ``out/table2/<method>/<column>/``), then write ``out/table2.md`` and ``out/table2.csv``; returns the
+    markdown path."""
     out = Path(out)
-    columns = {}
-    for name, cfg in cfgs.items():
-        cfg.eval.out = str(out / "table2" / name.replace(" ", "_"))
-        metrics = evaluate(cfg)
-        columns[name] = (metrics, outcome_intervals(Path(cfg.eval.out) / "episodes.csv"))
+    methods: dict[str, dict[str, tuple[dict, dict]]] = {}
+    for method, columns in cfgs.items():
+        methods[method] = {}
+        for name, cfg in columns.items():
+            cfg.eval.out = str(out / "table2" / method / _slug(name))
+            metrics = evaluate(cfg)
+            methods[method][name] = (metrics, outcome_intervals(Path(cfg.eval.out) / "episodes.csv"))
+    checkpoints = {m: str(next(iter(c.values())).checkpoint) for m, c in cfgs.items()}
     md = out / "table2.md"
-    md.write_text(table2_markdown(columns))
+    md.write_text(table2_markdown(methods, checkpoints))
     with (out / "table2.csv").open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["column", *CSV_KEYS, "success_ci_lo", "success_ci_hi"])
-        for name, (m, ci) in columns.items():
-            w.writerow([name, *[m[k] for k in CSV_KEYS], *ci["success"]])
+        w.writerow(["method", "column", *CSV_KEYS, "success_ci_lo", "success_ci_hi"])
+        for method, columns in methods.items():
+            for name, (m, ci) in columns.items():
+                w.writerow([method, name, *[m[k] for k in CSV_KEYS], *ci["success"]])
     return md
+
+
+def _slug(column: str) -> str:
+    """A column's folder name: ``circle 10 (r 5 m)`` -> ``circle_10_r5m``."""
+    return "_".join(column.replace("(", "").replace(")", "").replace("r ", "r").replace(" m", "m").split())
 
 
 TABLE1_METHODS = (
@@ -253,9 +291,12 @@ def table1_gaps(summaries: dict[str, dict]) -> list[str]:
     return gaps
 
 
-def table1_markdown(summaries: dict[str, dict], notes: str = "", verdicts: list[Verdict] | None = None) -> str:
+def table1_markdown(
+    summaries: dict[str, dict], notes: str = "", verdicts: list[Verdict] | None = None, condition: str = "circle"
+) -> str:
     """Table 1 in the paper's columns, our row (sgnav) above the paper's for each method, then the
-    paper's claims decided on our evaluations (``verdicts``, see :mod:`sgnav.eval.claims`)."""
+    paper's claims decided on our evaluations (``verdicts``, see :mod:`sgnav.eval.claims`); ``condition``
+    is the test env's (``env.condition``)."""
     lines = [
         "| method | source | failures % (collision / time-out) | time to goal avg / p75 / p90 (s) | "
         "avg. return | discounted return | danger frequency % | avg. min distance (m) | path length (m) |",
@@ -272,7 +313,7 @@ def table1_markdown(summaries: dict[str, dict], notes: str = "", verdicts: list[
         raise ValueError(f"Table 1 rows were evaluated on different episode sets {sorted(sets)}")
     episodes, first = sets.pop()
     text = (
-        "# Table 1: circle crossing, 5 humans\n\n" + "\n".join(lines) + "\n\n"
+        f"# Table 1: circle crossing, 5 humans, {condition_label(condition)}\n\n" + "\n".join(lines) + "\n\n"
         f"{episodes} test episodes per evaluation (scenario seeds {first}..{first + episodes - 1}). "
         "Return: the average undiscounted sum of R_E (paper Eq. 8: +10 goal, -2.5 collision, discomfort "
         "penalty), as the paper's caption defines its column; discounted return: CrowdNav's sum_t "
@@ -296,10 +337,12 @@ def table1_markdown(summaries: dict[str, dict], notes: str = "", verdicts: list[
     return text + (f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else "")
 
 
-def collect_runs(results: str | Path) -> dict[str, list[tuple[dict, Path]]]:
+def collect_runs(results: str | Path, condition: str = "circle") -> dict[str, list[tuple[dict, Path]]]:
     """Every evaluation under ``results`` (one folder per evaluated run, as the sweep writes), by method:
     ``[(metrics.json dict, episodes.csv path)]``, one per training seed. The method is the metrics'
-    ``method`` (the eval's ``eval.method`` label), which defaults to the policy."""
+    ``method`` (the eval's ``eval.method`` label), which defaults to the policy. Each must be circle
+    crossing with 5 humans under ``condition`` (evaluations written before metrics named their
+    condition are taken as they are)."""
     runs: dict[str, list[tuple[dict, Path]]] = {}
     for metrics_file in sorted(Path(results).glob("*/metrics.json")):
         m = json.loads(metrics_file.read_text())
@@ -308,25 +351,31 @@ def collect_runs(results: str | Path) -> dict[str, list[tuple[dict, Path]]]:
                 f"{metrics_file}: Table 1 is circle crossing with 5 humans, found {m.get('scenario')} "
                 f"with {m.get('num_humans')}"
             )
+        if m.get("condition", condition) != condition:
+            raise ValueError(
+                f"{metrics_file}: evaluated under condition {m['condition']!r}, this table is {condition!r}"
+            )
         runs.setdefault(m.get("method") or m["policy"], []).append((m, metrics_file.with_name("episodes.csv")))
     if not runs:
         raise ValueError(f"no evaluations (*/metrics.json) under {results}: run the table1 sweep first")
     return runs
 
 
-def collect_table1(results: str | Path) -> dict[str, dict]:
+def collect_table1(results: str | Path, condition: str = "circle") -> dict[str, dict]:
     """Summaries of every method under ``results`` (see :func:`collect_runs`)."""
-    return {name: table1_summary(r) for name, r in collect_runs(results).items()}
+    return {name: table1_summary(r) for name, r in collect_runs(results, condition).items()}
 
 
-def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
-    """Write ``out/table1.md`` and ``out/table1.csv`` from the evaluations under ``results``."""
+def table1(results: str | Path, out: str | Path, notes: str = "", condition: str = "circle") -> Path:
+    """Write ``out/table1.md`` and ``out/table1.csv`` from the evaluations under ``results``, which were
+    tested under ``condition``."""
     out = Path(out)
-    runs = collect_runs(results)
+    runs = collect_runs(results, condition)
     summaries = {name: table1_summary(r) for name, r in runs.items()}
     verdicts = claims({name: [path for _, path in r] for name, r in runs.items()}, dict(TABLE1_METHODS))
+    out.mkdir(parents=True, exist_ok=True)
     md = out / "table1.md"
-    md.write_text(table1_markdown(summaries, notes, verdicts))
+    md.write_text(table1_markdown(summaries, notes, verdicts, condition))
     with (out / "table1.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "source", "seeds", "interval", *TABLE1_KEYS, *(f"{k}_spread" for k in TABLE1_KEYS)])
@@ -339,4 +388,113 @@ def table1(results: str | Path, out: str | Path, notes: str = "") -> Path:
                 p = PAPER_TABLE1[name]
                 means = [p.get(k, (None, None))[0] for k in TABLE1_KEYS]
                 w.writerow([name, "paper", "", "paper ±", *means, *(p.get(k, (None, None))[1] for k in TABLE1_KEYS)])
+    return md
+
+
+CROSS_ROOTS = {
+    ("circle", "circle"): "table1",
+    ("circle", "paper"): "paper",
+    ("paper", "paper"): "paper_trained/paper",
+    ("paper", "circle"): "paper_trained/circle",
+}
+"""(trained in, tested in) -> the folder under ``experiments/results`` its Table 1 sweep writes."""
+UNTRAINED = ("orca",)
+"""Methods without training: one row, whichever root holds their evaluation under a test condition."""
+
+
+def cross_summaries(results: str | Path, roots: dict[tuple[str, str], str] = CROSS_ROOTS) -> dict:
+    """``{(method, trained in): {tested in: table1_summary}}`` from every root under ``results`` that
+    exists (``trained in`` is None for :data:`UNTRAINED` methods)."""
+    cells: dict[tuple[str, str | None], dict[str, dict]] = {}
+    found = False
+    for (trained, tested), folder in roots.items():
+        root = Path(results) / folder
+        if not any(root.glob("*/metrics.json")):
+            continue
+        found = True
+        for method, runs in collect_runs(root, tested).items():
+            key = (method, None if method in UNTRAINED else trained)
+            cells.setdefault(key, {}).setdefault(tested, table1_summary(runs))
+    if not found:
+        raise ValueError(f"no evaluations under {results}/{{{','.join(roots.values())}}}: run the Table 1 sweeps first")
+    return cells
+
+
+def _cross_cell(s: dict | None, key: str, digits: int, success: bool = False) -> str:
+    if s is None:
+        return "not evaluated"
+    v, sp = s["value"][key], s["spread"].get(key)
+    if v is None:
+        return "n/a"
+    if success:  # failures % -> success %
+        v = 100 - v
+        sp = sp if sp is None or s["kind"] == "std" else (100 - sp[1], 100 - sp[0])
+    return _fmt(v, sp, s["kind"], digits) + f" ({s['seeds']})"
+
+
+def cross_markdown(cells: dict, conditions: tuple[str, ...] = ("circle", "paper")) -> str:
+    """Each method trained under one condition and tested under each: success % and time to goal (s)."""
+    head = "| method | trained in | " + " | ".join(
+        f"success % / time to goal (s), tested on {condition_label(c)}" for c in conditions
+    )
+    lines = [head + " |", "|---" * (2 + len(conditions)) + "|"]
+    order = [name for name, _ in TABLE1_METHODS] + sorted({m for m, _ in cells} - set(dict(TABLE1_METHODS)))
+    for method in order:
+        for trained in (None, *conditions):
+            tested = cells.get((method, trained))
+            if tested is None:
+                continue
+            row = [
+                dict(TABLE1_METHODS).get(method, method),
+                "not trained" if trained is None else condition_label(trained),
+            ]
+            for c in conditions:
+                s = tested.get(c)
+                row.append(f"{_cross_cell(s, 'failures', 1, success=True)} / {_cross_cell(s, 'time_avg', 2)}")
+            lines.append("| " + " | ".join(row) + " |")
+    return (
+        "# Each method across conditions: circle crossing, 5 humans, 500 test episodes per evaluation\n\n"
+        + "\n".join(lines)
+        + "\n\n(n): training seeds evaluated; ± : sample standard deviation over them; [lo, hi]: 95% percentile "
+        "bootstrap over the episodes of one seed. Time to goal: successful episodes. The diagonal cells "
+        "(trained and tested under the same condition) are Table 1's rows under each condition.\n"
+    )
+
+
+def cross_table(results: str | Path, out: str | Path) -> Path:
+    """Write ``out/cross.md`` and ``out/cross.csv`` from the Table 1 sweeps' folders under ``results``."""
+    out = Path(out)
+    cells = cross_summaries(results)
+    md = out / "cross.md"
+    md.write_text(cross_markdown(cells))
+    with (out / "cross.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(
+            [
+                "method",
+                "trained_in",
+                "tested_in",
+                "seeds",
+                "interval",
+                "success",
+                "failures_spread",
+                "time_avg",
+                "time_avg_spread",
+            ]
+        )
+        for (method, trained), tested in cells.items():
+            for condition, s in tested.items():
+                w.writerow(
+                    [
+                        method,
+                        trained or "",
+                        condition,
+                        s["seeds"],
+                        s["kind"],
+                        100 - s["value"]["failures"],
+                        s["spread"].get("failures"),
+                        s["value"]["time_avg"],
+                        s["spread"].get("time_avg"),
+                    ]
+                )
     return md
