@@ -3,6 +3,7 @@ checkpoints as a compatibility contract of the format."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -21,7 +22,10 @@ SHIPPED_NAMES = {
     "sg_hdrl_circle5", "sg_hdrl_circle5_seed1", "sg_hdrl_circle5_seed2",
     "sg_hdrl_l_circle5", "sg_hdrl_l_circle5_seed1", "sg_hdrl_l_circle5_seed2",
     "sg_hdrl_circle5_paperhp",  # SG-HDRL trained with experiment=paper
+    "lm_sarl_paper5", "sarl_paper5", "sg_hdrl_paper5", "sg_hdrl_l_paper5",  # trained with env=paper
 }  # fmt: skip
+ENVS = {"circle": "circle_crossing", "paper": "paper"}
+"""The condition a shipped checkpoint's name gives (``<policy>_<condition>5...``) -> its env preset."""
 
 
 def test_round_trip_and_atomic_write(tmp_path):
@@ -99,10 +103,14 @@ def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
     from sgnav.eval.evaluate import evaluate
 
     ckpt = load_checkpoint(path)
-    assert ckpt.format_version == FORMAT_VERSION and path.stem.startswith(ckpt.policy + "_circle")
+    named = re.fullmatch(rf"{ckpt.policy}_(circle|paper)5(_seed\d+|_paperhp)?", path.stem)
+    assert ckpt.format_version == FORMAT_VERSION and named, f"{path.stem} is not a run name of {ckpt.policy}"
+    env = ENVS[named.group(1)]
+    assert (ckpt.config.env.diversity.mode if "diversity" in ckpt.config.env else "none") == (
+        "gaussian" if env == "paper" else "none"
+    ), "the name's condition is the one it was trained in"
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        cfg = compose(
-            "eval", [f"policy={ckpt.policy}", f"checkpoint={path}", "eval.episodes=8", f"eval.out={tmp_path}"]
-        )
+        overrides = [f"env={env}", f"policy={ckpt.policy}", f"checkpoint={path}", "eval.episodes=8"]
+        cfg = compose("eval", [*overrides, f"eval.out={tmp_path}"])
     metrics = evaluate(cfg)
     assert metrics["episodes"] == 8 and metrics["success_rate"] >= 0.5
