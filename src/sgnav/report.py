@@ -7,8 +7,8 @@
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --every 5 --out DIR
     python -m sgnav.report select-best RUN --episodes 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
-    python -m sgnav.report table1 [--condition circle] [--results experiments/results/table1] [--out DIR]
-        [--notes FILE]   (--out: experiments/results)
+    python -m sgnav.report table1 [--condition circle] [--results experiments/results/table1]
+        [--out experiments/results] [--notes FILE]
     python -m sgnav.report table2 [--policy sg_hdrl=CKPT ...] [--humans 2 4 5 6 8] [--large 10 15 --large-radius 5]
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
@@ -105,10 +105,6 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--policy", type=parse_policy, action="append", required=True, help="NAME[=CHECKPOINT]")
         elif policies == "one":
             p.add_argument("--policy", type=parse_policy, required=True, help="NAME[=CHECKPOINT]")
-        elif policies == "table2":
-            p.add_argument(
-                "--policy", type=parse_policy, action="append", help="NAME=CHECKPOINT (default: the shipped SG-HDRL)"
-            )
         p.add_argument("--show", action="store_true", help="open a window instead of only writing files")
         if overrides:  # not beside another variadic positional, which argparse could not tell apart
             p.add_argument("overrides", nargs="*", help="Hydra overrides of the eval config, e.g. env.num_humans=8")
@@ -149,7 +145,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p.add_argument("--notes", type=Path, default=Path("experiments/sweeps/table1_notes.md"), help="appended if present")
     p.add_argument("--condition", default="circle", help="env.condition the evaluations were tested under")
-    p = add("table2", "methods trained on 5 humans, tested on other crowd sizes and square crossing", policies="table2")
+    p = add("table2", "methods trained on 5 humans, tested on other crowd sizes and square crossing")
+    p.add_argument(
+        "--policy", type=parse_policy, action="append", help="NAME=CHECKPOINT (default: the shipped SG-HDRL)"
+    )
     p.add_argument("--humans", type=index, nargs="+", default=[2, 4, 5, 6, 8], help="circle-crossing crowd sizes")
     p.add_argument("--large", type=index, nargs="*", default=[], help="crowd sizes on a circle of --large-radius")
     p.add_argument("--large-radius", type=radius, default=5.0, help="m, the circle radius of the --large columns")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sgnav.eval.report import (
+    CROSS_ROOTS,
     bootstrap_interval,
     collect_table1,
     cross_markdown,
@@ -199,12 +200,7 @@ def cross_fixture(root):
     """Fixture evaluations in the four folders of CROSS_ROOTS: SG-HDRL with two seeds trained in each
     condition, LM-SARL with one (trained in circle only), ORCA tested under both."""
     ok = lambda n: ["success"] * n  # noqa: E731
-    for trained, tested, folder in (
-        ("circle", "circle", "table1"),
-        ("circle", "paper", "paper"),
-        ("paper", "paper", "paper_trained/paper"),
-        ("paper", "circle", "paper_trained/circle"),
-    ):
+    for (trained, tested), folder in CROSS_ROOTS.items():
         loss = 0 if trained == tested else 1  # one collision of four away from the training condition
         for seed, suffix in ((0, ""), (1, "_seed1")):
             outcomes = ok(4 - loss) + ["collision"] * loss
@@ -226,6 +222,10 @@ def test_cross_table_from_fixture_runs(tmp_path):
     assert sg["circle"]["value"]["time_avg"] == pytest.approx(10.5) and sg["paper"]["value"]["time_avg"] == 11.5
     md = cross_table(tmp_path, tmp_path).read_text()
     assert md == (tmp_path / "cross.md").read_text() == cross_markdown(cells)
+    assert md.startswith(
+        "# Each method across conditions: circle crossing, 5 humans, 4 test episodes per "
+        "evaluation (scenario seeds 1000..1003)\n"
+    )
     rows = [line for line in md.splitlines() if line.startswith("| ") and "---" not in line][1:]
     assert [r.split(" | ")[:2] for r in rows] == [
         ["| ORCA", "not trained"],
@@ -245,6 +245,8 @@ def test_cross_table_from_fixture_runs(tmp_path):
         ("sg_hdrl", "paper", "circle"),
     }
     assert len(out) == 8
+    lm = next(r for r in out if r["method"] == "lm_sarl" and r["tested_in"] == "paper")
+    assert float(lm["success"]) == 100.0 and lm["success_spread"] == "(100.0, 100.0)"
 
 
 def test_cross_table_shows_missing_cells_and_refuses_no_evaluations(tmp_path):

@@ -86,7 +86,7 @@ def _table2_block(columns: dict[str, tuple[dict, dict]]) -> list[str]:
 def table2_markdown(methods: dict[str, dict[str, tuple[dict, dict]]], checkpoints: dict[str, str] | None = None) -> str:
     """The Table 2 markdown for ``{method: {column: (metrics.json dict, outcome_intervals)}}``: one table
     per method, columns in the given order; ``checkpoints`` names each method's checkpoint in the notes."""
-    firsts = [next(iter(cols.values()))[0] for cols in methods.values()]
+    first = next(iter(next(iter(methods.values())).values()))[0]
     conditions = {m.get("condition") for cols in methods.values() for m, _ in cols.values()}
     if len(conditions) != 1:
         raise ValueError(f"Table 2 columns were evaluated under different conditions {sorted(map(str, conditions))}")
@@ -99,7 +99,7 @@ def table2_markdown(methods: dict[str, dict[str, tuple[dict, dict]]], checkpoint
     trained = "; ".join(f"{dict(TABLE1_METHODS).get(n, n)}: `{c}`" for n, c in (checkpoints or {}).items())
     notes = (
         f"\nEach method trained on circle crossing with 5 humans ({trained or 'its checkpoint'}), tested without "
-        f"fine-tuning on {firsts[0]['episodes']} test episodes per column (scenario seeds {firsts[0]['first_seed']}..)."
+        f"fine-tuning on {first['episodes']} test episodes per column (scenario seeds {first['first_seed']}..)."
         f"{where} Columns: the crowd size, and the circle radius where it is not the env's. Brackets: 95% "
         f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Return: CrowdNav's discounted "
         "return at the paper's reward scale. The paper's Table 2 values are not in the paper text this "
@@ -420,15 +420,21 @@ def cross_summaries(results: str | Path, roots: dict[tuple[str, str], str] = CRO
     return cells
 
 
-def _cross_cell(s: dict | None, key: str, digits: int, success: bool = False) -> str:
+def _success(s: dict) -> tuple[float, object]:
+    """A summary's success % and its spread (std, or the 95% interval flipped from the failures')."""
+    sp = s["spread"].get("failures")
+    if sp is not None and s["kind"] != "std":
+        sp = (100 - sp[1], 100 - sp[0])
+    return 100 - s["value"]["failures"], sp
+
+
+def _cross_cell(s: dict | None, key: str, digits: int) -> str:
+    """``key`` (``success`` or a :data:`TABLE1_KEYS` metric) of one summary, with the seeds evaluated."""
     if s is None:
         return "not evaluated"
-    v, sp = s["value"][key], s["spread"].get(key)
+    v, sp = _success(s) if key == "success" else (s["value"][key], s["spread"].get(key))
     if v is None:
         return "n/a"
-    if success:  # failures % -> success %
-        v = 100 - v
-        sp = sp if sp is None or s["kind"] == "std" else (100 - sp[1], 100 - sp[0])
     return _fmt(v, sp, s["kind"], digits) + f" ({s['seeds']})"
 
 
@@ -438,6 +444,10 @@ def cross_markdown(cells: dict, conditions: tuple[str, ...] = ("circle", "paper"
         f"success % / time to goal (s), tested on {condition_label(c)}" for c in conditions
     )
     lines = [head + " |", "|---" * (2 + len(conditions)) + "|"]
+    sets = {s["episodes"] for tested in cells.values() for s in tested.values()}
+    if len(sets) != 1:
+        raise ValueError(f"the cross table's cells were evaluated on different episode sets {sorted(sets)}")
+    episodes, first = sets.pop()
     order = [name for name, _ in TABLE1_METHODS] + sorted({m for m, _ in cells} - set(dict(TABLE1_METHODS)))
     for method in order:
         for trained in (None, *conditions):
@@ -450,10 +460,11 @@ def cross_markdown(cells: dict, conditions: tuple[str, ...] = ("circle", "paper"
             ]
             for c in conditions:
                 s = tested.get(c)
-                row.append(f"{_cross_cell(s, 'failures', 1, success=True)} / {_cross_cell(s, 'time_avg', 2)}")
+                row.append(f"{_cross_cell(s, 'success', 1)} / {_cross_cell(s, 'time_avg', 2)}")
             lines.append("| " + " | ".join(row) + " |")
     return (
-        "# Each method across conditions: circle crossing, 5 humans, 500 test episodes per evaluation\n\n"
+        f"# Each method across conditions: circle crossing, 5 humans, {episodes} test episodes per evaluation "
+        f"(scenario seeds {first}..{first + episodes - 1})\n\n"
         + "\n".join(lines)
         + "\n\n(n): training seeds evaluated; ± : sample standard deviation over them; [lo, hi]: 95% percentile "
         "bootstrap over the episodes of one seed. Time to goal: successful episodes. The diagonal cells "
@@ -477,7 +488,7 @@ def cross_table(results: str | Path, out: str | Path) -> Path:
                 "seeds",
                 "interval",
                 "success",
-                "failures_spread",
+                "success_spread",
                 "time_avg",
                 "time_avg_spread",
             ]
@@ -491,8 +502,7 @@ def cross_table(results: str | Path, out: str | Path) -> Path:
                         condition,
                         s["seeds"],
                         s["kind"],
-                        100 - s["value"]["failures"],
-                        s["spread"].get("failures"),
+                        *_success(s),
                         s["value"]["time_avg"],
                         s["spread"].get("time_avg"),
                     ]
