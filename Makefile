@@ -29,8 +29,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[dev,sweep,car]"
 	touch $(STAMP)
 
+# The suite on TEST_WORKERS processes (pytest-xdist), then the tests marked realtime (fleets against
+# wall-clock deadlines) alone, so that the rest of the suite cannot starve them of the cores.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	WANDB_MODE=disabled $(PY) -m pytest -q --durations=20
+	WANDB_MODE=disabled $(PY) -m pytest -q --durations=20 -n $(TEST_WORKERS) --dist worksteal -m "not realtime"
+	WANDB_MODE=disabled $(PY) -m pytest -q --durations=5 -m realtime
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests

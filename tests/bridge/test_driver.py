@@ -150,6 +150,7 @@ def driver(tmp_path):
     ap.close()
 
 
+@pytest.mark.realtime
 def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     ap, feeder, procs, proxy = driver
     wait_moving(ap)
@@ -219,6 +220,7 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     assert max(s.vy for s in received) == pytest.approx(SPEED) and max(abs(s.vx) for s in received) == 0.0
 
 
+@pytest.mark.realtime
 def test_the_setpoint_stream_keeps_its_rate_under_load(driver):
     ap, feeder, _, _ = driver
     wait_moving(ap)
@@ -240,6 +242,7 @@ def test_the_setpoint_stream_keeps_its_rate_under_load(driver):
     assert gaps.max() <= 0.1, f"a {gaps.max():.3f} s gap: below the 10 Hz the autopilot's failsafe expects"
 
 
+@pytest.mark.realtime
 def test_ros2_output_republishes_the_safe_command_in_base_link(tmp_path):
     port = free_port()
     overrides = [f"out={tmp_path}", f"zenoh.endpoint=tcp/127.0.0.1:{port}"]

@@ -34,6 +34,9 @@ from sgnav.bridge.sil import collect, free_port, start_fleet
 from .proxy import Proxy
 from .tables import report_fault
 
+# Every test here runs a fleet against wall-clock deadlines: make test runs them alone (see the Makefile).
+pytestmark = pytest.mark.realtime
+
 ROOT = Path(__file__).resolve().parents[2]
 CHECKPOINT = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
 # The watchdog has the car at zero 0.6 s after its last command; plus delivery on a loaded 2-core box

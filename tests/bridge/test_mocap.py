@@ -95,6 +95,7 @@ def test_out_of_order_and_jumping_poses_are_rejected_and_counted():
     assert (state.x, state.vx, state.vy) == (2.1, 0.0, 0.0)
 
 
+@pytest.mark.realtime
 def test_mocap_node_on_the_bus(tmp_path):
     port = free_port()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):

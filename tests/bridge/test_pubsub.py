@@ -6,6 +6,7 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
 import zenoh
 from hydra import compose, initialize_config_dir
 
@@ -16,6 +17,7 @@ from sgnav.bridge.router import RouterNode
 from sgnav.bridge.sil import free_port, wait_for_port
 
 
+@pytest.mark.realtime
 def test_states_flow_through_the_router_and_bad_ones_are_counted(tmp_path):
     port = free_port()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):

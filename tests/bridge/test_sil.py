@@ -8,12 +8,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from sgnav.bridge.sil import path_deviation
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.realtime
 def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path):
     checkpoint = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
     proc = subprocess.run(
@@ -39,6 +41,7 @@ def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path):
     assert any(json.loads(line)["kind"] == "cmd_vel" for line in lines[:2000])
 
 
+@pytest.mark.realtime
 def test_sil_through_the_real_car_path(tmp_path):
     """make sil-driver: robot -> cmd_vel -> role=driver (CarSafety) -> MAVLink -> the world's autopilot end,
     which moves the robot by the setpoints it receives."""
