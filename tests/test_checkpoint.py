@@ -24,6 +24,7 @@ SHIPPED_NAMES = {
     "sg_hdrl_circle5_paperhp",  # SG-HDRL trained with experiment=paper
     "lm_sarl_paper5", "sarl_paper5", "sg_hdrl_paper5", "sg_hdrl_l_paper5",  # trained with env=paper
     "lm_sarl_paper5_seed1", "sarl_paper5_seed1", "sg_hdrl_paper5_seed1", "sg_hdrl_l_paper5_seed1",
+    "lm_sarl_paper5_seed2", "sarl_paper5_seed2", "sg_hdrl_paper5_seed2", "sg_hdrl_l_paper5_seed2",
 }  # fmt: skip
 ENVS = {"circle": "circle_crossing", "paper": "paper"}
 """The condition a shipped checkpoint's name gives (``<policy>_<condition>5...``) -> its env preset."""
