@@ -12,20 +12,18 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from torch import nn
 
-from sgnav._conf import CONF_DIR
+from sgnav._conf import CONF_DIR, run_name
 from sgnav.checkpoint import FORMAT, FORMAT_VERSION, format_version, load_checkpoint, save_checkpoint
 
 SHIPPED = Path(__file__).resolve().parents[1] / "experiments" / "checkpoints"
+# Table 1's grid under both training conditions (three seeds of each learned method), plus SG-HDRL trained
+# with experiment=paper.
 SHIPPED_NAMES = {
-    "lm_sarl_circle5", "lm_sarl_circle5_seed1", "lm_sarl_circle5_seed2",
-    "sarl_circle5", "sarl_circle5_seed1", "sarl_circle5_seed2",
-    "sg_hdrl_circle5", "sg_hdrl_circle5_seed1", "sg_hdrl_circle5_seed2",
-    "sg_hdrl_l_circle5", "sg_hdrl_l_circle5_seed1", "sg_hdrl_l_circle5_seed2",
-    "sg_hdrl_circle5_paperhp",  # SG-HDRL trained with experiment=paper
-    "lm_sarl_paper5", "sarl_paper5", "sg_hdrl_paper5", "sg_hdrl_l_paper5",  # trained with env=paper
-    "lm_sarl_paper5_seed1", "sarl_paper5_seed1", "sg_hdrl_paper5_seed1", "sg_hdrl_l_paper5_seed1",
-    "lm_sarl_paper5_seed2", "sarl_paper5_seed2", "sg_hdrl_paper5_seed2", "sg_hdrl_l_paper5_seed2",
-}  # fmt: skip
+    run_name(policy, condition, 5, seed)
+    for policy in ("lm_sarl", "sarl", "sg_hdrl", "sg_hdrl_l")
+    for condition in ("circle", "paper")
+    for seed in (0, 1, 2)
+} | {"sg_hdrl_circle5_paperhp"}
 ENVS = {"circle": "circle_crossing", "paper": "paper"}
 """The condition a shipped checkpoint's name gives (``<policy>_<condition>5...``) -> its env preset."""
 
