@@ -14,7 +14,7 @@ def paper_diversity():
     from hydra import compose, initialize_config_dir
 
     from sgnav._conf import CONF_DIR
-    from sgnav.envs.factory import crowdnav_config
+    from sgnav.sim.config import crowdnav_config
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         return crowdnav_config(compose("eval", ["env=paper"]).env).diversity

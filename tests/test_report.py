@@ -15,6 +15,7 @@ from PIL import Image
 from sgnav.checkpoint import load_checkpoint
 from sgnav.eval.learning_curve import latest_best, snapshot_paths
 from sgnav.report import eval_config, main, parse_policy
+from sgnav.runlog import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
@@ -97,7 +98,7 @@ def test_select_best_validates_snapshots_on_val_seeds_and_copies_the_chosen_one(
 
 def _train_log(seed: int) -> Path:
     """A committed SG-HDRL training log (the 2.4M-frame schedule's runs)."""
-    return ROOT / f"experiments/results/sg_hdrl_schedule/schedule_2.4M_seed{seed}/train_log.csv"
+    return ROOT / f"experiments/results/sg_hdrl_schedule/schedule_2.4M_seed{seed}/train_log.csv.gz"
 
 
 def test_curves_and_argument_errors(tmp_path):
@@ -105,7 +106,7 @@ def test_curves_and_argument_errors(tmp_path):
     assert (tmp_path / "training_curves_frames.png").stat().st_size > 10_000
     assert (tmp_path / "training_curves_wall_min.png").is_file()
     rows = list(csv.DictReader((tmp_path / "validation.csv").open()))
-    log = list(csv.DictReader(_train_log(1).open()))
+    log = read_rows(_train_log(1))
     validated = [r for r in log if r["val_success"]]
     assert [int(r["frames"]) for r in rows] == [int(r["frames"]) for r in validated]
     assert float(rows[-1]["val_success"]) == pytest.approx(float(validated[-1]["val_success"]), abs=1e-4)

@@ -28,11 +28,12 @@ from sgnav.checkpoint import load_checkpoint
 from sgnav.config import validate_as
 from sgnav.config.cli import run_cli
 from sgnav.envs.crowd_env import CrowdNavEnv
-from sgnav.envs.factory import crowdnav_config, make_env
+from sgnav.envs.factory import make_env
 from sgnav.envs.gym import CrowdNavGymEnv
 from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
 from sgnav.policies.sg_hdrl import build_modules
+from sgnav.sim.config import crowdnav_config
 from sgnav.train.loop import train
 from sgnav.train.value_loop import train_value
 

@@ -3,7 +3,7 @@
     python -m sgnav.report trajectories --policy orca --policy sg_hdrl=CKPT --seed 1000 --out traj.png
     python -m sgnav.report values --policy sg_hdrl=CKPT --seed 1000 [--step K] --out values.png
     python -m sgnav.report animate --policy sg_hdrl=CKPT --seed 1000 --out episode.gif   (or .mp4)
-    python -m sgnav.report curves RUN/log.csv [RUN2/log.csv ...] [--label A ...] --out DIR
+    python -m sgnav.report curves RUN [RUN2/log.csv.gz ...] [--label A ...] --out DIR
     python -m sgnav.report learning-curve RUN --episodes 500 --seed 1000 --every 5 --out DIR
     python -m sgnav.report select-best RUN --episodes 1000 --out DIR
     python -m sgnav.report demo [--episodes 100] [--out experiments/results/demo]
@@ -121,7 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("animate", "an episode as .gif or .mp4", policies="one")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, required=True)
-    p = add("curves", "training curves of runs from their log.csv, and their validation rows", overrides=False)
+    p = add(
+        "curves",
+        "training curves of runs (run folders or logs), and their validation rows",
+        overrides=False,
+    )
     p.add_argument("logs", nargs="+", type=Path)
     p.add_argument("--label", action="append", default=None, help="one per log (default: the run folder)")
     p.add_argument("--out", type=Path, required=True)
@@ -235,7 +239,7 @@ def run(args: argparse.Namespace) -> list[Path]:
 
             live = episode_animation(trace)  # kept referenced until the window closes
     elif args.command == "curves":
-        labels = args.label or [p.parent.name for p in args.logs]
+        labels = args.label or [(p if p.is_dir() else p.parent).name for p in args.logs]
         if len(labels) != len(args.logs):
             raise SystemExit(f"--label given {len(labels)} times for {len(args.logs)} logs")
         logs = dict(zip(labels, args.logs, strict=True))
@@ -280,7 +284,7 @@ def run(args: argparse.Namespace) -> list[Path]:
         result = run_demo(cfgs, checkpoints, args.out, args.seed)
         written += list(result["paths"].values())
     elif args.command == "table1":
-        from sgnav.eval.report import table1
+        from sgnav.eval.tables import table1
 
         if args.overrides:
             raise SystemExit(f"table1 reads finished evaluations and takes no Hydra overrides, got {args.overrides}")
@@ -288,11 +292,11 @@ def run(args: argparse.Namespace) -> list[Path]:
         notes = args.notes.read_text() if args.notes.is_file() else ""
         written += [table1(args.results, args.out, notes, args.condition), args.out / "table1.csv"]
     elif args.command == "table2":
-        from sgnav.eval.report import table2
+        from sgnav.eval.tables import table2
 
         written += [table2(table2_configs(args), args.out), args.out / "table2.csv"]
     elif args.command == "cross":
-        from sgnav.eval.report import cross_table
+        from sgnav.eval.tables import cross_table
 
         written += [cross_table(args.results, args.out), args.out / "cross.csv"]
     if args.show:

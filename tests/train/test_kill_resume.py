@@ -3,7 +3,6 @@ log without gaps or repeats, and loadable best/last checkpoints."""
 
 from __future__ import annotations
 
-import csv
 import random
 import signal
 import subprocess
@@ -11,6 +10,7 @@ import sys
 import time
 
 from sgnav.checkpoint import load_checkpoint
+from sgnav.runlog import read_rows
 
 KILLS = 10
 BATCH = 16  # 4 envs x 4 steps
@@ -31,8 +31,7 @@ TINY = [
 
 
 def log_frames(out) -> list[int]:
-    with (out / "log.csv").open(newline="") as f:
-        return [int(r["frames"]) for r in csv.DictReader(f) if (r["frames"] or "").isdigit()]
+    return [int(r["frames"]) for r in read_rows(out / "log.csv.gz") if (r["frames"] or "").isdigit()]
 
 
 def check_run(out) -> int:
@@ -68,7 +67,7 @@ def wait_for_training(out, resumed: int, proc: subprocess.Popen) -> None:
     """Until the run logs a batch beyond the frames it resumed from."""
 
     def logged() -> bool:
-        return (out / "log.csv").exists() and max(log_frames(out), default=0) > resumed
+        return (out / "log.csv.gz").exists() and max(log_frames(out), default=0) > resumed
 
     wait_until(logged, proc, "did not start training", 120)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import subprocess
 import sys
@@ -11,6 +10,7 @@ import pytest
 import torch
 
 from sgnav.checkpoint import load_checkpoint
+from sgnav.runlog import read_rows
 from sgnav.train.loop import goal_shaping, linear_schedule
 from sgnav.train.tracker import finished_returns
 
@@ -38,7 +38,7 @@ def run(module, *args):
 def test_train_writes_a_checkpoint_that_eval_loads(tmp_path, policy):
     out = tmp_path / policy
     run("sgnav.train", f"policy={policy}", f"train.out={out}", "train.time_budget_min=0.05", *TINY)
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     assert rows and int(rows[-1]["frames"]) >= 32
     assert any(r["val_success"] != "" for r in rows) or int(rows[-1]["frames"]) < 128
     ended = [r for r in rows if int(r["episodes"]) > 0]
@@ -88,7 +88,7 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
         *TINY[:-2],
         "train.threads=1",
     )
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     assert [int(r["frames"]) for r in rows] == list(range(16, 385, 16))  # 4 envs x 4 steps a batch
     # The epsilon schedule goes on from the resumed frame count (schedule over total_frames=384 now).
     at_256 = next(r for r in rows if int(r["frames"]) == 256)
@@ -130,7 +130,7 @@ def test_the_sg_hdrl_l_recipe_reaches_the_goal_with_no_humans(tmp_path):
         f"train.out={out}",
         *small,
     )
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     assert float(rows[-1]["train_success"]) >= 0.7  # epsilon 0.1 of its own after the demonstrations
     run(
         "sgnav.eval",
@@ -176,7 +176,7 @@ def test_the_two_process_loop_trains_resumes_and_takes_a_sync_checkpoint(tmp_pat
         # The worker began no training scenario before the ones the learner received.
         assert counters["next_train_seed"] > first["next_train_seed"]
         first = counters
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     assert [int(r["frames"]) for r in rows] == list(range(16, 385, 16))
     assert [int(r["frames"]) for r in rows if r["val_success"]] == [128, 256, 384]
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import subprocess
 import sys
@@ -13,6 +12,7 @@ from tensordict import TensorDict
 from torch import nn
 
 from sgnav.checkpoint import load_checkpoint
+from sgnav.runlog import read_rows
 from sgnav.train.value_loop import td_update
 
 TINY = [
@@ -71,7 +71,7 @@ def test_td_update_regresses_on_reward_plus_discounted_target_value():
 def test_train_imitation_then_td_writes_a_checkpoint_that_eval_loads(tmp_path, policy):
     out = tmp_path / policy
     run("sgnav.train", f"policy={policy}", f"train.out={out}", "train.value.total_frames=64", *TINY)
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     imitation = [r for r in rows if r["imitation_epoch"]]
     assert [int(r["imitation_epoch"]) for r in imitation] == [1, 2] and all(
         float(r["loss_imitation"]) > 0 for r in imitation
@@ -101,7 +101,7 @@ def test_resume_skips_imitation_and_continues_counters(tmp_path):
     first = load_checkpoint(out / "last.pt")
     assert (out / "last.buffers").is_dir()
     run("sgnav.train", *base, "train.value.total_frames=64", f"train.resume={out / 'last.pt'}")
-    rows = list(csv.DictReader((out / "log.csv").open()))
+    rows = read_rows(out / "log.csv.gz")
     assert sum(1 for r in rows if r["imitation_epoch"]) == 2  # only the first run pretrained
     assert [int(r["frames"]) for r in rows if not r["imitation_epoch"]] == [16, 32, 48, 64]
     at_48 = next(r for r in rows if r["frames"] == "48")

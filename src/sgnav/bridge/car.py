@@ -12,7 +12,7 @@ from sgnav.bridge.commands import command_format
 from sgnav.bridge.messages import CarState, check_car_id, decode_bool
 from sgnav.bridge.node import FLEET_ESTOP_KEY, StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
-from sgnav.envs.factory import crowdnav_config
+from sgnav.sim.config import crowdnav_config
 
 
 class CarNode(StateListener):

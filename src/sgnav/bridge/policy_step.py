@@ -10,8 +10,8 @@ import torch
 from omegaconf import DictConfig
 from tensordict import TensorDict
 
-from sgnav.envs.factory import crowdnav_config
 from sgnav.policies import get_policy
+from sgnav.sim.config import crowdnav_config
 from sgnav.sim.kinematics import action_velocities, subgoal_offsets
 
 OBSERVABLE = ("robot_state", "human_states", "human_history", "option_step", "subgoal_prev", "subgoal_prev_pos")

@@ -15,7 +15,7 @@ from sgnav.bridge.commands import command_format
 from sgnav.bridge.messages import ODOMETRY, CarState, decode_bool, encode_state
 from sgnav.bridge.node import FLEET_ESTOP_KEY, HEARTBEAT_KEY, Clock, StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
-from sgnav.envs.factory import crowdnav_config
+from sgnav.sim.config import crowdnav_config
 from sgnav.sim.scenarios import generate_scenes
 
 log = logging.getLogger("sgnav.bridge")

@@ -107,7 +107,7 @@ class EnvSchema:
 def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
     """Whether CrowdNav's rejection sampler places ``env.num_humans`` in the scene of the first
     PLACEMENT_SEEDS scenarios (what the run would find out later, mid-way)."""
-    from sgnav.envs.factory import crowdnav_config
+    from sgnav.sim.config import crowdnav_config
     from sgnav.sim.scenarios import generate_scenes
 
     sim = crowdnav_config(env)

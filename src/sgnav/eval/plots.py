@@ -15,6 +15,7 @@ from matplotlib.patches import Circle
 
 from sgnav.eval.trace import EpisodeTrace, outcome_name
 from sgnav.policies.lm_sarl import VALUE_POLICIES
+from sgnav.runlog import find_log, read_rows
 from sgnav.sim.kinematics import action_velocities
 from sgnav.sim.rewards import Outcome
 
@@ -188,9 +189,9 @@ CURVE_PANELS = (
 
 
 def read_log(path: str | Path) -> dict[str, np.ndarray]:
-    """A training ``log.csv`` as columns of floats (NaN where a row has no value)."""
-    with Path(path).open() as f:
-        rows = list(csv.DictReader(f))
+    """A training log (a run folder, its ``log.csv.gz`` or an older ``log.csv``) as columns of floats
+    (NaN where a row has no value)."""
+    rows = read_rows(find_log(path))
     if not rows:
         raise ValueError(f"{path}: no rows")
     return {k: np.array([float(r[k]) if r.get(k) not in ("", None) else np.nan for r in rows]) for k in rows[0]}

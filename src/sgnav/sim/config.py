@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
-from sgnav.sim.humans import DiversityConfig
+from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig
 
-__all__ = ["CrowdNavConfig", "DiversityConfig", "OrcaConfig", "RewardConfig", "ScenarioConfig"]
+__all__ = ["CrowdNavConfig", "crowdnav_config", "DiversityConfig", "OrcaConfig", "RewardConfig", "ScenarioConfig"]
 
 
 @dataclass(frozen=True)
@@ -25,3 +26,49 @@ class CrowdNavConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     orca: OrcaConfig = field(default_factory=OrcaConfig)
     diversity: DiversityConfig = field(default_factory=DiversityConfig)
+
+
+def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
+    """The simulator configuration named by an ``env`` config group: its ``DictConfig`` (``conf/env/*.yaml``)
+    or the validated ``sgnav.config.schema.EnvSchema``; read by attribute, so ``sim`` needs neither."""
+    radius = float(env_cfg.circle_radius)
+    scene = ScenarioConfig(
+        circle_radius=radius,
+        square_width=float(env_cfg.square_width),
+        human_radius=float(env_cfg.human_radius),
+        human_v_pref=float(env_cfg.human_v_pref),
+        robot_radius=float(env_cfg.robot_radius),
+        # CrowdNav places the robot on the circle in every scenario.
+        robot_start=(0.0, -radius),
+        robot_goal=(0.0, radius),
+        discomfort_dist=float(env_cfg.discomfort_dist),
+    )
+    reward = RewardConfig(
+        success_reward=float(env_cfg.reward.success),
+        collision_penalty=float(env_cfg.reward.collision),
+        discomfort_dist=float(env_cfg.discomfort_dist),
+        discomfort_penalty_factor=float(env_cfg.reward.discomfort_factor),
+    )
+    orca = OrcaConfig(
+        neighbor_dist=float(env_cfg.orca.neighbor_dist),
+        max_neighbors=int(env_cfg.orca.max_neighbors),
+        time_horizon=float(env_cfg.orca.time_horizon),
+        radius_margin=float(env_cfg.orca.radius_margin),
+    )
+    div = env_cfg.diversity
+    diversity = DiversityConfig(
+        mode=str(div.mode),
+        **{
+            name: TruncatedGaussian(*(float(getattr(getattr(div, name), k)) for k in ("mean", "std", "low", "high")))
+            for name in ATTRIBUTES
+        },
+    )
+    return CrowdNavConfig(
+        time_step=float(env_cfg.time_step),
+        time_limit=float(env_cfg.time_limit),
+        robot_v_pref=float(env_cfg.robot_v_pref),
+        scene=scene,
+        reward=reward,
+        orca=orca,
+        diversity=diversity,
+    )

@@ -1,38 +1,28 @@
-"""Training logs: a CSV file (``logger=csv``), plus wandb offline (``logger=wandb``), or nothing (``none``)."""
+"""Training logs: a compressed CSV (``logger=csv``), plus wandb offline (``logger=wandb``), or none (``none``)."""
 
 from __future__ import annotations
 
-import csv
 import math
-import os
+import time
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-COLUMNS = (
-    "frames",
-    "wall_min",
-    "episodes",
-    "train_success",
-    "train_collision",
-    "train_return",
-    "epsilon",
-    "lr",
-    "loss_low",
-    "loss_high",
-    "frames_per_s",
-    "val_success",
-    "imitation_epoch",
-    "loss_imitation",
-)
+from sgnav.runlog import COLUMNS, LOG_NAME, LogWriter, keep_until, read_rows, write_log
+
+__all__ = ["BACKENDS", "COLUMNS", "FLUSH_S", "RunLogger"]
+
 BACKENDS = ("csv", "wandb", "none")
+FLUSH_S = 30.0  # a live run's log is readable up to this many seconds back
 
 
 class RunLogger:
-    """Write one row per collector batch to ``out/log.csv`` (and wandb); ``out/config.yaml`` holds the config.
+    """Write one row per collector batch to ``out/log.csv.gz`` (and wandb); ``out/config.yaml`` holds the config.
 
-    A run resumed at ``resume_frames`` into a folder that has a log keeps the rows up to those frames and
-    drops the later ones, which the interrupted run wrote after its checkpoint and the resumed run redoes.
+    Rows reach the file at :meth:`flush` (the tracker calls it before every checkpoint), every FLUSH_S
+    seconds and at :meth:`close`. A run resumed at ``resume_frames`` into a folder that has a log keeps the
+    rows up to those frames and drops the later ones, which the interrupted run wrote after its checkpoint
+    and the resumed run redoes; an uncompressed ``log.csv`` of an older run is carried over into the new file.
     """
 
     def __init__(self, out: Path, cfg: DictConfig, resume_frames: int | None = None) -> None:
@@ -41,17 +31,18 @@ class RunLogger:
             raise ValueError(f"unknown logger backend {backend!r}; expected one of {', '.join(BACKENDS)}")
         out.mkdir(parents=True, exist_ok=True)
         (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-        self._file = self._writer = self._wandb = None
+        self._writer = self._wandb = None
         if backend == "none":
             return
-        path = out / "log.csv"
-        fresh = not path.exists() or resume_frames is None
-        if not fresh:
-            _truncate(path, resume_frames)
-        self._file = path.open("w" if fresh else "a", newline="")
-        self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
-        if fresh:
-            self._writer.writeheader()
+        path, older = out / LOG_NAME, out / "log.csv"
+        resumed = resume_frames is not None
+        if resumed and not path.exists() and older.exists():
+            write_log(path, (r for r in read_rows(older) if r.get("frames", "").isdigit()))
+            older.unlink()
+        if resumed and path.exists():
+            keep_until(path, resume_frames)
+        self._writer = LogWriter(path, append=resumed and path.exists())
+        self._flushed = time.monotonic()
         if backend == "wandb":
             import wandb
 
@@ -65,26 +56,21 @@ class RunLogger:
     def log(self, row: dict) -> None:
         if self._writer is None:
             return
-        clean = {k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
-        self._writer.writerow({k: clean.get(k, "") for k in COLUMNS})
-        self._file.flush()
+        clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+        self._writer.write(clean)
+        if time.monotonic() - self._flushed >= FLUSH_S:
+            self.flush()
         if self._wandb is not None:
-            self._wandb.log({k: v for k, v in clean.items() if v != ""}, step=int(row["frames"]))
+            self._wandb.log({k: v for k, v in clean.items() if v is not None}, step=int(row["frames"]))
+
+    def flush(self) -> None:
+        """Make every row logged so far readable from the file."""
+        if self._writer is not None:
+            self._writer.flush()
+            self._flushed = time.monotonic()
 
     def close(self) -> None:
-        if self._file is not None:
-            self._file.close()
+        if self._writer is not None:
+            self._writer.close()
         if self._wandb is not None:
             self._wandb.finish()
-
-
-def _truncate(path: Path, frames: int) -> None:
-    """Keep the rows of ``path`` logged at or before ``frames`` (written atomically)."""
-    with path.open(newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r.get("frames", "").isdigit() and int(r["frames"]) <= frames]
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, path)

@@ -128,6 +128,7 @@ class TrainingTracker:
         # log, cut back to that checkpoint's frames, never lacks a row the checkpoint has counted.
         self.logger.log(row)
         if due:
+            self.logger.flush()
             if row["val_success"] >= c["best_val_success"]:
                 c["best_val_success"], c["best_frames"] = row["val_success"], c["frames"]
             last = self.save(self.out / "last.pt")
