@@ -1,4 +1,4 @@
-# sgnav: `make install` once (creates .venv), then `make train`, `make eval`, `make test`, `make bench`.
+# sgnav: `make install` once (creates .venv), then `make train`, `make eval`, `make test`, `make bench`, `make docs`.
 PYTHON ?= python3
 VENV ?= .venv
 TORCH ?= torch==2.13.0
@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip
 	# CPU wheel first: an unpinned torch would pull a multi-GB CUDA build.
 	$(PY) -m pip install -q "$(TORCH)"
-	$(PY) -m pip install -q -e ".[dev,sweep,car]"
+	$(PY) -m pip install -q -e ".[dev,sweep,car,docs]"
 	touch $(STAMP)
 
 # The suite on TEST_WORKERS processes (pytest-xdist), then the tests marked realtime (fleets against
@@ -35,6 +35,13 @@ TEST_WORKERS ?= 2
 test: $(STAMP)
 	WANDB_MODE=disabled $(PY) -m pytest -q --durations=20 -n $(TEST_WORKERS) --dist worksteal -m "not realtime"
 	WANDB_MODE=disabled $(PY) -m pytest -q --durations=5 -m realtime
+
+# The documentation site (docs/, mkdocs.yml) into site/; --strict fails on a broken link, include or reference.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+docs-serve: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs serve --strict
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests
@@ -126,4 +133,4 @@ bench-train: $(STAMP)
 	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 | tee experiments/results/bench/train.jsonl
 
 clean:
-	rm -rf $(VENV) outputs multirun .pytest_cache .ruff_cache
+	rm -rf $(VENV) outputs multirun site .pytest_cache .ruff_cache

@@ -1,0 +1,67 @@
+site_name: sgnav
+site_description: Robot navigation in dense crowds with subgoal-guided hierarchical deep RL (SG-HDRL) on TorchRL
+repo_name: sgnav
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: indigo
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The environment: environment.md
+  - Training: training.md
+  - Reproduction report:
+      - Overview: results/index.md
+      - Table 1: results/table1.md
+      - Under the paper's conditions: results/paper-conditions.md
+      - Across conditions: results/cross.md
+      - Table 2 (generalisation): results/table2.md
+      - The training runs: results/runs.md
+  - Benchmarks: benchmarks.md
+  - Real cars:
+      - The Zenoh bridge: cars/bridge.md
+      - Deploying a fleet: cars/deployment.md
+      - Software in the loop and faults: cars/sil.md
+  - Reference:
+      - Configuration: reference/configuration.md
+      - API: reference/api.md
+  - Development: development.md
+hooks:
+  - docs/hooks/generated.py
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            docstring_style: sphinx
+            filters: ["!^_"]
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
