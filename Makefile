@@ -126,11 +126,13 @@ faults: $(STAMP)
 bench: $(STAMP)
 	mkdir -p experiments/results/bench
 	$(PY) -m sgnav.bench | tee experiments/results/bench/bench.jsonl
+	$(PY) -m sgnav.report bench
 
 # The training loops alone: frames/s, updates/s and core-seconds of sync and async collection.
 bench-train: $(STAMP)
 	mkdir -p experiments/results/bench
 	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 | tee experiments/results/bench/train.jsonl
+	$(PY) -m sgnav.report bench
 
 clean:
 	rm -rf $(VENV) outputs multirun site .pytest_cache .ruff_cache

@@ -22,9 +22,11 @@ nav:
   - Reproduction report:
       - Overview: results/index.md
       - Table 1: results/table1.md
-      - Under the paper's conditions: results/paper-conditions.md
+      - Table 1 under the paper's conditions: results/paper-trained.md
+      - CrowdNav-trained, tested under the paper's: results/crowdnav-trained-paper.md
       - Across conditions: results/cross.md
       - Table 2 (generalisation): results/table2.md
+      - Table 2 under the paper's conditions: results/table2-paper.md
       - The training runs: results/runs.md
   - Benchmarks: benchmarks.md
   - Real cars:

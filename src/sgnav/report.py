@@ -12,6 +12,7 @@
     python -m sgnav.report table2 [--policy sg_hdrl=CKPT ...] [--humans 2 4 5 6 8] [--large 10 15 --large-radius 5]
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
+    python -m sgnav.report bench [--results experiments/results/bench]
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
 ``env=square_crossing``). Figures are drawn headless (Agg) unless ``--show`` opens a window.
@@ -163,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("bench", "the benchmark tables (bench.md) from make bench's JSON lines", overrides=False)
+    p.add_argument("--results", type=Path, default=Path("experiments/results/bench"), help="bench.jsonl's folder")
     return parser
 
 
@@ -290,7 +293,8 @@ def run(args: argparse.Namespace) -> list[Path]:
             raise SystemExit(f"table1 reads finished evaluations and takes no Hydra overrides, got {args.overrides}")
 
         notes = args.notes.read_text() if args.notes.is_file() else ""
-        written += [table1(args.results, args.out, notes, args.condition), args.out / "table1.csv"]
+        written += [table1(args.results, args.out, notes, args.condition), args.out / "table1_headline.md"]
+        written.append(args.out / "table1.csv")
     elif args.command == "table2":
         from sgnav.eval.tables import table2
 
@@ -299,6 +303,10 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.tables import cross_table
 
         written += [cross_table(args.results, args.out), args.out / "cross.csv"]
+    elif args.command == "bench":
+        from sgnav.bench_tables import write_bench_tables
+
+        written.append(write_bench_tables(args.results))
     if args.show:
         plt.show()
         del live

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.runlog import read_rows
+from sgnav.runlog import SIGNIFICANT_DIGITS, read_rows
 from sgnav.train.loop import goal_shaping, linear_schedule
 from sgnav.train.tracker import finished_returns
 
@@ -26,6 +26,8 @@ TINY = [
     "train.total_frames=2000",
     "train.threads=1",
 ]
+
+LOG_RESOLUTION = 10.0 ** (1 - SIGNIFICANT_DIGITS)  # the log keeps 6 significant digits
 
 
 def run(module, *args):
@@ -92,8 +94,8 @@ def test_resume_continues_counters_epsilon_and_log(tmp_path):
     assert [int(r["frames"]) for r in rows] == list(range(16, 385, 16))  # 4 envs x 4 steps a batch
     # The epsilon schedule goes on from the resumed frame count (schedule over total_frames=384 now).
     at_256 = next(r for r in rows if int(r["frames"]) == 256)
-    assert float(at_256["epsilon"]) == pytest.approx(linear_schedule(0.5, 0.1, 384, 256))
-    assert float(at_256["lr"]) == pytest.approx(linear_schedule(2e-4, 2e-5, 384, 256))
+    assert float(at_256["epsilon"]) == pytest.approx(linear_schedule(0.5, 0.1, 384, 256), rel=LOG_RESOLUTION)
+    assert float(at_256["lr"]) == pytest.approx(linear_schedule(2e-4, 2e-5, 384, 256), rel=LOG_RESOLUTION)
     second = load_checkpoint(out / "last.pt")
     assert second.state["counters"]["next_train_seed"] > first.state["counters"]["next_train_seed"]
     assert second.state["counters"]["updates"] > first.state["counters"]["updates"]

@@ -105,7 +105,7 @@ def test_resume_skips_imitation_and_continues_counters(tmp_path):
     assert sum(1 for r in rows if r["imitation_epoch"]) == 2  # only the first run pretrained
     assert [int(r["frames"]) for r in rows if not r["imitation_epoch"]] == [16, 32, 48, 64]
     at_48 = next(r for r in rows if r["frames"] == "48")
-    assert float(at_48["epsilon"]) == pytest.approx(0.5 + (48 / 64) * (0.1 - 0.5))
+    assert float(at_48["epsilon"]) == pytest.approx(0.5 + (48 / 64) * (0.1 - 0.5), rel=1e-5)  # 6 digits in the log
     second = load_checkpoint(out / "last.pt")
     assert second.state["counters"]["next_train_seed"] > first.state["counters"]["next_train_seed"]
     assert second.state["counters"]["imitation_states"] == first.state["counters"]["imitation_states"]

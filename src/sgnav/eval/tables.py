@@ -337,6 +337,36 @@ def table1_markdown(
     return text + (f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else "")
 
 
+HEADLINE_COLUMNS = (
+    "method",
+    "source",
+    "failures % (collision / time-out)",
+    "time to goal avg / p75 / p90 (s)",
+    "path length (m)",
+)
+"""The columns of Table 1 that the README's headline table shows."""
+
+
+def headline_markdown(table1_text: str, columns: tuple[str, ...] = HEADLINE_COLUMNS) -> str:
+    """The first table of a ``table1.md`` cut to ``columns`` (the README's headline, a pure function of
+    the table, so a test can check the README's copy against it)."""
+    rows = []
+    for line in table1_text.splitlines():
+        if line.startswith("|"):
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif rows:
+            break
+    if not rows:
+        raise ValueError("no table in the text")
+    missing = [c for c in columns if c not in rows[0]]
+    if missing:
+        raise ValueError(f"the table has no column {missing[0]!r}; it has {rows[0]}")
+    keep = [rows[0].index(c) for c in columns]
+    lines = ["| " + " | ".join(columns) + " |", "|---" * len(columns) + "|"]
+    lines += ["| " + " | ".join(r[i] for i in keep) + " |" for r in rows[2:]]
+    return "\n".join(lines) + "\n"
+
+
 def collect_runs(results: str | Path, condition: str = "circle") -> dict[str, list[tuple[dict, Path]]]:
     """Every evaluation under ``results`` (one folder per evaluated run, as the sweep writes), by method:
     ``[(metrics.json dict, episodes.csv path)]``, one per training seed. The method is the metrics'
@@ -367,7 +397,8 @@ def collect_table1(results: str | Path, condition: str = "circle") -> dict[str, 
 
 
 def table1(results: str | Path, out: str | Path, notes: str = "", condition: str = "circle") -> Path:
-    """Write ``out/table1.md`` and ``out/table1.csv`` from the evaluations under ``results``, which were
+    """Write ``out/table1.md``, its headline columns (``out/table1_headline.md``, see
+    :func:`headline_markdown`) and ``out/table1.csv`` from the evaluations under ``results``, which were
     tested under ``condition``."""
     out = Path(out)
     runs = collect_runs(results, condition)
@@ -376,6 +407,7 @@ def table1(results: str | Path, out: str | Path, notes: str = "", condition: str
     out.mkdir(parents=True, exist_ok=True)
     md = out / "table1.md"
     md.write_text(table1_markdown(summaries, notes, verdicts, condition))
+    (out / "table1_headline.md").write_text(headline_markdown(md.read_text()))
     with (out / "table1.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "source", "seeds", "interval", *TABLE1_KEYS, *(f"{k}_spread" for k in TABLE1_KEYS)])

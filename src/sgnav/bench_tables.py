@@ -1,0 +1,150 @@
+"""Markdown tables of ``python -m sgnav.bench``'s JSON lines: the simulator's steps/s against the reference
+measured in the same run, the policies' throughput and the training loops, so the documentation includes
+the figures of the last run instead of a copy.
+
+    python -m sgnav.report bench [--results experiments/results/bench]   (make bench writes bench.md)
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+Row = dict
+
+
+def read_jsonl(path: str | Path) -> list[Row]:
+    """The JSON object of each non-empty line of ``path``."""
+    lines = Path(path).read_text().splitlines()
+    try:
+        return [json.loads(line) for line in lines if line.strip()]
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON lines ({err})") from err
+
+
+def _pick(rows: Iterable[Row], name: str, **match: object) -> list[Row]:
+    return [r for r in rows if r.get("name") == name and all(r.get(k) == v for k, v in match.items())]
+
+
+def _one(rows: list[Row], name: str, **match: object) -> Row | None:
+    found = _pick(rows, name, **match)
+    return found[0] if found else None
+
+
+def _num(value: float | None, digits: int = 0) -> str:
+    return "" if value is None else f"{value:,.{digits}f}"
+
+
+def _table(header: list[str], body: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|---" * len(header) + "|", *("| " + " | ".join(r) + " |" for r in body)]
+
+
+def simulator_table(rows: list[Row], backend: str = "numba") -> list[str]:
+    """Env steps/s (summed over the batch) per crowd size and batch, beside the reference, the gymnasium
+    env and TorchRL's floor, for one simulator ``backend``."""
+    env_rows = _pick(rows, "crowdnav_env", backend=backend)
+    batches = sorted({r["num_envs"] for r in env_rows})
+    body = []
+    for humans in sorted({r["num_humans"] for r in env_rows}):
+        ref, gym, floor = (
+            _one(rows, n, num_humans=humans) for n in ("crowdnav_style_reference", "gym_env", "torchrl_trivial_env")
+        )
+        cells = {r["num_envs"]: r for r in env_rows if r["num_humans"] == humans}
+        best = max(cells.values(), key=lambda r: r["value"])
+        radius = best.get("circle_radius", 4.0)
+        label = f"{humans}" + ("" if radius == 4.0 else f" ({radius:g} m circle)")
+        body.append(
+            [label, _num(ref and ref["value"]), _num(gym and gym["value"]), _num(floor and floor["value"])]
+            + [_num(cells[b]["value"]) if b in cells else "" for b in batches]
+            + [f"**{best['ratio']:.0f}x**" if "ratio" in best else ""]
+        )
+    header = ["humans", "reference", "gym env", "TorchRL floor", *(f"{b} env" + "s" * (b > 1) for b in batches)]
+    return _table([*header, "best / reference"], body)
+
+
+def policy_table(rows: list[Row]) -> list[str]:
+    """Decisions/s at each batch, the batch-1 latency and the training loop's frames/s and updates/s."""
+    decisions = _pick(rows, "policy_decisions")
+    policies = list(dict.fromkeys(r["policy"] for r in decisions))
+    batches = sorted({r["batch"] for r in decisions})
+    body = []
+    for p in policies:
+        latency, frames, updates = (
+            _one(rows, n, policy=p) for n in ("policy_latency_batch1", "train_frames", "train_updates")
+        )
+        body.append(
+            [f"`{p}`"]
+            + [_num((_one(decisions, "policy_decisions", policy=p, batch=b) or {}).get("value")) for b in batches]
+            + [
+                f"{latency['value']:.2f} ms" if latency else "",
+                _num(frames and frames["value"]),
+                _num(updates and updates["value"], 1),
+            ]
+        )
+    header = ["policy", *(f"decisions/s, batch {b}" for b in batches)]
+    return _table([*header, "batch-1 latency, 1 thread", "training frames/s", "updates/s (per level)"], body)
+
+
+def collectors_table(rows: list[Row]) -> list[str]:
+    """The training loops with the sync and async collectors: frames/s, updates/s and CPU cost."""
+    policies = list(dict.fromkeys(r["policy"] for r in _pick(rows, "train_frames") if "collector" in r))
+    body = []
+    for p in policies:
+        got = {
+            (n, c): (_one(rows, n, policy=p, collector=c) or {}).get("value")
+            for n in ("train_frames", "train_updates", "train_core_seconds")
+            for c in ("sync", "async")
+        }
+        speedup = _one(rows, "train_async_speedup", policy=p)
+        body.append(
+            [
+                f"`{p}`",
+                _num(got["train_frames", "sync"]),
+                _num(got["train_frames", "async"]),
+                f"{speedup['value']:.2f}x" if speedup else "",
+                f"{_num(got['train_updates', 'sync'], 1)} / {_num(got['train_updates', 'async'], 1)}",
+                f"{_num(got['train_core_seconds', 'sync'])} / {_num(got['train_core_seconds', 'async'])}",
+            ]
+        )
+    header = ["policy", "sync frames/s", "async frames/s", "async / sync", "updates/s sync / async"]
+    return _table([*header, "CPU core-s per 1M frames sync / async"], body)
+
+
+def bench_markdown(bench: list[Row], train: list[Row] | None = None) -> str:
+    """The benchmark page's tables from ``bench.jsonl`` (and ``train.jsonl`` of ``make bench-train``)."""
+    if not _pick(bench, "crowdnav_env"):
+        raise ValueError("no crowdnav_env rows: not the output of python -m sgnav.bench")
+    parts = [
+        "Simulator, compiled CPU step (`backend=numba`), fixed action 0, automatic partial resets, env steps/s "
+        "summed over the batch; the reference is measured in the same run:",
+        "",
+        *simulator_table(bench, "numba"),
+    ]
+    if _pick(bench, "crowdnav_env", backend="torch"):
+        parts += ["", "The tensor step (`backend=torch`, what runs on CUDA), on the same CPU:", ""]
+        parts += simulator_table(bench, "torch")
+    if _pick(bench, "policy_decisions"):
+        parts += ["", "Policies (fresh weights; the cost does not depend on them):", "", *policy_table(bench)]
+    latency = _one(bench, "bridge_cmd_latency")
+    if latency:
+        parts += [
+            "",
+            f"Bridge: a `cmd_vel` from one node to another through the router on 127.0.0.1 takes "
+            f"{latency['value']:.3f} ms one way (p90 {latency['p90']:.3f}, p99 {latency['p99']:.3f}, max "
+            f"{latency['max']:.2f} ms; {latency['messages']} messages).",
+        ]
+    if train and _pick(train, "train_frames"):
+        parts += ["", "Training on both cores (`make bench-train`: short runs of the default loops):", ""]
+        parts += collectors_table(train)
+    return "\n".join(parts) + "\n"
+
+
+def write_bench_tables(results: str | Path) -> Path:
+    """Write ``results/bench.md`` from ``results/bench.jsonl`` (and ``train.jsonl`` when present)."""
+    results = Path(results)
+    train = results / "train.jsonl"
+    md = bench_markdown(read_jsonl(results / "bench.jsonl"), read_jsonl(train) if train.is_file() else None)
+    out = results / "bench.md"
+    out.write_text(md)
+    return out

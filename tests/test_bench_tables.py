@@ -1,0 +1,46 @@
+"""The benchmark tables: rendered from make bench's JSON lines, hand-checked cells, and the committed
+bench.md being exactly what the committed JSON lines give."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sgnav.bench_tables import bench_markdown, read_jsonl, write_bench_tables
+
+BENCH = Path(__file__).resolve().parents[1] / "experiments/results/bench"
+
+ROWS = [
+    {"name": "crowdnav_style_reference", "num_humans": 5, "circle_radius": 4.0, "value": 1000.0},
+    {"name": "gym_env", "num_humans": 5, "circle_radius": 4.0, "value": 2000.0},
+    {"name": "crowdnav_env", "backend": "numba", "num_envs": 1, "num_humans": 5, "circle_radius": 4.0,
+     "value": 500.0, "ratio": 0.5},
+    {"name": "crowdnav_env", "backend": "numba", "num_envs": 64, "num_humans": 5, "circle_radius": 4.0,
+     "value": 64_000.0, "ratio": 64.0},
+    {"name": "policy_decisions", "policy": "sg_hdrl", "batch": 64, "value": 1234.4},
+    {"name": "policy_latency_batch1", "policy": "sg_hdrl", "value": 1.5},
+]  # fmt: skip
+
+
+def test_cells_by_hand():
+    md = bench_markdown(ROWS)
+    assert "| 5 | 1,000 | 2,000 |  | 500 | 64,000 | **64x** |" in md  # no TorchRL floor row: empty cell
+    assert "| humans | reference | gym env | TorchRL floor | 1 env | 64 envs | best / reference |" in md
+    assert "| `sg_hdrl` | 1,234 | 1.50 ms |  |  |" in md
+    assert "backend=torch" not in md  # no tensor-step rows, no table
+
+
+def test_committed_tables_are_what_the_committed_runs_give(tmp_path):
+    for name in ("bench.jsonl", "train.jsonl"):
+        (tmp_path / name).write_text((BENCH / name).read_text())
+    assert write_bench_tables(tmp_path).read_text() == (BENCH / "bench.md").read_text()
+
+
+def test_refuses_other_files(tmp_path):
+    (tmp_path / "x.jsonl").write_text('{"name": "train_frames", "value": 1}\n')
+    with pytest.raises(ValueError, match="not the output of python -m sgnav.bench"):
+        bench_markdown(read_jsonl(tmp_path / "x.jsonl"))
+    (tmp_path / "y.jsonl").write_text("not json\n")
+    with pytest.raises(ValueError, match="not JSON lines"):
+        read_jsonl(tmp_path / "y.jsonl")
