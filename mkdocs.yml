@@ -37,6 +37,8 @@ nav:
       - Configuration: reference/configuration.md
       - API: reference/api.md
   - Development: development.md
+extra_css:
+  - stylesheets/extra.css
 hooks:
   - docs/hooks/generated.py
 markdown_extensions:

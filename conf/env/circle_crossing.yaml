@@ -1,32 +1,32 @@
 # CrowdNav's CrowdSim (circle_crossing); lengths m, speeds m/s, times s. Reward: paper Eq. 8 (CrowdNav's / 10).
-scenario: circle_crossing
+scenario: circle_crossing  # circle_crossing | square_crossing: how the humans, their goals and the robot are placed
 condition: circle   # this condition's name in run names (<policy>_circle5) and result tables
-num_humans: 5
-robot_visible: false
-time_step: 0.25
-time_limit: 25.0
-robot_radius: 0.3
-robot_v_pref: 1.0
-human_radius: 0.3
-human_v_pref: 1.0
-circle_radius: 4.0
-square_width: 10.0
-discomfort_dist: 0.2
+num_humans: 5              # humans per episode
+robot_visible: false       # whether the humans' ORCA takes the robot into account (CrowdNav: invisible)
+time_step: 0.25            # s per step (dt)
+time_limit: 25.0           # s; a step that starts at time_limit - 1 or later times out (CrowdNav's rule)
+robot_radius: 0.3          # m
+robot_v_pref: 1.0          # m/s, the robot's top speed; its 81 actions scale with it
+human_radius: 0.3          # m
+human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
+circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)
+square_width: 10.0         # m, the side of square crossing's square
+discomfort_dist: 0.2       # m: a step with d_min below this is a danger step, with the discomfort penalty
 reward:
-  success: 10.0
-  collision: -2.5
-  discomfort_factor: 5.0
+  success: 10.0            # for reaching the goal
+  collision: -2.5          # for a collision (it ends the episode)
+  discomfort_factor: 5.0   # (d_min - discomfort_dist) * factor * time_step when d_min < discomfort_dist
 orca:
-  neighbor_dist: 10.0
-  max_neighbors: 10
-  time_horizon: 5.0
-  radius_margin: 0.01
+  neighbor_dist: 10.0      # m, RVO2's neighborDist
+  max_neighbors: 10        # RVO2's maxNeighbors
+  time_horizon: 5.0        # s, RVO2's timeHorizon
+  radius_margin: 0.01      # m added to every radius in ORCA (CrowdNav: 0.01)
 # Per-human attributes drawn per episode (a pure function of the scenario seed): none (CrowdNav's
 # identical humans), uniform (CrowdNav's randomize_attributes: v_pref U(0.5, 1.5), radius U(0.3, 0.5)) or
 # gaussian (the truncated Gaussians below; see env/paper.yaml). The Gaussians are read only in gaussian mode.
 diversity:
-  mode: none
-  v_pref: {mean: 1.0, std: 0.0, low: 1.0, high: 1.0}
-  radius: {mean: 0.3, std: 0.0, low: 0.3, high: 0.3}
-  time_horizon: {mean: 5.0, std: 0.0, low: 5.0, high: 5.0}
-  neighbor_dist: {mean: 10.0, std: 0.0, low: 10.0, high: 10.0}
+  mode: none               # none: identical humans; uniform: CrowdNav's randomize_attributes; gaussian: below
+  v_pref: {mean: 1.0, std: 0.0, low: 1.0, high: 1.0}  # m/s: mean, std, low, high of each human's ORCA speed limit
+  radius: {mean: 0.3, std: 0.0, low: 0.3, high: 0.3}  # m: mean, std, low, high of each human's radius
+  time_horizon: {mean: 5.0, std: 0.0, low: 5.0, high: 5.0}  # s: mean, std, low, high of each human's ORCA time horizon
+  neighbor_dist: {mean: 10.0, std: 0.0, low: 10.0, high: 10.0}  # m: mean, std, low, high of each human's ORCA neighbour distance

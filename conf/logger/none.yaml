@@ -1,3 +1,3 @@
-backend: none
-project: sgnav
-mode: disabled
+backend: none              # csv: log.csv.gz in the run folder; wandb: that plus a wandb run; none: no log
+project: sgnav             # the wandb project
+mode: disabled             # wandb mode: offline (sync later with wandb sync), online, disabled

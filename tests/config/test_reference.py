@@ -49,6 +49,6 @@ def test_sections_flatten_and_comments_follow_nesting(tmp_path):
     names = [k.name for k in schema_keys(EnvSchema)]
     assert names[:2] == ["scenario", "condition"] and "diversity.radius.high" in names and "reward" not in names
     conf = tmp_path / "x.yaml"
-    conf.write_text("# header\nouter:\n  # above\n  inner: 1\n  other: 2   # inline\nplain: 3\n")
-    assert yaml_comments(conf) == {"outer.inner": "above", "outer.other": "inline"}
+    conf.write_text("# header\nouter:\n  # above\n  inner: 1\n  other: 2   # inline\n# block\nplain: 3\n")
+    assert yaml_comments(conf) == {"outer.inner": "above", "outer.other": "inline", "plain": "block"}
     assert load_yaml(conf) == {"outer.inner": 1, "outer.other": 2, "plain": 3}

@@ -167,10 +167,12 @@ def schema_keys(schema: type, prefix: str = "", skip: tuple[str, ...] = ()) -> I
 
 
 def yaml_comments(path: Path) -> dict[str, str]:
-    """The comment of each dotted key of a YAML file: the one on its line, else the comment lines just above it."""
+    """The comment of each dotted key of a YAML file: the one on its line, else the comment lines just above it
+    (but the file's header, above its first key)."""
     comments: dict[str, str] = {}
     stack: list[tuple[int, str]] = []
     above: list[str] = []
+    seen_key = False
     for line in path.read_text().splitlines():
         stripped = line.strip()
         if stripped.startswith("#"):
@@ -185,9 +187,10 @@ def yaml_comments(path: Path) -> dict[str, str]:
             stack.pop()
         dotted = ".".join([k for _, k in stack] + [key])
         inline = rest.split(" #", 1)[1].strip() if " #" in rest else ""
-        if inline or (above and indent > 0):  # a top-level block above the first key is the file's header
+        if inline or (above and seen_key):  # the block above the first key is the file's header
             comments[dotted] = inline or " ".join(above)
         stack.append((indent, key))
+        seen_key = True
         above = []
     return comments
 
@@ -222,6 +225,11 @@ def _cell(value: Any) -> str:
         return "`[" + ", ".join(fmt(v).strip("'") for v in value) + "]`"
     text = fmt(value).strip("'") if value is not None else "null"
     return f"`{text}`" if text else "`''`"
+
+
+def _text(comment: str) -> str:
+    """A YAML comment as a table cell: Markdown's table and HTML characters escaped."""
+    return comment.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace("|", "\\|")
 
 
 def _parents(name: str) -> Iterator[str]:
@@ -259,7 +267,8 @@ def section_markdown(section: Section, conf_dir: Path) -> str:
                 cells.append("")  # its section is null in this option
             else:
                 cells.append("" if experiment and i == len(values) - 1 else "(not set)")
-        desc = comments.get(key.name, "")
+        parent = key.name.rpartition(".")[0]
+        desc = _text(comments.get(key.name) or comments.get(parent, ""))  # flow maps: their line's comment
         lines.append(_row([f"`{section.prefix}{key.name}`", key.type, key.allowed, key.unit, *cells, desc]))
     return "\n".join(lines) + "\n"
 
@@ -279,7 +288,7 @@ def launchers_markdown(conf_dir: Path) -> str:
         path = conf_dir / name
         comments = yaml_comments(path)
         for key, value in load_yaml(path).items():
-            lines.append(_row([f"`hydra.launcher.{key}`", path.stem, _cell(value), comments.get(key, "")]))
+            lines.append(_row([f"`hydra.launcher.{key}`", path.stem, _cell(value), _text(comments.get(key, ""))]))
     return "\n".join(lines) + "\n"
 
 
