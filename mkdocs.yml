@@ -62,7 +62,7 @@ plugins:
             show_source: false
             show_root_heading: true
             members_order: source
-            docstring_style: sphinx
+            docstring_style: google
             filters: ["!^_"]
 validation:
   omitted_files: warn
