@@ -19,6 +19,7 @@ from hydra import compose, initialize_config_dir
 from pymavlink import mavutil
 
 from sgnav._conf import CONF_DIR
+from sgnav.bridge.driver import DriverNode
 from sgnav.bridge.mavlink import VELOCITY_ONLY, Autopilot, from_setpoint, to_setpoint
 from sgnav.bridge.messages import (
     BOOL,
@@ -266,3 +267,61 @@ def test_ros2_output_republishes_the_safe_command_in_base_link(tmp_path):
     # Commanded east (map +x) while facing north: in base_link (x forward, y left) that is to its right.
     assert got and got[-1] == pytest.approx((0.0, -SPEED), abs=1e-9)
     assert all(math.hypot(*v) <= SPEED + 1e-9 for v in got)
+
+
+class SendTimes:
+    """An output that records (clock time, vx, vy) of every setpoint the driver sends."""
+
+    def __init__(self, clock) -> None:
+        self.clock, self.sent = clock, []
+
+    def send(self, vx: float, vy: float, yaw: float) -> None:
+        self.sent.append((self.clock.now(), vx, vy))
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.realtime
+def test_the_driver_sends_a_stop_at_its_deadline_not_at_the_next_period(tmp_path):
+    # 10 Hz setpoints and an own state that goes stale half-way between two of them: a loop that only
+    # looks on its period would stop 50 ms late; the deadline-driven one stops when the state is stale.
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("bridge", [f"out={tmp_path}", "role=driver", "car_id=robot", "driver.rate_hz=10"])
+    node = DriverNode(cfg, "robot")
+    node.output = SendTimes(node.clock)
+    inputs, feed_state = threading.Event(), [True]
+
+    def feed() -> None:  # heartbeat, command and (until the test stops it) own state at 50 Hz
+        while not inputs.wait(0.02):
+            with node.lock:
+                now = node.clock.now()
+                node.safety.on_heartbeat(now)
+                node.safety.on_command(SPEED, 0.0, now)
+                if feed_state[0]:
+                    node.safety.on_own_state(now)
+
+    threads = [threading.Thread(target=f, daemon=True) for f in (feed, node.loop)]
+    for t in threads:
+        t.start()
+    try:
+        time.sleep(0.5)
+        tick = node.output.sent[-1][0]
+        half_way = tick + 0.05 + 0.1 * math.ceil((node.clock.now() + 0.02 - tick - 0.05) / 0.1)
+        time.sleep(max(half_way - node.clock.now(), 0.0))
+        with node.lock:
+            feed_state[0] = False
+            last_state = node.clock.now()
+            node.safety.on_own_state(last_state)
+        time.sleep(0.8)
+    finally:
+        inputs.set()
+        node.stop.set()
+        for t in threads:
+            t.join(timeout=5)
+    sent = [(t, math.hypot(vx, vy)) for t, vx, vy in node.output.sent if t >= last_state]
+    assert sent[0][1] == pytest.approx(SPEED), "the car was not moving when its state went stale"
+    first_zero = next(t for t, v in sent if v == 0.0)
+    assert all(v == 0.0 for t, v in sent if t >= first_zero)
+    deadline = last_state + float(cfg.safety.state_timeout)
+    assert deadline <= first_zero <= deadline + 0.02, f"zero {first_zero - deadline:+.3f} s after its deadline"

@@ -101,6 +101,36 @@ def test_estop_latches_and_release_needs_zero_command():
     assert latch.engaged  # releasing the fleet e-stop leaves the car's own latched
 
 
+def test_next_deadline_is_the_first_timeout_or_the_braking_start():
+    car = live(needs_neighbours=True)  # own state and heartbeat at 0: stale after 0.3 and 0.5 s
+    car.on_neighbour_state("car_1", 0.1)  # stale after 0.85 s
+    assert car.next_deadline(0.0) == pytest.approx(0.3)
+    car.on_own_state(0.25)
+    assert car.next_deadline(0.25) == pytest.approx(0.5)
+    assert car.next_deadline(0.6) == pytest.approx(0.85)  # the own state's and the heartbeat's have passed
+    assert car.next_deadline(0.9) is None
+
+    car = live(SafetyConfig(cmd_timeout=0.625, heartbeat_timeout=None))
+    run(car, 0.0, 1.0, feed=("state", "command"))  # at 1 m/s, last command at 1.0 s
+    run(car, 1.05, 1.35, feed=("state",))
+    # Braking from 1 m/s at 4 m/s^2 must start at 1.625 - 0.25 s, before the own state's 1.65 s.
+    assert car.next_deadline(1.35) == pytest.approx(1.375)
+    assert car.output(1.375) == pytest.approx((0.9, 0.0))  # 25 ms of braking since the last output
+    assert car.next_deadline(1.375) == pytest.approx(1.625)  # braking: next, standstill is due
+    assert car.output(1.625) == (0.0, 0.0) and car.reason == "no_command"  # at the deadline, from 0.9 m/s
+
+
+def test_braking_once_begun_goes_on_until_a_new_command():
+    car = live(SafetyConfig(heartbeat_timeout=None))  # cmd_timeout 0.6, 4 m/s^2
+    run(car, 0.0, 0.5, feed=("state", "command"))  # 1 m/s, last command at 0.5 s
+    car.on_own_state(0.8)
+    assert car.output(0.86) == pytest.approx((0.0, 0.0))  # braking must start at 0.85: 0.36 s since 0.5
+    # At standstill braking "would start" only at 1.1 s; the old command must not drive the car again.
+    assert car.output(0.9) == (0.0, 0.0) and car.reason == "no_command"
+    car.on_command(1.0, 0.0, 0.95)
+    assert car.output(1.0)[0] == pytest.approx(0.4)  # a new command drives it (0.1 s at 4 m/s^2)
+
+
 def test_config_validation():
     with pytest.raises(ValueError, match="max_speed"):
         SafetyConfig(max_speed=0)

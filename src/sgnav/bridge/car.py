@@ -67,13 +67,13 @@ class CarNode(StateListener):
 
     def loop(self) -> None:
         """Decide when the states' stamps reach the next multiple of dt (the motion capture's clock
-        paces every car, as the simulator's steps do); stream the safe command on every state received
-        and at least at ``output_hz``."""
+        paces every car, as the simulator's steps do); stream the safe command on every state received,
+        at least at ``output_hz``, and at each watchdog deadline."""
         period = 1.0 / float(self.cfg.clock.output_hz) / self.clock.scale
         dt = self.env.time_step
-        next_stamp = 0.0
+        next_stamp, wait = 0.0, period
         while not self.stop.is_set():
-            self.wake.wait(period)
+            self.wake.wait(wait)
             self.wake.clear()
             now = self.clock.now()
             with self.lock:
@@ -101,6 +101,10 @@ class CarNode(StateListener):
                 else:
                     self.count(f"skipped_decision_{reason}")
             self.send(*self.safety.output(now), now)
+            # Wake at the next watchdog deadline if it comes before the next period: a stop is sent when due.
+            deadline = self.safety.next_deadline(now)
+            due = period if deadline is None else (deadline - self.clock.now()) / self.clock.scale
+            wait = min(period, max(due, 0.0))
 
     def shutdown(self) -> None:
         self.send(0.0, 0.0, self.clock.now())

@@ -112,18 +112,25 @@ class DriverNode(Node):
             self.output = Ros2Output(s, car, str(d.ros2.key).format(car=car), str(d.ros2.message))
 
     def loop(self) -> None:
-        """Stream the safe velocity at ``driver.rate_hz`` (wall clock), whatever the inputs do."""
+        """Stream the safe velocity at ``driver.rate_hz`` (wall clock), whatever the inputs do, and once
+        more whenever a watchdog's deadline falls between two periods, so every stop is sent when due."""
         period = 1.0 / float(self.cfg.driver.rate_hz)
-        next_t = time.monotonic()
+        next_t, tick = time.monotonic(), True
         while not self.stop.is_set():
             with self.lock:
-                vx, vy = self.safety.output(self.clock.now())
+                now = self.clock.now()
+                vx, vy = self.safety.output(now)
+                deadline = self.safety.next_deadline(now)
                 yaw = self.yaw
             self.output.send(vx, vy, yaw)
             self.setpoints += 1
             self.zero_setpoints += vx == 0.0 and vy == 0.0
-            next_t += period
-            self.stop.wait(max(next_t - time.monotonic(), 0.0))
+            if tick:
+                next_t += period
+            wall = time.monotonic()
+            due = None if deadline is None else wall + (deadline - self.clock.now()) / self.clock.scale
+            tick = due is None or due >= next_t
+            self.stop.wait(max((next_t if tick else due) - wall, 0.0))
 
     def shutdown(self) -> None:
         for _ in range(3):  # a last zero; the autopilot's own failsafe covers a lost link after that

@@ -4,10 +4,14 @@ A car must stop whatever goes wrong on the network. Every function here takes ``
 monotonic clock) instead of reading a clock, so the tests drive time by hand.
 
 - command watchdog: the car stands still once its last valid command is ``cmd_timeout`` old: it
-  decelerates at ``max_accel`` from the moment it must to be at zero then, and streams zeros after;
+  decelerates at ``max_accel`` from the moment it must to be at zero then, is zero from then on
+  whatever the output times were, and streams zeros after;
 - own state older than ``state_timeout``, a neighbour's state older than the policy's history window,
   a latched e-stop (fleet-wide or this car's) or a missing ground-station heartbeat -> zero at once;
 - speed clamp to ``max_speed`` keeping the direction, and an acceleration limit on every output.
+
+Output loops ask :meth:`CarSafety.next_deadline` when the output next changes on its own and wake then,
+so a stop is sent at its deadline, not at the next period of the loop.
 """
 
 from __future__ import annotations
@@ -36,8 +40,9 @@ class SafetyConfig:
 
 
 def is_fresh(last: float | None, now: float, timeout: float) -> bool:
-    """Whether an event at ``last`` (None: never) is at most ``timeout`` old at ``now``."""
-    return last is not None and now - last <= timeout
+    """Whether an event at ``last`` (None: never) is less than ``timeout`` old at ``now``: at
+    ``last + timeout``, its deadline, it is stale."""
+    return last is not None and now - last < timeout
 
 
 def clamp_speed(vx: float, vy: float, max_speed: float) -> tuple[float, float]:
@@ -106,6 +111,7 @@ class CarSafety:
     estop: EStop = field(default_factory=EStop)
     velocity: tuple[float, float] = (0.0, 0.0)
     output_time: float | None = None
+    braked_command: float | None = None  # the time of the command whose braking has begun
     stops: dict[str, int] = field(default_factory=dict)
     reason: str | None = "no_command"
 
@@ -150,18 +156,44 @@ class CarSafety:
         reason = self.stop_reason(now)
         dt = 0.0 if self.output_time is None else now - self.output_time
         self.output_time = now
+        if reason is None and not is_fresh(self.last_command_time, now, c.cmd_timeout):
+            reason = "no_command"  # at standstill by the timeout, however late this output comes
         if reason is not None:
             velocity = (0.0, 0.0)
         else:
             # Start braking early enough to stand still when the command is cmd_timeout old.
+            # Once begun, braking goes on until a new command: the slower the car, the later braking
+            # would have to start, which must not let the old command drive it again.
             brake = math.hypot(*self.velocity) / c.max_accel
-            if is_fresh(self.last_command_time, now, max(c.cmd_timeout - brake, 0.0)):
+            braking = self.reason == "no_command" and self.braked_command == self.last_command_time
+            if not braking and is_fresh(self.last_command_time, now, max(c.cmd_timeout - brake, 0.0)):
                 target = self.last_command
             else:
                 target, reason = (0.0, 0.0), "no_command"
+                self.braked_command = self.last_command_time
             velocity = clamp_speed(*limit_accel(self.velocity, target, c.max_accel, dt), c.max_speed)
         if reason is not None and reason != self.reason:
             self.stops[reason] = self.stops.get(reason, 0) + 1
         self.reason = reason
         self.velocity = velocity
         return velocity
+
+    def next_deadline(self, now: float) -> float | None:
+        """The earliest time after ``now`` (s) at which :meth:`output` changes with no new input: a
+        timeout of the own state, the heartbeat, a neighbour's state or the command, or the start of the
+        braking before the command's timeout; None when none is pending."""
+        c = self.config
+        times = []
+        if self.own_state_time is not None:
+            times.append(self.own_state_time + c.state_timeout)
+        if c.heartbeat_timeout is not None and self.heartbeat_time is not None:
+            times.append(self.heartbeat_time + c.heartbeat_timeout)
+        if self.needs_neighbours:
+            times += [t + c.neighbour_timeout for t in self.neighbour_times.values()]
+        if self.last_command_time is not None:
+            end = self.last_command_time + c.cmd_timeout
+            times.append(end)
+            if self.reason != "no_command":  # not braking yet: it starts when the speed needs it
+                times.append(end - math.hypot(*self.velocity) / c.max_accel)
+        pending = [t for t in times if t > now]
+        return min(pending) if pending else None
