@@ -2,6 +2,7 @@
 
 - ``reference/configuration.md`` from ``sgnav.config.reference`` (the schemas and ``conf/``);
 - the environment's specs table (``<!-- generated: env-specs -->``) from a real ``CrowdNavEnv``;
+- the bridge's fault table (``<!-- generated: fault-table -->``) from ``make faults``' JSON lines;
 - the figures under ``experiments/results/`` as ``assets/results/...`` (pages link them there).
 
 The generated result tables (Table 1, benchmarks, ...) are included with pymdownx.snippets (``--8<--``)
@@ -17,6 +18,8 @@ from mkdocs.structure.files import File, Files
 ROOT = Path(__file__).resolve().parents[2]
 FIGURES = ("*.png", "*.gif")
 SPECS_MARK = "<!-- generated: env-specs -->"
+FAULTS_MARK = "<!-- generated: fault-table -->"
+FAULTS = ROOT / "experiments" / "results" / "bridge" / "faults.jsonl"
 WIDE_PAGE = "---\nhide:\n  - navigation\n  - toc\n---\n\n"  # Material: the tables get the whole width
 
 
@@ -64,7 +67,34 @@ def env_specs_table(num_humans: int = 5, history: int = 3) -> str:
     return "\n".join(lines)
 
 
+def _counters(counters: dict) -> str:
+    parts = []
+    for name, value in counters.items():
+        if isinstance(value, dict):
+            parts.append(f"{name}: " + ", ".join(f"{k} {v}" for k, v in value.items()))
+        else:
+            parts.append(f"{name} {value:g}" if isinstance(value, float) else f"{name} {value}")
+    return ("; " if any(isinstance(v, dict) for v in counters.values()) else ", ").join(parts)
+
+
+def fault_table(path: Path = FAULTS) -> str:
+    """One row per fault of ``make faults``: time to a zero command that stays zero, its bound, the slack."""
+    import json
+
+    lines = ["| fault | car | to zero (s) | bound (s) | slack (s) | counters |", "|---|---|---|---|---|---|"]
+    for line in path.read_text().splitlines():
+        row = json.loads(line)
+        to_zero, bound = row.get("time_to_zero_s"), row.get("bound_s")
+        cells = [row["fault"], row["car"], "" if to_zero is None else f"{to_zero:.3f}"]
+        cells += ["" if bound is None else f"{bound:.3f}"]
+        cells += ["" if None in (to_zero, bound) else f"{bound - to_zero:.3f}", _counters(row["counters"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def on_page_markdown(markdown: str, page, config, files) -> str:
     if SPECS_MARK in markdown:
         markdown = markdown.replace(SPECS_MARK, env_specs_table())
+    if FAULTS_MARK in markdown:
+        markdown = markdown.replace(FAULTS_MARK, fault_table())
     return markdown

@@ -18,6 +18,8 @@ def append_row(table: str, row: dict) -> None:
             f.write(json.dumps(row) + "\n")
 
 
-def report_fault(fault: str, car: str, to_zero: float | None, counters: dict) -> None:
-    """A row of the fault table: the fault, the car, seconds to a zero command that stays zero, counters."""
-    append_row(FAULT_TABLE, {"fault": fault, "car": car, "time_to_zero_s": to_zero, "counters": counters})
+def report_fault(fault: str, car: str, to_zero: float | None, counters: dict, bound: float | None = None) -> None:
+    """A row of the fault table: the fault, the car, seconds to a zero command that stays zero, counters,
+    and the bound (s) the test holds ``to_zero`` to."""
+    row = {"fault": fault, "car": car, "time_to_zero_s": to_zero, "bound_s": bound, "counters": counters}
+    append_row(FAULT_TABLE, row)

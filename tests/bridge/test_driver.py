@@ -207,7 +207,7 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     procs.stop()
     status = collect(tmp_path)["robot_driver"]
     for name, to_zero, bound in rows:
-        report_fault(name, CAR, to_zero, status["stops"])
+        report_fault(name, CAR, to_zero, status["stops"], bound)
         assert to_zero <= bound, f"{name}: zero after {to_zero:.3f} s, bound {bound:.3f} s"
     assert {"no_command", "own_state_stale", "heartbeat", "estop"} <= set(status["stops"])
     assert status["counters"]["rejected_cmd_encapsulation"] > 0

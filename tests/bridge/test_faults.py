@@ -139,7 +139,13 @@ def test_killed_orca_car_is_stopped_by_the_watchdog(fleet_run, tmp_path):
     status = finish(procs, probe, tmp_path)
     world = status["world"]
     to_zero = time_to_zero(world, "car_0", t_kill)
-    report_fault("ORCA car killed (SIGKILL)", "car_0", to_zero, {"world driver stops": world["driver_stops"]["car_0"]})
+    report_fault(
+        "ORCA car killed (SIGKILL)",
+        "car_0",
+        to_zero,
+        {"world driver stops": world["driver_stops"]["car_0"]},
+        WATCHDOG_TO_ZERO,
+    )
     assert to_zero <= WATCHDOG_TO_ZERO
     assert world["driver_stops"]["car_0"].get("no_command", 0) >= 1
     # The others noticed the silent car too (its state still comes from the world, so only the
@@ -153,8 +159,9 @@ def test_frozen_robot_state_stops_the_robot(fleet_run, tmp_path):
     status = finish(procs, probe, tmp_path)
     # Own state older than 0.3 s -> the robot node commands zero at once; the driver decelerates.
     to_zero = time_to_zero(status["world"], "robot", 2.0)
-    report_fault("robot's state stream frozen", "robot", to_zero, {"robot node stops": status["robot"]["stops"]})
-    assert to_zero <= 0.3 + 0.05 + 1.0 / 8.0 + 0.25
+    bound = 0.3 + 0.05 + 1.0 / 8.0 + 0.25
+    report_fault("robot's state stream frozen", "robot", to_zero, {"robot node stops": status["robot"]["stops"]}, bound)
+    assert to_zero <= bound
     assert status["robot"]["stops"].get("own_state_stale", 0) >= 1
     assert all(code == 0 for code in status["exit_codes"].values())
 
@@ -209,7 +216,9 @@ def test_garbage_payloads_are_rejected_and_never_used(fleet_run, tmp_path):
     robot = np.asarray(world["trajectory"]["cmd"])[:, 0]
     rejected = {k: v for k, v in world["counters"].items() if k.startswith("rejected")}
     rejected.update({f"car_0 {k}": v for k, v in status["car_0"]["counters"].items() if k.startswith("rejected")})
-    report_fault("garbage/empty/truncated/NaN/mistyped payloads", "robot", 0.0 if not robot.any() else None, rejected)
+    report_fault(
+        "garbage/empty/truncated/NaN/mistyped payloads", "robot", 0.0 if not robot.any() else None, rejected, 0.0
+    )
     assert not robot.any(), "a rejected command moved the robot"
     assert world["commands_received"].get("robot", 0) == 0
     for reason in ("decode", "size", "non_finite", "wrong_type"):
@@ -246,8 +255,8 @@ def test_link_stall_and_cut_stop_the_robot(fleet_run, tmp_path):
     moving = np.nonzero((t >= t_cut) & (robot > 0))[0]
     cut_zero = float(t[moving[-1] + 1] - t_cut) if moving.size else 0.0
     stops = {"world driver stops": world["driver_stops"]["robot"], "robot node stops": status["robot"]["stops"]}
-    report_fault("robot's link stalled (proxy holds bytes)", "robot", stall_zero, stops)
-    report_fault("robot's link cut (proxy resets)", "robot", cut_zero, stops)
+    report_fault("robot's link stalled (proxy holds bytes)", "robot", stall_zero, stops, WATCHDOG_TO_ZERO)
+    report_fault("robot's link cut (proxy resets)", "robot", cut_zero, stops, WATCHDOG_TO_ZERO)
     assert stalled.any() and not robot[stalled].any(), "the robot kept moving through a stalled link"
     assert robot[(t > t_cut + WATCHDOG_TO_ZERO)].max() == 0.0, "the robot kept moving after the link was cut"
     assert world["driver_stops"]["robot"].get("no_command", 0) >= 2
@@ -273,6 +282,7 @@ def test_estop_latches_and_releases(fleet_run, tmp_path):
         "all",
         float(t[moving[-1] + 1] - t_stop) if moving.size else 0.0,
         {k: v for k, v in world["counters"].items() if k.startswith("estop")},
+        0.25,
     )
     assert held.any() and not speed[held].any(), "a car moved while the e-stop was engaged"
     assert speed[t > t_release + 0.5].max() > 0, "the fleet did not resume after the release"
