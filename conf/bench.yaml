@@ -7,7 +7,7 @@ defaults:
 bench:
   num_envs: [1, 64, 256, 1024, 4096, 16384]   # the compiled CPU step (backend numba)
   torch_num_envs: [1, 1024, 4096]             # the tensor step (backend torch, what CUDA runs)
-  backends: [numba, torch]
+  backends: [numba, torch]  # simulator backends to time (numba: the compiled CPU step; torch: the tensor step)
   # 20 humans do not fit CrowdNav's 4 m circle (its rejection sampler cannot place them): use 6 m.
   # [] skips the simulator measurements (make bench-train: the training loops alone).
   crowds:
@@ -16,18 +16,18 @@ bench:
     - {num_humans: 20, circle_radius: 6.0}
   action: 0                 # fixed action index for every env (0 = stand still, as CrowdNav's zero-action run)
   min_seconds: 2.0          # time each configuration at least this long (after warm-up)
-  warmup_steps: 3
+  warmup_steps: 3          # steps before timing each configuration (compiles the kernels)
   reference: true           # also time the CrowdNav-style reference (needs pyrvo, the dev extra)
-  reference_seconds: 3.0
+  reference_seconds: 3.0   # time the reference at least this long
   threads: null             # torch threads; null keeps torch's default (all cores)
   profile: true             # also emit ms per step in each ORCA phase of the torch backend (torch.profiler)
   overhead_envs: 256        # time each layer of a step and of a partial reset at this batch (0: skip)
   overhead_resets: 4        # rows of that partial reset (about what 256 envs reset per step)
   rvo2_scenes: 200          # ORCA alone on the env's crowd states: RVO2's doStep vs the kernel (0: skip)
-  profile_steps: 10
+  profile_steps: 10        # steps profiled per configuration
   policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput
-  policy_batches: [64, 1024]
-  latency_repeats: 200
+  policy_batches: [64, 1024]  # batches of the decisions/s measurement
+  latency_repeats: 200     # batch-1 decisions timed for the latency
   train_minutes: 0.5        # length of the training-throughput run per policy and collector (0: skip)
   train_collectors: [sync, async]   # one process, or collection in a second process (train.collector)
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)

@@ -12,13 +12,13 @@ car_id: robot            # [a-z0-9_]+; the fleet is robot, car_0 .. car_{env.num
 checkpoint: null         # the robot's policy checkpoint (null for policies without one, e.g. orca)
 seed: 1000               # scenario seed: every car's start and goal (test episode k is 1000 + k)
 out: outputs/bridge      # status files, the world's record, the recorder's log, outcome.json
-device: cpu
+device: cpu                # cpu, cuda, cuda:N: where the robot policy runs
 
 zenoh:
   config_file: null              # a Zenoh JSON5 file (conf/zenoh/{router,car}.json5) instead of the keys below
   endpoint: tcp/127.0.0.1:7447   # the ground station's router listens here; cars connect to it
-  lease_ms: 3000
-  connect_timeout_ms: 5000
+  lease_ms: 3000           # Zenoh session lease: a peer silent this long is dropped
+  connect_timeout_ms: 5000  # how long a node tries to reach the router at start
   accept_untyped: false          # accept payloads whose encoding names no ROS type (some bridges)
 
 commands:                # how every car's cmd_vel is written and read (REP 103/105)
@@ -34,9 +34,9 @@ driver:                  # role=driver, on the car: its cmd_vel through CarSafet
     baud: 921600         # serial links only
     frame: local_ned     # local_ned: world velocity as north-east-down; body_ned: the car's forward-right-down
     target_system: 1     # the autopilot's MAVLink system and component ids
-    target_component: 1
+    target_component: 1    # the autopilot component (1)
     source_system: 1     # ours: the autopilot's system id, component 191 (MAV_COMP_ID_ONBOARD_COMPUTER)
-    source_component: 191
+    source_component: 191  # our component id (191: an onboard controller)
   ros2:
     key: "{car}/cmd_vel" # Zenoh key of the car's ROS 2 cmd_vel (zenoh-bridge-ros2dds maps /car_0/cmd_vel to car_0/cmd_vel)
     message: twist       # twist | twist_stamped, in the car's base_link
@@ -62,7 +62,7 @@ safety:
   state_timeout: 0.3     # own state older than this -> stop (policy node)
   neighbour_timeout: 0.75  # another car's state older than the history window (T dt) -> stop
   heartbeat_timeout: 0.5   # no ground-station heartbeat this long -> stop (car driver)
-  max_speed: 1.5
+  max_speed: 1.5           # m/s, every command is clamped to this speed, keeping its direction
   max_accel: 8.0         # car driver's acceleration limit (m/s^2)
 
 world:
@@ -82,7 +82,7 @@ sil:
   timeout: 120           # wall seconds for the whole episode
   stop_grace: 20         # wall seconds a node has to exit after SIGTERM before it is killed (~2 s when quiet)
   driver: none           # none | mavlink: the robot's commands go through role=driver and MAVLink to the world
-  recorder: true
+  recorder: true           # also run role=recorder in the episode
   compare: true          # also run the same seed in the in-process simulator and report the deviation
   track_tolerance: 0.5   # m: the SIL path tracks the in-process one until they are this far apart
 

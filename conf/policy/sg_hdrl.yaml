@@ -1,9 +1,9 @@
 # SG-HDRL: high level picks one of 6 subgoals every option_period steps, low level one of 81 actions.
-name: sg_hdrl
+name: sg_hdrl              # the registry name this option builds (python -m sgnav.eval policy=NAME)
 safety_space: null
 history: 3                 # T: frames t-T .. t of the humans
-option_period: 2
-subgoal_distance: 2.0
+option_period: 2           # c: the high level picks a subgoal every this many steps
+subgoal_distance: 2.0      # m: 5 subgoals this far away, from 90 deg right to 90 deg left of the goal direction, and one at the robot
 embed_dim: 50              # state embeddings and W_q, W_k, W_v, W_p
 hidden_dim: 50             # LSTM hidden size
 head_sizes: [150, 100]     # hidden layers of the three-layer Q head
