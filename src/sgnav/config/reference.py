@@ -45,31 +45,22 @@ class Section:
     intro: str = ""
 
 
-GROUP_NOTE = "pick an option with `{group}=NAME`; every option has the same keys"
+def group(name: str, schema: type, options: tuple[str, ...], what: str, note: str = "") -> Section:
+    """The section of config group ``name`` (``conf/<name>/<option>.yaml``, one default column per option)."""
+    intro = f"{what} (`conf/{name}/`); pick an option with `{name}=NAME`; every option has the same keys{note}."
+    return Section(name, schema, tuple(f"{name}/{o}.yaml" for o in options), f"{name}.", intro=intro)
+
+
 SECTIONS = (
-    Section(
-        "env",
-        EnvSchema,
-        ("env/circle_crossing.yaml", "env/square_crossing.yaml", "env/paper.yaml"),
-        "env.",
-        intro="The simulated task (`conf/env/`); " + GROUP_NOTE.format(group="env") + ".",
-    ),
-    Section(
+    group("env", EnvSchema, ("circle_crossing", "square_crossing", "paper"), "The simulated task"),
+    group(
         "policy",
         PolicySchema,
-        tuple(f"policy/{p}.yaml" for p in ("orca", "linear", "lm_sarl", "sarl", "sg_hdrl_l", "sg_hdrl")),
-        "policy.",
-        intro="The robot's policy (`conf/policy/`); "
-        + GROUP_NOTE.format(group="policy")
-        + " (null where a policy does not read the key).",
+        ("orca", "linear", "lm_sarl", "sarl", "sg_hdrl_l", "sg_hdrl"),
+        "The robot's policy",
+        " (null where a policy does not read the key)",
     ),
-    Section(
-        "logger",
-        LoggerSchema,
-        ("logger/csv.yaml", "logger/wandb.yaml", "logger/none.yaml"),
-        "logger.",
-        intro="Training logs (`conf/logger/`); " + GROUP_NOTE.format(group="logger") + ".",
-    ),
+    group("logger", LoggerSchema, ("csv", "wandb", "none"), "Training logs"),
     Section(
         "train (`python -m sgnav.train`)",
         TrainConfig,
