@@ -43,6 +43,8 @@ train:
   eps_fraction: ${sgnav_default:${policy.eps_fraction},0.0625}
   val_interval_frames: 100000  # validate (and checkpoint) every this many frames
   val_episodes: 1000         # validation scenario seeds 0 .. 999 (best.pt is chosen on them; test seeds start at 1000)
+  # best.pt: of the validations within this much of the best success rate, the quickest to the goal (sgnav.selection)
+  select_margin: 0.005
   success_window: 200        # training success rate over the last episodes
   threads: 1                 # torch threads; on 2 cores one is as fast as two and leaves a core free
   snapshots: false           # keep a copy of every validated checkpoint in snapshots/ (test-set learning curve)

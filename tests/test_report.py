@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.eval.learning_curve import latest_best, snapshot_paths
+from sgnav.eval.learning_curve import snapshot_paths
 from sgnav.report import eval_config, main, parse_policy
 from sgnav.runlog import read_rows
 
@@ -72,22 +72,18 @@ def test_learning_curve_takes_every_kth_snapshot_and_the_last(tmp_path):
     assert len(snapshot_paths(tmp_path)) == 7
 
 
-def test_latest_best_is_training_best_pt_rule():
-    assert latest_best([0.5, 0.9, 0.9, 0.8]) == 2  # the later of the tied validations
-    assert latest_best([0.3]) == 0
-    with pytest.raises(ValueError, match="no validations"):
-        latest_best([])
-
-
 def test_select_best_validates_snapshots_on_val_seeds_and_copies_the_chosen_one(tmp_path):
     snaps = tmp_path / "run" / "snapshots"
     snaps.mkdir(parents=True)
     for frames in (1, 2):  # the same policy twice: a tie, so the later one is chosen
         shutil.copyfile(SG_HDRL, snaps / f"frames_{frames:09d}.pt")
     out = tmp_path / "sel"
-    main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--out", str(out)])
+    with pytest.raises(ValueError, match="give the margin"):  # the shipped run predates train.select_margin
+        main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--out", str(out)])
+    main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--margin", "0.005", "--out", str(out)])
     selection = json.loads((out / "selection.json").read_text())
     assert selection["snapshot"] == "frames_000000002.pt" and selection["val_episodes"] == 3
+    assert selection["select_margin"] == 0.005
     assert (out / "best.pt").read_bytes() == SG_HDRL.read_bytes()
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
     assert len(rows) == 2 and rows[0]["success_rate"] == rows[1]["success_rate"]

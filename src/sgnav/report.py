@@ -139,6 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("select-best", "validate a run's snapshots on validation seeds 0 .. N-1 and pick best.pt as training does")
     p.add_argument("run", type=Path)
     p.add_argument("--episodes", type=count, default=1000)
+    p.add_argument("--margin", type=float, default=None, help="success margin (default: the run's train.select_margin)")
     p.add_argument("--out", type=Path, required=True)
     p = add("demo", "evaluate the shipped SG-HDRL and draw its figures")
     p.add_argument("--episodes", type=count, default=100)
@@ -260,7 +261,7 @@ def run(args: argparse.Namespace) -> list[Path]:
 
         if args.overrides:
             raise SystemExit(f"select-best validates in the run's training env, without overrides: {args.overrides}")
-        select_best(args.run, args.episodes, args.out)
+        select_best(args.run, args.episodes, args.out, args.margin)
         names = ("learning_curve.csv", "learning_curve.png", "best.pt", "selection.json")
         written += [args.out / name for name in names]
     elif args.command == "demo":

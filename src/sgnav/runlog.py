@@ -32,6 +32,8 @@ COLUMNS = (
     "loss_high",
     "frames_per_s",
     "val_success",
+    "val_time_to_goal",
+    "load_1min",
     "imitation_epoch",
     "loss_imitation",
 )

@@ -9,6 +9,8 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
 from sgnav.checkpoint import load_checkpoint
 from sgnav.runlog import read_rows
 
@@ -41,12 +43,16 @@ def check_run(out) -> int:
         return 0
     last = load_checkpoint(out / "last.pt", expected_policy="sg_hdrl_l").state["counters"]
     assert last["frames"] % VAL == 0 and 0 < last["best_frames"] <= last["frames"]
+    assert [v[0] for v in last["validations"]] == list(range(VAL, last["frames"] + 1, VAL))
     best = load_checkpoint(out / "best.pt").state["counters"] if (out / "best.pt").exists() else None
     if best is None or best["frames"] != last["best_frames"]:
-        # Killed between writing last.pt and copying it to best.pt: the resumed run makes the copy.
-        assert last["best_frames"] == last["frames"]
+        # Killed between writing last.pt and updating best.pt: the resumed run copies the rule's pick from
+        # last.pt itself or from candidates/.
+        kept = out / "candidates" / f"frames_{last['best_frames']:09d}.pt"
+        assert last["best_frames"] == last["frames"] or kept.is_file()
     else:
-        assert best["best_frames"] == best["frames"] and best["best_val_success"] == last["best_val_success"]
+        assert best["best_frames"] == best["frames"]
+        np.testing.assert_equal(best["validations"], last["validations"][: len(best["validations"])])  # NaN == NaN
     assert last["updates"] == (last["frames"] - 32) // BATCH + 1  # one update a batch from the warm-up on
     frames = log_frames(out)
     assert frames[: last["frames"] // BATCH] == list(range(BATCH, last["frames"] + 1, BATCH))

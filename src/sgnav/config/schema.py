@@ -235,6 +235,7 @@ class TrainSchema:
     eps_fraction: float = spec(ge=0, le=1)
     val_interval_frames: int = spec(ge=1)
     val_episodes: int = spec(ge=1, le=VAL_SEEDS)
+    select_margin: float = spec(ge=0, le=1)
     success_window: int = spec(ge=1)
     threads: int = spec(ge=1)
     snapshots: bool = spec()

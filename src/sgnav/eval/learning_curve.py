@@ -1,14 +1,14 @@
 """Test-set learning curve of a training run: every snapshot (``train.snapshots=true``) evaluated on the
 test episodes, against env frames and wall-clock minutes; and best.pt chosen again among the snapshots on
-a larger validation set, by training's own rule."""
+a larger validation set, by training's own rule (``sgnav.selection``)."""
 
 from __future__ import annotations
 
 import csv
 import json
 import logging
+import math
 import shutil
-from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -21,6 +21,7 @@ from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
 from sgnav.policies import get_policy
+from sgnav.selection import Validation, pick
 
 log = logging.getLogger("sgnav.report")
 
@@ -65,29 +66,27 @@ def learning_curve(
     return rows
 
 
-def latest_best(success_rates: Sequence[float]) -> int:
-    """Index of the checkpoint training's best.pt holds after these validations: the highest success
-    rate, the latest of ties (``TrainingTracker`` replaces best.pt on ``>=``)."""
-    if not success_rates:
-        raise ValueError("no validations to choose from")
-    best = max(success_rates)
-    return max(i for i, s in enumerate(success_rates) if s == best)
-
-
-def select_best(run: str | Path, episodes: int, out: str | Path) -> dict:
+def select_best(run: str | Path, episodes: int, out: str | Path, margin: float | None = None) -> dict:
     """Validate every snapshot of ``run`` on scenario seeds 0 .. episodes - 1 of its own training env
-    (as ``train.val_episodes=episodes`` would have) and pick best.pt by training's rule. Writes
+    (as ``train.val_episodes=episodes`` would have) and pick best.pt by training's rule
+    (:func:`sgnav.selection.pick`, ``margin`` or else the run's ``train.select_margin``). Writes
     ``out/learning_curve.{csv,png}`` (the validation curve), ``out/best.pt`` (a copy of the chosen
     snapshot) and ``out/selection.json``; returns the selection."""
     if not 1 <= episodes <= VAL_SEEDS:
         raise ValueError(f"episodes must be 1 .. {VAL_SEEDS}: validation seeds end where test starts at 1000")
     paths = snapshot_paths(run)
-    env_cfg = load_checkpoint(paths[0]).config.env
-    rows = learning_curve(run, env_cfg, episodes, seed=0)
+    config = load_checkpoint(paths[0]).config
+    if margin is None:
+        margin = config.train.get("select_margin")
+        if margin is None:
+            raise ValueError(f"{run} was trained before train.select_margin existed: give the margin")
+    rows = learning_curve(run, config.env, episodes, seed=0)
     out = write_curve(rows, out, episodes="validation")
-    i = latest_best([r["success_rate"] for r in rows])
+    times = [math.nan if r["time_to_goal_mean"] is None else r["time_to_goal_mean"] for r in rows]
+    i = pick([Validation(r["frames"], r["success_rate"], t) for r, t in zip(rows, times, strict=True)], float(margin))
     shutil.copyfile(paths[i], out / "best.pt")
-    selection = {"run": str(run), "val_episodes": episodes, "snapshot": paths[i].name} | rows[i]
+    selection = {"run": str(run), "val_episodes": episodes, "select_margin": margin, "snapshot": paths[i].name}
+    selection |= rows[i]
     (out / "selection.json").write_text(json.dumps(selection, indent=2) + "\n")
     log.info("best of %d snapshots on %d validation episodes: %s", len(rows), episodes, paths[i].name)
     return selection

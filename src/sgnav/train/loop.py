@@ -31,7 +31,7 @@ from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
 from sgnav.train.mixed_replay import MixedReplay
 from sgnav.train.option_buffer import OptionTransitions
-from sgnav.train.tracker import TrainingTracker, validation_success
+from sgnav.train.tracker import TrainingTracker, validation_metrics
 
 log = logging.getLogger("sgnav.train")
 # PolyakUpdate updates the target networks; torchrl's losses only recognise its own updaters.
@@ -260,8 +260,8 @@ def train(cfg: DictConfig) -> Path:
                 high_rb.dumps(buffers / "high")
         return save_checkpoint(path, name, cfg, state)
 
-    def validate() -> float:
-        return validation_success(val_env, greedy, int(tc.val_episodes))
+    def validate() -> tuple[float, float]:
+        return validation_metrics(val_env, greedy, int(tc.val_episodes))
 
     tracker = TrainingTracker(
         name, counters, tc, int(tc.total_frames), int(tc.val_interval_frames), out, logger, validate, save

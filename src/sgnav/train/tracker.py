@@ -4,6 +4,7 @@ and say when the frame schedule or the time budget is spent."""
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import shutil
@@ -18,10 +19,13 @@ from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from tqdm import tqdm
 
-from sgnav.checkpoint import load_checkpoint
+from sgnav.envs.factory import base_env
 from sgnav.eval.evaluate import run_episodes
+from sgnav.selection import Validation, candidates, pick
 from sgnav.sim.rewards import Outcome
 from sgnav.train.logger import RunLogger
+
+log = logging.getLogger("sgnav.train")
 
 
 def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Tensor) -> list[float]:
@@ -38,28 +42,34 @@ def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Te
     return finished
 
 
-def validation_success(env: EnvBase, policy: TensorDictModuleBase, episodes: int) -> float:
-    """Success rate of ``policy`` on the validation scenarios 0 .. episodes - 1 (CrowdNav's val seeds)."""
+def validation_metrics(env: EnvBase, policy: TensorDictModuleBase, episodes: int) -> tuple[float, float]:
+    """Success rate and mean time to goal (s, NaN when none succeeds) of ``policy`` on the validation
+    scenarios 0 .. episodes - 1 (CrowdNav's val seeds)."""
     env.set_seed(0)
     rec = run_episodes(env, policy, episodes)
-    return float((rec.outcome == Outcome.SUCCESS).mean())
+    success = rec.outcome == Outcome.SUCCESS
+    time_to_goal = float(rec.steps[success].mean()) * base_env(env).cfg.time_step if success.any() else math.nan
+    return float(success.mean()), time_to_goal
 
 
 class TrainingTracker:
-    """Bookkeeping of one training run; ``counters`` (frames, episodes, successes, wall_s,
-    best_val_success) is updated in place.
+    """Bookkeeping of one training run; ``counters`` (frames, episodes, successes, wall_s, validations,
+    best_val_success, best_frames) is updated in place.
+
+    best.pt is the validation :func:`sgnav.selection.pick` keeps (success first, then time to goal,
+    ``tc.select_margin``); the checkpoints it may still keep later are in ``out/candidates/``.
 
     Args:
         name: the policy, for the progress bar.
         counters: the run's counters (restored ones when resuming).
         tc: the ``train`` config (num_envs, success_window, snapshots, progress, time_budget_min,
-            resume).
+            resume, select_margin).
         total_frames: length of the frame schedule.
         val_interval: frames between validations.
-        out: the run folder (best.pt, last.pt, snapshots/). last.pt is written first and best.pt is its
-            copy, so a run killed at any point leaves a best.pt that the resumed run can trust.
+        out: the run folder (best.pt, last.pt, candidates/, snapshots/). last.pt is written first, then
+            its copies, so a run killed at any point leaves files that the resumed run can trust.
         logger: where the rows go.
-        validate: success rate of the greedy policy on the validation seeds.
+        validate: success rate and mean time to goal (s) of the greedy policy on the validation seeds.
         save: writes a checkpoint to a path and returns it.
     """
 
@@ -72,13 +82,14 @@ class TrainingTracker:
         val_interval: int,
         out: Path,
         logger: RunLogger,
-        validate: Callable[[], float],
+        validate: Callable[[], tuple[float, float]],
         save: Callable[[Path], Path],
     ) -> None:
         self.counters, self.tc, self.total_frames, self.val_interval = counters, tc, total_frames, val_interval
         self.out, self.logger, self.validate, self.save = out, logger, validate, save
+        counters.setdefault("validations", [])
         if tc.resume is not None:
-            restore_best(Path(tc.resume), counters, out / "best.pt")
+            restore_candidates(Path(tc.resume), counters, out, float(tc.select_margin))
         self.start = time.perf_counter() - counters["wall_s"]
         self.next_val = counters["frames"] + val_interval
         self.recent: list[int] = []
@@ -119,21 +130,26 @@ class TrainingTracker:
             "loss_low": loss_low,
             "loss_high": loss_high,
             "frames_per_s": c["frames"] / max(c["wall_s"], 1e-9),
+            # what else the machine runs meanwhile: runs sharing the cores collect fewer frames in a budget
+            "load_1min": os.getloadavg()[0],
         }
         due = c["frames"] >= self.next_val
         if due:
-            row["val_success"] = self.validate()
+            row["val_success"], row["val_time_to_goal"] = self.validate()
+            c["validations"].append([c["frames"], row["val_success"], row["val_time_to_goal"]])
             self.next_val += self.val_interval
         # The row goes first: a run killed between the two resumes from the older checkpoint, and the
         # log, cut back to that checkpoint's frames, never lacks a row the checkpoint has counted.
         self.logger.log(row)
         if due:
             self.logger.flush()
-            if row["val_success"] >= c["best_val_success"]:
-                c["best_val_success"], c["best_frames"] = row["val_success"], c["frames"]
+            vals = validations(c)
+            best = vals[pick(vals, float(tc.select_margin))]
+            c["best_val_success"], c["best_frames"] = best.success, best.frames
             last = self.save(self.out / "last.pt")
-            if c["best_frames"] == c["frames"]:
-                copy_atomic(last, self.out / "best.pt")
+            # A new checkpoint replaces any file a killed run left under its frames.
+            candidate_path(self.out, c["frames"]).unlink(missing_ok=True)
+            update_candidates(vals, float(tc.select_margin), self.out, {c["frames"]: last})
             if tc.snapshots:
                 snapshots = self.out / "snapshots"
                 snapshots.mkdir(exist_ok=True)
@@ -160,11 +176,41 @@ def copy_atomic(src: Path, dst: Path) -> None:
     os.replace(tmp, dst)
 
 
-def restore_best(resume: Path, counters: dict, best: Path) -> None:
-    """When the checkpoint a run resumes from is its best (``counters['best_frames']``) but ``best`` is not
-    that checkpoint (the run was killed between writing last.pt and copying it), copy it there."""
-    if counters["best_frames"] != counters["frames"] or resume.resolve() == best.resolve():
+def validations(counters: dict) -> list[Validation]:
+    """The run's validations so far, from its counters."""
+    return [Validation(int(f), float(s), float(t)) for f, s, t in counters["validations"]]
+
+
+def candidate_path(out: Path, frames: int) -> Path:
+    return out / "candidates" / f"frames_{frames:09d}.pt"
+
+
+def update_candidates(vals: list[Validation], margin: float, out: Path, sources: dict[int, Path]) -> None:
+    """Make ``out/candidates/`` hold the checkpoints the rule may still keep (a missing one is copied from
+    ``sources[frames]``, where it is given), point best.pt at the rule's pick, delete the others."""
+    keep = {vals[i].frames for i in candidates(vals, margin)}
+    (out / "candidates").mkdir(parents=True, exist_ok=True)
+    for frames in keep:
+        dst, src = candidate_path(out, frames), sources.get(frames)
+        if not dst.is_file() and src is not None and src.is_file():
+            copy_atomic(src, dst)
+    best = candidate_path(out, vals[pick(vals, margin)].frames)
+    if not best.is_file():
+        raise FileNotFoundError(f"{best}: the checkpoint the selection rule keeps is missing")
+    copy_atomic(best, out / "best.pt")
+    for path in (out / "candidates").glob("frames_*.pt"):
+        if int(path.stem.removeprefix("frames_")) not in keep:
+            path.unlink()
+
+
+def restore_candidates(resume: Path, counters: dict, out: Path, margin: float) -> None:
+    """Bring the candidates of the run that ``resume`` belongs to into ``out/candidates/`` and best.pt up
+    to date: the resumed checkpoint itself where it is a candidate (a run killed between writing last.pt
+    and copying it), the others from ``resume``'s folder (a resumed run may write to a new folder)."""
+    vals = validations(counters)
+    if not vals:
+        if counters["best_frames"] >= 0:
+            log.warning("%s predates the selection rule's history: best.pt is chosen among later validations", resume)
         return
-    if best.is_file() and load_checkpoint(best).state["counters"]["frames"] == counters["frames"]:
-        return
-    copy_atomic(resume, best)
+    sources = {v.frames: candidate_path(resume.parent, v.frames) for v in vals}
+    update_candidates(vals, margin, out, sources | {int(counters["frames"]): resume})

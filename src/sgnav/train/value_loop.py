@@ -27,7 +27,7 @@ from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
 from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule
-from sgnav.train.tracker import TrainingTracker, validation_success
+from sgnav.train.tracker import TrainingTracker, validation_metrics
 
 log = logging.getLogger("sgnav.train")
 
@@ -140,8 +140,8 @@ def train_value(cfg: DictConfig) -> Path:
             rb.dumps(buffers / "transitions")
         return save_checkpoint(path, name, cfg, state)
 
-    def validate() -> float:
-        return validation_success(val_env, greedy, int(vc.val_episodes))
+    def validate() -> tuple[float, float]:
+        return validation_metrics(val_env, greedy, int(vc.val_episodes))
 
     tracker = TrainingTracker(
         name, counters, tc, total_frames, int(vc.val_interval_frames), out, logger, validate, save
