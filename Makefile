@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -122,6 +122,10 @@ faults: $(STAMP)
 	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl experiments/results/bridge/mocap.jsonl
 	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl SGNAV_MOCAP_TABLE=$(CURDIR)/experiments/results/bridge/mocap.jsonl \
 		$(PY) -m pytest -q tests/bridge/test_faults.py tests/bridge/test_driver.py tests/bridge/test_mocap.py
+
+# Every bridge decoder on 1M mutated payloads and random buffers (about 6 minutes on 2 cores)
+fuzz: $(STAMP)
+	$(PY) -m sgnav.bridge.fuzz --inputs 1000000 --out experiments/results/fuzz
 
 bench: $(STAMP)
 	mkdir -p experiments/results/bench

@@ -12,9 +12,11 @@ Decoding accepts every valid XCDR1 (plain CDR) form a DDS writer or bridge sends
   alignment padding octets inside it may hold anything (CDR leaves their value undefined);
 - after the body come the padding octets the options announce, or, when they announce none, at most
   the 3 octets that bring the payload to a multiple of 4 (as writers that leave the options at 0 do);
-- every number is finite, and the car and frames are the expected ones.
+- every number is finite, a stamp's seconds are >= 0 and its nanoseconds below 1e9, and the car and
+  frames are the expected ones.
 
-Anything else raises :class:`Rejected` with a short reason that callers count. Encoding writes what
+Anything else raises :class:`Rejected` with a short reason that callers count (``make fuzz`` tries
+millions of mutated payloads on every decoder, :mod:`sgnav.bridge.fuzz`). Encoding writes what
 ROS 2 writes: CDR_LE, options 0, no final padding (``little_endian=False`` gives CDR_BE).
 """
 
@@ -43,10 +45,26 @@ _TS = get_typestore(Stores.ROS2_HUMBLE)
 _T = _TS.types
 
 
+REASONS = (
+    "wrong_type",
+    "size",
+    "encapsulation",
+    "decode",
+    "non_canonical",
+    "non_finite",
+    "stamp",
+    "frame",
+    "unknown_car",
+)
+"""Every reason a decoder gives: the counters a subscriber keeps."""
+
+
 class Rejected(ValueError):
-    """A payload that must not be used; ``reason`` is a counter name (e.g. ``decode``, ``non_finite``)."""
+    """A payload that must not be used; ``reason`` is one of :data:`REASONS` (a counter name)."""
 
     def __init__(self, reason: str, detail: str = "") -> None:
+        if reason not in REASONS:
+            raise ValueError(f"unknown rejection reason {reason!r}; expected one of {', '.join(REASONS)}")
         super().__init__(f"{reason}: {detail}" if detail else reason)
         self.reason = reason
 
@@ -103,8 +121,8 @@ def to_world(vx: float, vy: float, yaw: float) -> tuple[float, float]:
 
 
 def _time(stamp: float):
-    if not math.isfinite(stamp) or stamp < 0:
-        raise ValueError(f"stamp must be a finite time >= 0 s, got {stamp}")
+    if not math.isfinite(stamp) or not 0 <= stamp < 2**31:  # builtin_interfaces/Time.sec is an int32
+        raise ValueError(f"stamp must be a time in [0, 2^31) s, got {stamp}")
     sec = int(stamp)
     return _T["builtin_interfaces/msg/Time"](sec=sec, nanosec=min(int(round((stamp - sec) * 1e9)), 999_999_999))
 
@@ -119,7 +137,7 @@ def _yaw_quaternion(yaw: float):
 
 def _yaw(q) -> float:
     """The yaw (rad) of a unit quaternion; Rejected when it is not one."""
-    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
+    norm = math.hypot(q.x, q.y, q.z, q.w)  # squares of components near 1e300 would overflow
     if abs(norm - 1.0) > 1e-3:
         raise Rejected("non_finite", f"orientation is not a unit quaternion (norm {norm:.4f})")
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
@@ -179,6 +197,10 @@ def _deserialize(payload: bytes, enc: str | None, ros_type: str):
 
 
 def _stamp(header) -> float:
+    """A header's stamp in s; Rejected when it is before 1970 (a negative int32 sec, which our clocks never
+    send) or its nanoseconds are not below 1e9 (builtin_interfaces/Time)."""
+    if header.stamp.sec < 0 or header.stamp.nanosec >= 1_000_000_000:
+        raise Rejected("stamp", f"sec {header.stamp.sec}, nanosec {header.stamp.nanosec}")
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
@@ -221,7 +243,9 @@ def decode_state(payload: bytes, enc: str | None, car_id: str, known: frozenset[
     if not (np.isfinite(msg.pose.covariance).all() and np.isfinite(msg.twist.covariance).all()):
         raise Rejected("non_finite", "covariance")
     yaw = _yaw(q)
-    return CarState(car_id, _stamp(msg.header), p.x, p.y, *to_world(t.x, t.y, yaw), yaw)
+    vx, vy = to_world(t.x, t.y, yaw)
+    _finite(world_vx=vx, world_vy=vy)  # finite body components near the float limit can sum past it
+    return CarState(car_id, _stamp(msg.header), p.x, p.y, vx, vy, yaw)
 
 
 def cmd_frame_id(car_id: str, frame: str) -> str:
