@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver faults fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs faults fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -113,6 +113,16 @@ demo: $(STAMP)
 
 sil: $(STAMP)
 	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000
+
+# The same episode over mutual TLS with the router's access-control list (certificates in certs/, issued if missing)
+sil-tls: $(STAMP)
+	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 zenoh.tls.enabled=true \
+		zenoh.endpoint=tls/127.0.0.1:7447 out=experiments/results/sil/seed_1000_tls
+
+# The fleet CA and a certificate per identity (router, commander, gcs, world, mocap, each car) for 127.0.0.1;
+# a real fleet adds its hosts: python -m sgnav.bridge.certs --out certs --host 10.0.0.2 --identity ...
+certs: $(STAMP)
+	$(PY) -m sgnav.bridge.certs --out certs $(foreach i,router commander gcs world mocap robot car_0 car_1 car_2 car_3 car_4,--identity $(i))
 
 # The same episode through the real-car path: robot -> cmd_vel -> role=driver -> MAVLink -> the world's autopilot.
 sil-driver: $(STAMP)

@@ -20,6 +20,10 @@ zenoh:
   lease_ms: 3000           # Zenoh session lease: a peer silent this long is dropped
   connect_timeout_ms: 5000  # how long a node tries to reach the router at start
   accept_untyped: false          # accept payloads whose encoding names no ROS type (some bridges)
+  tls:                   # a real fleet: mutual TLS on every link and the router's access-control list (sgnav.bridge.access)
+    enabled: false       # true needs a tls/HOST:PORT endpoint and the fleet's certificates (make certs)
+    certs: certs         # the fleet's certificate folder: ca.crt and <identity>.key / <identity>.crt
+    identity: null       # this node's certificate name; null: its role's (router, commander, gcs, world, mocap; a driver: its car id)
 
 commands:                # how every car's cmd_vel is written and read (REP 103/105)
   frame: map             # map: world-frame velocity; base_link: the car's body frame (x forward, y left)

@@ -62,9 +62,10 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         # The ratio is of the unrounded rates, the printed rates are rounded to 0.1 frame/s: the two
         # agree to the ratio's last digit (a ratio of 1.485 printed as 1.49 beside 462.5 / 311.5 = 1.4848).
         assert r["value"] == pytest.approx(frames[r["policy"], "async"] / frames[r["policy"], "sync"], abs=0.01)
-    assert names.count("bridge_cmd_latency") == 1
-    latency = next(r for r in records if r["name"] == "bridge_cmd_latency")
-    assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]
+    for name in ("bridge_cmd_latency", "bridge_cmd_latency_tls"):  # plain TCP, mutual TLS
+        assert names.count(name) == 1
+        latency = next(r for r in records if r["name"] == name)
+        assert latency["received"] == 1.0 and 0 < latency["value"] <= latency["p90"] <= latency["max"]
     for r in prof:
         phases = ("orca.neighbors", "orca.half_planes", "orca.linear_program2", "orca.linear_program3")
         assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]

@@ -419,16 +419,19 @@ def main(cfg: DictConfig) -> None:
     if b.bridge_messages:
         from sgnav.bridge.latency import command_latency_ms
 
-        lat = command_latency_ms(compose(config_name="bridge"), int(b.bridge_messages))
-        _emit(
-            {
-                "name": "bridge_cmd_latency",
-                "value": round(lat["median"], 3),
-                "unit": "ms (one way, loopback, via the router)",
-                **{k: round(v, 3) for k, v in lat.items() if k != "median"},
-                "messages": int(b.bridge_messages),
-            }
-        )
+        with tempfile.TemporaryDirectory() as certs:
+            for name, tls in (("bridge_cmd_latency", False), ("bridge_cmd_latency_tls", True)):
+                overrides = [f"zenoh.tls.enabled={str(tls).lower()}", f"zenoh.tls.certs={certs}"]
+                lat = command_latency_ms(compose(config_name="bridge", overrides=overrides), int(b.bridge_messages))
+                _emit(
+                    {
+                        "name": name,
+                        "value": round(lat["median"], 3),
+                        "unit": f"ms (one way, loopback, via the router{', mutual TLS' if tls else ''})",
+                        **{k: round(v, 3) for k, v in lat.items() if k != "median"},
+                        "messages": int(b.bridge_messages),
+                    }
+                )
     for policy in b.policies:
         for batch in b.policy_batches:
             rate = policy_decisions_per_s(policy, int(batch), float(b.min_seconds))

@@ -134,6 +134,12 @@ def bench_markdown(bench: list[Row], train: list[Row] | None = None) -> str:
             f"{latency['value']:.3f} ms one way (p90 {latency['p90']:.3f}, p99 {latency['p99']:.3f}, max "
             f"{latency['max']:.2f} ms; {latency['messages']} messages).",
         ]
+    tls = _one(bench, "bridge_cmd_latency_tls")
+    if latency and tls:
+        parts[-1] += (
+            f" Over mutual TLS with the fleet's access-control list: {tls['value']:.3f} ms (p90 {tls['p90']:.3f},"
+            f" p99 {tls['p99']:.3f}, max {tls['max']:.2f} ms), {tls['value'] - latency['value']:+.3f} ms at the median."
+        )
     if train and _pick(train, "train_frames"):
         parts += ["", "Training on both cores (`make bench-train`: short runs of the default loops):", ""]
         parts += collectors_table(train)

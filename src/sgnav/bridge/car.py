@@ -9,8 +9,8 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.commands import command_format
-from sgnav.bridge.messages import CarState, check_car_id, decode_bool
-from sgnav.bridge.node import FLEET_ESTOP_KEY, StateListener, key, safety_config
+from sgnav.bridge.messages import CarState, check_car_id
+from sgnav.bridge.node import StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
 
@@ -33,7 +33,7 @@ class CarNode(StateListener):
 
     def on_estop(self, sample: zenoh.Sample) -> None:
         """E-stops latch here too, so the car commands zero while stopped and a release is accepted."""
-        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        got = self.estop_sample(sample)
         if got is None:
             return
         car, value = got
@@ -44,8 +44,7 @@ class CarNode(StateListener):
     def setup(self) -> None:
         super().setup()
         self.estop_events: list[tuple[bool, bool]] = []
-        self.session.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
-        self.session.declare_subscriber(key(self.car_id, "estop"), self.on_estop)
+        self.declare_estop_subscribers(self.on_estop, self.car_id)
         self.cmd = self.publisher(key(self.car_id, "cmd_vel"), self.cmd_format.ros_type, control=True)
         self.warm_up()
 

@@ -20,7 +20,7 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.commands import CommandFormat, command_format
 from sgnav.bridge.messages import check_car_id, decode_bool, decode_state
-from sgnav.bridge.node import FLEET_ESTOP_KEY, HEARTBEAT_KEY, Node, control_publisher, key, safety_config
+from sgnav.bridge.node import HEARTBEAT_KEY, Node, control_publisher, key, safety_config
 from sgnav.bridge.safety import CarSafety
 
 
@@ -81,7 +81,7 @@ class DriverNode(Node):
                 self.safety.on_heartbeat(self.clock.now())
 
     def on_estop(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        got = self.estop_sample(sample)
         if got is None:
             return
         target, value = got
@@ -94,8 +94,7 @@ class DriverNode(Node):
         s.declare_subscriber(key(car, "cmd_vel"), self.on_command)
         s.declare_subscriber(key(car, "state"), self.on_state)
         s.declare_subscriber(HEARTBEAT_KEY, self.on_heartbeat)
-        s.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
-        s.declare_subscriber(key(car, "estop"), self.on_estop)
+        self.declare_estop_subscribers(self.on_estop, car)
         d = self.cfg.driver
         if d.output == "mavlink":
             from sgnav.bridge.mavlink import MavlinkOutput

@@ -55,6 +55,7 @@ REASONS = (
     "stamp",
     "frame",
     "unknown_car",
+    "engage_only",
 )
 """Every reason a decoder gives: the counters a subscriber keeps."""
 
@@ -328,3 +329,10 @@ def encode_bool(value: bool, *, little_endian: bool = True) -> bytes:
 def decode_bool(payload: bytes, enc: str | None) -> bool:
     """A std_msgs/Bool payload (data byte exactly 0 or 1); Rejected otherwise."""
     return bool(_deserialize(payload, enc, BOOL).data)
+
+
+def decode_engage(payload: bytes, enc: str | None) -> bool:
+    """An engage-only e-stop: a std_msgs/Bool that is true; a release (false) is Rejected as ``engage_only``."""
+    if not decode_bool(payload, enc):
+        raise Rejected("engage_only", "a release on an engage-only e-stop key")
+    return True

@@ -21,7 +21,9 @@ from typing import TypeVar
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import CarState, Rejected, check_car_id, decode_state, encoding
+from sgnav.bridge.access import fleet_acl, role_identity
+from sgnav.bridge.certs import Identity, identity_files
+from sgnav.bridge.messages import CarState, Rejected, check_car_id, decode_bool, decode_engage, decode_state, encoding
 from sgnav.bridge.safety import CarSafety, SafetyConfig
 
 T = TypeVar("T")
@@ -29,6 +31,9 @@ T = TypeVar("T")
 ROBOT = "robot"
 HEARTBEAT_KEY = "sgnav/heartbeat"
 FLEET_ESTOP_KEY = "sgnav/estop"
+FLEET_ENGAGE_KEY = "sgnav/engage_estop"
+"""E-stop keys: ``estop`` (true engages, false releases; the ground station's under TLS) and
+``engage_estop`` (engage only, every node's), fleet-wide here or per car as ``sgnav/<car>/...``."""
 
 
 def fleet(num_humans: int) -> list[str]:
@@ -56,9 +61,12 @@ class Clock:
         return not stop.wait(max(t - self.now(), 0.0) / self.scale)
 
 
-def zenoh_config(cfg: DictConfig, mode: str) -> zenoh.Config:
+def zenoh_config(cfg: DictConfig, mode: str, identity: str | None = None) -> zenoh.Config:
     """``zenoh.config_file`` if set (multicast scouting forced off), else: the router listens on
-    ``zenoh.endpoint``, everyone else connects to it, multicast scouting off."""
+    ``zenoh.endpoint``, everyone else connects to it, multicast scouting off. With ``zenoh.tls.enabled``
+    every link is mutual TLS with the certificate of ``identity`` (default: ``zenoh.tls.identity``, else
+    the role's, :func:`sgnav.bridge.access.role_identity`), and the router enforces the fleet's
+    access-control list (:func:`sgnav.bridge.access.fleet_acl`)."""
     if cfg.zenoh.config_file is not None:
         conf = zenoh.Config.from_file(str(cfg.zenoh.config_file))
         conf.insert_json5("scouting/multicast/enabled", "false")
@@ -71,7 +79,25 @@ def zenoh_config(cfg: DictConfig, mode: str) -> zenoh.Config:
     conf.insert_json5("connect/timeout_ms", str(int(cfg.zenoh.connect_timeout_ms)))
     conf.insert_json5("scouting/multicast/enabled", "false")
     conf.insert_json5("transport/link/tx/lease", str(int(cfg.zenoh.lease_ms)))
+    if cfg.zenoh.tls.enabled:
+        who = identity or cfg.zenoh.tls.identity or role_identity(cfg.role, cfg.car_id)
+        insert_tls(conf, identity_files(cfg.zenoh.tls.certs, who))
+        if mode == "router":
+            acl = fleet_acl(fleet(int(cfg.env.num_humans)), str(cfg.driver.ros2.key), str(cfg.mocap.pose_key))
+            conf.insert_json5("access_control", json.dumps(acl))
     return conf
+
+
+def insert_tls(conf: zenoh.Config, files: Identity) -> None:
+    """Mutual TLS on every link of ``conf``, and no other link protocol (zenoh.md, fleet_security.md)."""
+    for path in (files.ca, files.key, files.cert):
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: issue the fleet's certificates first (make certs)")
+    conf.insert_json5("transport/link/protocols", json.dumps(["tls"]))
+    tls = {"root_ca_certificate": str(files.ca), "enable_mtls": True}
+    for side in ("listen", "connect"):
+        tls |= {f"{side}_private_key": str(files.key), f"{side}_certificate": str(files.cert)}
+    conf.insert_json5("transport/link/tls", json.dumps(tls))
 
 
 def control_publisher(session: zenoh.Session, key_expr: str, ros_type: str) -> zenoh.Publisher:
@@ -135,6 +161,19 @@ class Node:
         """An e-stop message to ``safety``, counted as engaged, released or (a release) refused."""
         applied = safety.on_estop(fleet_wide, value, now)
         self.count(("estop_engaged" if value else "estop_released") if applied else "estop_release_refused")
+
+    def estop_sample(self, sample: zenoh.Sample) -> tuple[str | None, bool] | None:
+        """``(car, value)`` of a valid e-stop sample (car None when fleet-wide), else None, counted; a
+        release on an ``engage_estop`` key is refused (``rejected_estop_engage_only``)."""
+        engage_only = str(sample.key_expr).endswith("/engage_estop")
+        decode = decode_engage if engage_only else decode_bool
+        return self.accept(sample, "estop", lambda p, e, _: decode(p, e))
+
+    def declare_estop_subscribers(self, callback: Callable[[zenoh.Sample], None], car: str) -> None:
+        """Subscribe ``callback`` to the fleet's e-stop keys and those of ``car`` (``*``: every car)."""
+        cars = car if car == "*" else check_car_id(car)
+        for k in (FLEET_ESTOP_KEY, FLEET_ENGAGE_KEY, f"sgnav/{cars}/estop", f"sgnav/{cars}/engage_estop"):
+            self.session.declare_subscriber(k, callback)
 
     def encoding_of(self, sample: zenoh.Sample) -> str | None:
         """The sample's encoding for strict decoding; None (unchecked) for untyped ones if configured."""

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
+from sgnav.bridge.access import fleet_identities
+from sgnav.bridge.certs import ensure
 from sgnav.bridge.node import fleet
 
 log = logging.getLogger("sgnav.bridge")
@@ -101,7 +103,9 @@ def start_fleet(
     router endpoint. ``per_node`` adds overrides for some nodes (e.g. another endpoint for the
     robot, through a proxy); nodes in ``skip`` are not started (a test stands in for them)."""
     port = free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
+    endpoint = f"{'tls' if cfg.zenoh.tls.enabled else 'tcp'}/127.0.0.1:{port}"
+    if cfg.zenoh.tls.enabled:
+        ensure(cfg.zenoh.tls.certs, fleet_identities(fleet(int(cfg.env.num_humans))))
     per_node = per_node or {}
     procs = Fleet(Path(cfg.out), child_overrides(overrides, endpoint), float(cfg.sil.stop_grace))
     world = ["role=world"]

@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.commands import command_format
 from sgnav.bridge.messages import ODOMETRY, CarState, decode_bool, encode_state
-from sgnav.bridge.node import FLEET_ESTOP_KEY, HEARTBEAT_KEY, Clock, StateListener, key, safety_config
+from sgnav.bridge.node import HEARTBEAT_KEY, Clock, StateListener, key, safety_config
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
 from sgnav.sim.scenarios import generate_scenes
@@ -66,7 +66,7 @@ class WorldNode(StateListener):
                     d.on_heartbeat(now)
 
     def on_estop(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "estop", lambda p, e, _: decode_bool(p, e))
+        got = self.estop_sample(sample)
         if got is None:
             return
         target, value = got
@@ -79,8 +79,7 @@ class WorldNode(StateListener):
         s = self.session
         s.declare_subscriber("sgnav/*/cmd_vel", self.on_command)
         s.declare_subscriber(HEARTBEAT_KEY, self.on_heartbeat)
-        s.declare_subscriber(FLEET_ESTOP_KEY, self.on_estop)
-        s.declare_subscriber("sgnav/*/estop", self.on_estop)
+        self.declare_estop_subscribers(self.on_estop, "*")
         self.pubs = {c: self.publisher(key(c, "state"), ODOMETRY, control=False) for c in self.cars}
         if self.autopilot_car is not None:
             from sgnav.bridge.mavlink import Autopilot

@@ -325,16 +325,26 @@ class BenchSchema:
 
 
 @dataclass(frozen=True)
+class TlsSchema:
+    enabled: bool = spec()
+    certs: str = spec()
+    identity: str | None = spec(pattern=r"[a-z0-9_]+")
+
+
+@dataclass(frozen=True)
 class ZenohSchema:
     config_file: str | None = spec()
     endpoint: str = spec(pattern=r"(tcp|udp|tls|quic|ws|unixsock-stream)/\S+")
     lease_ms: int = spec(ge=1, unit="ms")
     connect_timeout_ms: int = spec(ge=1, unit="ms")
     accept_untyped: bool = spec()
+    tls: TlsSchema = spec()
 
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.config_file is not None and not Path(self.config_file).is_file():
             yield "config_file", self.config_file, "must be an existing Zenoh JSON5 file"
+        if self.tls.enabled and self.config_file is None and not self.endpoint.startswith("tls/"):
+            yield "endpoint", self.endpoint, "must be a tls/HOST:PORT endpoint with tls.enabled"
 
 
 @dataclass(frozen=True)
