@@ -1,6 +1,7 @@
 """Figures, animations and the demo from the command line.
 
     python -m sgnav.report trajectories --policy orca --policy sg_hdrl=CKPT --seed 1000 --out traj.png
+    python -m sgnav.report recording experiments/results/sil/seed_1000/recording --out sil.png
     python -m sgnav.report values --policy sg_hdrl=CKPT --seed 1000 [--step K] --out values.png
     python -m sgnav.report animate --policy sg_hdrl=CKPT --seed 1000 --out episode.gif   (or .mp4)
     python -m sgnav.report curves RUN [RUN2/log.csv.gz ...] [--label A ...] --out DIR
@@ -115,6 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=index, default=1000, help="scenario seed (test episodes start at 1000)")
     p.add_argument("--every", type=count, default=8, help="draw discs every this many steps")
     p.add_argument("--out", type=Path, required=True)
+    p = add(
+        "recording",
+        "trajectories of a fleet recording (role=recorder's out/recording/, a ROS 2 bag in MCAP)",
+        overrides=False,
+    )
+    p.add_argument("bag", type=Path, help="the recording folder")
+    p.add_argument("--every", type=count, default=8, help="draw discs every this many steps")
+    p.add_argument("--out", type=Path, required=True)
     p = add("values", "low-level Q polar map, high-level Q bars at one step (paper Fig. 7), values CSV", policies="one")
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--step", type=index, default=None, help="step index (default: the decision closest to a human)")
@@ -226,6 +235,10 @@ def run(args: argparse.Namespace) -> list[Path]:
     if args.command == "trajectories":
         traces = [_trace(spec, args.seed, args.overrides) for spec in args.policy]
         written.append(_save(plots.trajectory_figure(traces, every=args.every), args.out))
+    elif args.command == "recording":
+        from sgnav.bridge.recording import recording_trace
+
+        written.append(_save(plots.trajectory_figure([recording_trace(args.bag)], every=args.every), args.out))
     elif args.command == "values":
         from sgnav.eval.demo import interesting_step
 

@@ -10,16 +10,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sgnav.bridge.recording import recording_trace
 from sgnav.bridge.sil import path_deviation
+from sgnav.sim.rewards import Outcome
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.realtime
-def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path):
+@pytest.mark.parametrize("tls", [False, True], ids=["tcp", "mutual_tls"])
+def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path, tls):
+    """make sil, and make sil-tls: every link mutual TLS, every node its own identity, the router's
+    access-control list in force (the commander drives, the world publishes the states)."""
     checkpoint = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
+    secure = ["zenoh.tls.enabled=true", f"zenoh.tls.certs={tmp_path / 'certs'}", "zenoh.endpoint=tls/127.0.0.1:7447"]
     proc = subprocess.run(
-        [sys.executable, "-m", "sgnav.bridge", "role=sil", f"checkpoint={checkpoint}", f"out={tmp_path}", "seed=1000"],
+        [sys.executable, "-m", "sgnav.bridge", "role=sil", f"checkpoint={checkpoint}", f"out={tmp_path}", "seed=1000"]
+        + (secure if tls else []),
         capture_output=True,
         text=True,
         timeout=300,
@@ -39,6 +46,9 @@ def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path):
     assert (tmp_path / "recorder.png").stat().st_size > 5_000
     lines = (tmp_path / "recorder.jsonl").read_text().splitlines()
     assert any(json.loads(line)["kind"] == "cmd_vel" for line in lines[:2000])
+    # The MCAP recording, drawn as an episode, reaches the goal as the world judged it.
+    trace = recording_trace(tmp_path / "recording")
+    assert trace.outcome == Outcome.SUCCESS and trace.human_pos.shape[1] == 5
 
 
 @pytest.mark.realtime
