@@ -45,6 +45,11 @@ driver:                  # role=driver, on the car: its cmd_vel through CarSafet
     key: "{car}/cmd_vel" # Zenoh key of the car's ROS 2 cmd_vel (zenoh-bridge-ros2dds maps /car_0/cmd_vel to car_0/cmd_vel)
     message: twist       # twist | twist_stamped, in the car's base_link
 
+ros2:                    # how the ROS 2 topics we speak (a car's cmd_vel, the capture's poses) map to Zenoh keys
+  transport: zenoh_bridge  # zenoh_bridge: zenoh-bridge-ros2dds' keys (the topic name); rmw_zenoh: ROS 2's own middleware (rmw_zenoh_cpp >= 0.2.4)
+  domain: 0              # ROS_DOMAIN_ID: the first chunk of rmw_zenoh's keys
+  node: sgnav_bridge     # the ROS node name our rmw_zenoh publishers announce (liveliness)
+
 mocap:                   # role=mocap: motion-capture PoseStamped per car in, our Odometry out
   pose_key: "vrpn_mocap/{car}/pose"   # Zenoh key of each car's PoseStamped ({car}: the car id)
   frame_id: map          # the poses' header.frame_id: the world frame of the capture volume

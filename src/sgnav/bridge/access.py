@@ -12,7 +12,8 @@ every state, command and e-stop.
 - ``sgnav/estop`` and ``sgnav/<car>/estop`` (true engages, false releases): the ground station only;
 - ``sgnav/engage_estop`` and ``sgnav/<car>/engage_estop`` (engage only; a false there is refused by the
   receivers): every authenticated node;
-- liveliness tokens and subscriptions on ``sgnav/**``: every authenticated node;
+- subscriptions anywhere, liveliness tokens on ``sgnav/**`` and rmw_zenoh's ``@ros2_lv/**``: every
+  authenticated node;
 - a car's ROS 2 ``cmd_vel`` (``driver.ros2.key``): that car's driver only; the motion capture's poses
   (``mocap.pose_key``): the state sources.
 """
@@ -60,20 +61,32 @@ def _rule(rule_id: str, messages: list[str], keys: list[str], flow: str) -> dict
     return {"id": rule_id, "messages": messages, "flows": [flow], "key_exprs": keys, "permission": "allow"}
 
 
-def fleet_acl(cars: list[str], ros2_cmd_key: str = "{car}/cmd_vel", pose_key: str = "vrpn_mocap/{car}/pose") -> dict:
+def fleet_acl(
+    cars: list[str],
+    ros2_cmd_key: str = "{car}/cmd_vel",
+    pose_key: str = "vrpn_mocap/{car}/pose",
+    rmw_domain: int | None = None,
+) -> dict:
     """The router's ``access_control`` section (Zenoh 1.x) for a fleet of ``cars``: deny by default, then
-    the module's rules; ``ros2_cmd_key`` and ``pose_key`` are the config's key formats (``{car}``)."""
+    the module's rules; ``ros2_cmd_key`` and ``pose_key`` are the config's key formats (``{car}``). With
+    ``rmw_domain`` the ROS 2 topics are rmw_zenoh's (``<domain>/<topic>/<type>/<hash>``) and every node
+    may declare rmw_zenoh's liveliness tokens (``@ros2_lv/**``)."""
+
+    def ros(key: str) -> str:
+        return key if rmw_domain is None else f"{rmw_domain}/{key}/**"
+
     everything = ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply"]
     liveliness = ["liveliness_token", "declare_liveliness_subscriber", "liveliness_query"]
     rules = [
         _rule("forward_everything", everything + liveliness, ["**"], "egress"),
-        _rule("subscribe", ["declare_subscriber", *liveliness], ["sgnav/**"], "ingress"),
+        _rule("subscribe", ["declare_subscriber", *liveliness[1:]], ["**"], "ingress"),
+        _rule("announce", liveliness[:1], ["sgnav/**", "@ros2_lv/**"], "ingress"),
         _rule("engage_estop", ["put"], ["sgnav/engage_estop", "sgnav/*/engage_estop"], "ingress"),
         _rule("command", ["put"], ["sgnav/*/cmd_vel", "sgnav/*/subgoal"], "ingress"),
         _rule("state", ["put"], ["sgnav/*/state"], "ingress"),
         _rule("estop", ["put"], ["sgnav/estop", "sgnav/*/estop", "sgnav/heartbeat"], "ingress"),
-        _rule("poses", ["put"], [pose_key.format(car="*")], "ingress"),
-        *(_rule(f"drive_{c}", ["put"], [ros2_cmd_key.format(car=check_car_id(c))], "ingress") for c in cars),
+        _rule("poses", ["put"], [ros(pose_key.format(car="*"))], "ingress"),
+        *(_rule(f"drive_{c}", ["put"], [ros(ros2_cmd_key.format(car=check_car_id(c)))], "ingress") for c in cars),
     ]
 
     def names(*cns: str) -> dict:
@@ -87,7 +100,7 @@ def fleet_acl(cars: list[str], ros2_cmd_key: str = "{car}/cmd_vel", pose_key: st
         *({"id": f"driver_{c}"} | names(c) for c in cars),
     ]
     policies = [
-        {"rules": ["forward_everything", "subscribe", "engage_estop"], "subjects": ["authenticated"]},
+        {"rules": ["forward_everything", "subscribe", "announce", "engage_estop"], "subjects": ["authenticated"]},
         {"rules": ["command"], "subjects": ["commander"]},
         {"rules": ["state", "poses"], "subjects": ["state_sources"]},
         {"rules": ["estop"], "subjects": ["ground_station"]},

@@ -5,7 +5,8 @@ e-stop, heartbeat, state age); and streams the safe velocity at ``driver.rate_hz
 
 - ``mavlink``: velocity setpoints to PX4 / ArduPilot (:class:`~sgnav.bridge.mavlink.MavlinkOutput`);
 - ``ros2``: the car's own ROS 2 cmd_vel (``driver.ros2.key``, a Twist or TwistStamped in base_link),
-  for a base controller behind zenoh-bridge-ros2dds or rmw_zenoh.
+  for a base controller behind zenoh-bridge-ros2dds (the key as it is) or rmw_zenoh (``ros2.transport``:
+  the typed key, an attachment per sample, and the liveliness tokens of a node and its publisher).
 
 Every stop streams zero setpoints, at the same rate, until the cause clears.
 """
@@ -21,16 +22,24 @@ from omegaconf import DictConfig
 from sgnav.bridge.commands import CommandFormat, command_format
 from sgnav.bridge.messages import check_car_id, decode_bool, decode_state
 from sgnav.bridge.node import HEARTBEAT_KEY, Node, control_publisher, key, safety_config
+from sgnav.bridge.rmw_zenoh import RmwPublisher
 from sgnav.bridge.safety import CarSafety
 
 
 class Ros2Output:
     """The safe velocity republished on the car's ROS 2 cmd_vel key, in its base_link."""
 
-    def __init__(self, session: zenoh.Session, car_id: str, key_expr: str, message: str) -> None:
+    def __init__(
+        self, session: zenoh.Session, car_id: str, key_expr: str, message: str, ros2: DictConfig | None = None
+    ) -> None:
+        """``ros2``: the config's ``ros2`` group; with ``transport: rmw_zenoh`` ``key_expr`` is the ROS topic."""
         self.car_id = car_id
         self.format = CommandFormat(frame="base_link", message=message)
-        self.pub = control_publisher(session, key_expr, self.format.ros_type)
+        if ros2 is not None and ros2.transport == "rmw_zenoh":
+            node = f"{ros2.node}_{car_id}"
+            self.pub = RmwPublisher(session, int(ros2.domain), "/" + key_expr, self.format.ros_type, node)
+        else:
+            self.pub = control_publisher(session, key_expr, self.format.ros_type)
         self.clock_start = time.monotonic()
         self.sent = 0
 
@@ -108,7 +117,7 @@ class DriverNode(Node):
                 source=(int(m.source_system), int(m.source_component)),
             )
         else:
-            self.output = Ros2Output(s, car, str(d.ros2.key).format(car=car), str(d.ros2.message))
+            self.output = Ros2Output(s, car, str(d.ros2.key).format(car=car), str(d.ros2.message), self.cfg.ros2)
 
     def loop(self) -> None:
         """Stream the safe velocity at ``driver.rate_hz`` (wall clock), whatever the inputs do, and once

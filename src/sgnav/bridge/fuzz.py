@@ -1,7 +1,8 @@
-"""Fuzzing the bridge's decoders: valid payloads with 1-4 octets changed, cut short or with octets
-appended, and random buffers. Every decoder must return a valid message or raise :class:`Rejected` with
-one of :data:`~sgnav.bridge.messages.REASONS`; anything else (another exception, or a message with a
-non-finite number, a yaw outside [-pi, pi] or a negative stamp) is an escape.
+"""Fuzzing the bridge's decoders (the five message types and the rmw_zenoh attachment): valid payloads
+with 1-4 octets changed, cut short or with octets appended, and random buffers. Every decoder must return
+a valid message or raise :class:`Rejected` with one of :data:`~sgnav.bridge.messages.REASONS`; anything
+else (another exception, or a message with a non-finite number, a yaw outside [-pi, pi], a negative stamp,
+or an attachment out of its ranges) is an escape.
 
     python -m sgnav.bridge.fuzz --inputs 1000000 --out experiments/results/fuzz     (make fuzz)
 """
@@ -36,6 +37,7 @@ from sgnav.bridge.messages import (
     encode_state,
     encode_twist,
 )
+from sgnav.bridge.rmw_zenoh import GID_SIZE, Attachment, decode_attachment
 
 log = logging.getLogger("sgnav.bridge")
 
@@ -47,6 +49,7 @@ DECODERS: dict[str, Callable[[bytes], object]] = {
     "twist": lambda p: decode_twist(p, None),
     "pose": lambda p: decode_pose(p, None, "map"),
     "bool": lambda p: decode_bool(p, None),
+    "attachment": decode_attachment,
 }
 """Each decoder as a subscriber calls it (the encoding unchecked, so that only the bytes are under test)."""
 
@@ -70,6 +73,8 @@ def valid_payload(kind: str, rng: random.Random) -> bytes:
         return encode_pose(Pose2D(stamp, _number(rng), _number(rng), yaw), little_endian=little)
     if kind == "bool":
         return encode_bool(rng.random() < 0.5, little_endian=little)
+    if kind == "attachment":
+        return Attachment(rng.randint(1, 2**63 - 1), rng.randint(0, 2**63 - 1), rng.randbytes(GID_SIZE)).encode()
     raise ValueError(f"unknown decoder {kind!r}; expected one of {', '.join(DECODERS)}")
 
 
@@ -95,6 +100,9 @@ def invalid(kind: str, msg: object) -> str | None:
     """Why a decoded ``msg`` is not a valid message of ``kind``, or None when it is one."""
     if kind == "bool":
         return None if isinstance(msg, bool) else f"{type(msg).__name__}, not bool"
+    if kind == "attachment":
+        ok = isinstance(msg, Attachment) and msg.sequence >= 1 and msg.timestamp >= 0 and len(msg.gid) == GID_SIZE
+        return None if ok else f"not a valid attachment: {msg!r}"
     if kind == "twist":
         numbers = {"vx": msg[0], "vy": msg[1]}
     else:

@@ -56,6 +56,7 @@ REASONS = (
     "frame",
     "unknown_car",
     "engage_only",
+    "attachment",
 )
 """Every reason a decoder gives: the counters a subscriber keeps."""
 

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.messages import ODOMETRY, CarState, Pose2D, Rejected, decode_pose, encode_state
+from sgnav.bridge.messages import ODOMETRY, POSE_STAMPED, CarState, Pose2D, Rejected, decode_pose, encode_state
 from sgnav.bridge.node import Node, key
+from sgnav.bridge.rmw_zenoh import data_key, sample_attachment
 
 
 @dataclass(frozen=True)
@@ -95,10 +96,13 @@ class MocapNode(Node):
         self.trackers = {c: PoseTracker(config) for c in self.cars}
         self.frame_id = str(m.frame_id)
         self.published = dict.fromkeys(self.cars, 0)
+        self.rmw = cfg.ros2.transport == "rmw_zenoh"  # poses from a ROS 2 node on rmw_zenoh: typed keys, attachments
 
     def on_pose(self, car: str, sample: zenoh.Sample) -> None:
         now = self.clock.now()
         try:
+            if self.rmw:
+                sample_attachment(sample)
             pose = decode_pose(sample.payload.to_bytes(), self.encoding_of(sample), self.frame_id)
         except Rejected as e:
             self.count(f"rejected_pose_{e.reason}")
@@ -108,8 +112,11 @@ class MocapNode(Node):
         self.count("poses" if verdict is None else verdict if verdict == "reacquired" else f"rejected_pose_{verdict}")
 
     def setup(self) -> None:
+        ros2 = self.cfg.ros2
         for car in self.cars:
             keyexpr = str(self.cfg.mocap.pose_key).format(car=car)
+            if self.rmw:
+                keyexpr = data_key(int(ros2.domain), "/" + keyexpr, POSE_STAMPED)
             self.session.declare_subscriber(keyexpr, lambda sample, car=car: self.on_pose(car, sample))
         self.pubs = {c: self.publisher(key(c, "state"), ODOMETRY, control=False) for c in self.cars}
 

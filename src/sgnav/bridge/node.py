@@ -83,7 +83,8 @@ def zenoh_config(cfg: DictConfig, mode: str, identity: str | None = None) -> zen
         who = identity or cfg.zenoh.tls.identity or role_identity(cfg.role, cfg.car_id)
         insert_tls(conf, identity_files(cfg.zenoh.tls.certs, who))
         if mode == "router":
-            acl = fleet_acl(fleet(int(cfg.env.num_humans)), str(cfg.driver.ros2.key), str(cfg.mocap.pose_key))
+            rmw = int(cfg.ros2.domain) if cfg.ros2.transport == "rmw_zenoh" else None
+            acl = fleet_acl(fleet(int(cfg.env.num_humans)), str(cfg.driver.ros2.key), str(cfg.mocap.pose_key), rmw)
             conf.insert_json5("access_control", json.dumps(acl))
     return conf
 

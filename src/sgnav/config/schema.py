@@ -431,6 +431,13 @@ class DriverSchema:
 
 
 @dataclass(frozen=True)
+class Ros2Schema:
+    transport: Literal["zenoh_bridge", "rmw_zenoh"] = spec()
+    domain: int = spec(ge=0, le=232)
+    node: str = spec(pattern=r"[A-Za-z][A-Za-z0-9_]*")
+
+
+@dataclass(frozen=True)
 class MocapSchema:
     pose_key: str = spec(pattern=r"[A-Za-z0-9_/]*\{car\}[A-Za-z0-9_/]*")
     frame_id: str = spec(pattern=r"[A-Za-z0-9_/]+")
@@ -559,6 +566,7 @@ class BridgeConfig:
     commands: CommandsSchema = spec()
     driver: DriverSchema = spec()
     mocap: MocapSchema = spec()
+    ros2: Ros2Schema = spec()
     clock: ClockSchema = spec()
     safety: SafetySchema = spec()
     world: WorldSchema = spec()
