@@ -290,3 +290,33 @@ def test_estop_latches_and_releases(fleet_run, tmp_path):
     assert status["robot"]["counters"]["estop_engaged"] == 1
     assert all(code == 0 for code in status["exit_codes"].values())
     assert json.dumps(world["driver_stops"]).count("estop") == 4
+
+
+def test_over_tls_any_node_engages_and_only_the_ground_station_releases(fleet_run, tmp_path):
+    """The same drill on a fleet with mutual TLS and the router's access-control list: the probe holds
+    the commander's certificate; its engagement stops the fleet, its release is dropped at the router,
+    the ground station's release lets the fleet go."""
+    tls = ["zenoh.tls.enabled=true", f"zenoh.tls.certs={tmp_path / 'certs'}", "zenoh.endpoint=tls/127.0.0.1:7447"]
+    cfg, procs, probe = fleet_run(tls)
+    gcs = zenoh.open(zenoh_config(cfg, "client", "gcs"))
+    engage = control_publisher(probe.session, "sgnav/engage_estop", BOOL)
+    rogue_release = control_publisher(probe.session, "sgnav/estop", BOOL)
+    release = control_publisher(gcs, "sgnav/estop", BOOL)
+    t_stop = probe.wait_until(2.0)
+    engage.put(encode_bool(True))
+    t_rogue = probe.wait_until(t_stop + 1.0)
+    rogue_release.put(encode_bool(False))
+    t_release = probe.wait_until(t_rogue + 1.0)
+    release.put(encode_bool(False))
+    probe.wait_until(t_release + 1.5)
+    gcs.close()
+    status = finish(procs, probe, tmp_path)
+    world = status["world"]
+    t = np.asarray(world["trajectory"]["t"])
+    speed = np.linalg.norm(np.asarray(world["trajectory"]["cmd"]), axis=-1)
+    held = (t > t_stop + 0.25) & (t < t_release)
+    assert held.any() and not speed[held].any(), "a car moved before the ground station's release"
+    assert speed[t > t_release + 0.5].max() > 0, "the fleet did not resume after the ground station's release"
+    assert world["counters"]["estop_engaged"] == 4 and world["counters"]["estop_released"] == 4
+    assert "rejected_estop_engage_only" not in world["counters"]
+    assert all(code == 0 for code in status["exit_codes"].values())

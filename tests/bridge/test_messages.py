@@ -18,6 +18,7 @@ from sgnav.bridge.messages import (
     check_car_id,
     decode_bool,
     decode_command,
+    decode_engage,
     decode_state,
     encode_bool,
     encode_command,
@@ -99,3 +100,10 @@ def test_car_ids_and_stamps_are_checked():
             check_car_id(bad)
     with pytest.raises(ValueError, match="stamp"):
         encode_command(VelocityCommand("robot", math.nan, 0.0, 0.0))
+
+
+def test_an_engage_only_estop_refuses_a_release():
+    assert decode_engage(encode_bool(True), None) is True
+    with pytest.raises(Rejected, match="engage-only") as e:
+        decode_engage(encode_bool(False), None)
+    assert e.value.reason == "engage_only"
