@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs faults fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -118,6 +118,14 @@ sil: $(STAMP)
 sil-tls: $(STAMP)
 	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 zenoh.tls.enabled=true \
 		zenoh.endpoint=tls/127.0.0.1:7447 out=experiments/results/sil/seed_1000_tls
+
+# The ground control station on http://127.0.0.1:8080/ (beside make sil, or a fleet's router)
+gcs: $(STAMP)
+	$(PY) -m sgnav.bridge role=gcs
+
+# docs/assets/screenshots/gcs.png: the station in headless chromium during its browser test (e-stop engaged)
+gcs-screenshot: $(STAMP)
+	SGNAV_GCS_SCREENSHOT=$(CURDIR)/docs/assets/screenshots/gcs.png $(PY) -m pytest -q -m realtime tests/bridge/test_gcs.py
 
 # The fleet CA and a certificate per identity (router, commander, gcs, world, mocap, each car) for 127.0.0.1;
 # a real fleet adds its hosts: python -m sgnav.bridge.certs --out certs --host 10.0.0.2 --identity ...

@@ -32,6 +32,7 @@ nav:
   - Real cars:
       - The Zenoh bridge: cars/bridge.md
       - Deploying a fleet: cars/deployment.md
+      - The ground station: cars/gcs.md
       - Software in the loop and faults: cars/sil.md
   - Reference:
       - Configuration: reference/configuration.md

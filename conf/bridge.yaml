@@ -7,7 +7,7 @@ defaults:
   - override hydra/job_logging: stdout
   - _self_
 
-role: robot              # router | world | robot | orca | driver | mocap | recorder | estop | sil
+role: robot              # router | world | robot | orca | driver | mocap | recorder | gcs | estop | sil
 car_id: robot            # [a-z0-9_]+; the fleet is robot, car_0 .. car_{env.num_humans - 1}
 checkpoint: null         # the robot's policy checkpoint (null for policies without one, e.g. orca)
 seed: 1000               # scenario seed: every car's start and goal (test episode k is 1000 + k)
@@ -82,6 +82,12 @@ world:
   autopilot_car: null    # this car moves by the MAVLink velocity setpoints received on autopilot_url (SIL through
   autopilot_url: null    #   role=driver), as an autopilot would, e.g. robot and udpin:127.0.0.1:14540
   autopilot_timeout: 0.5 # no setpoint this long -> that car stops (PX4's offboard loss timeout is 0.5-1 s)
+
+gcs:                     # role=gcs: the ground control station in the browser
+  host: 127.0.0.1        # where its web server listens (0.0.0.0 for the fleet's network: then put it behind TLS)
+  port: 8080             # its port (0: any free one, written to out/gcs.json)
+  rate_hz: 10            # snapshots of the fleet pushed to the page
+  trail: 400             # states kept per car for its trail
 
 estop:
   value: true            # true engages, false releases (refused while the car is commanded to move)

@@ -38,6 +38,7 @@ ROLE_IDENTITIES = {
     "world": "world",
     "mocap": "mocap",
     "recorder": GROUND_STATION,
+    "gcs": GROUND_STATION,
     "estop": GROUND_STATION,
 }
 """The certificate each role presents; a car's driver presents its car's own (``car_id``)."""

@@ -16,6 +16,7 @@ NODES = {
     "orca": "sgnav.bridge.orca_car:OrcaNode",
     "driver": "sgnav.bridge.driver:DriverNode",
     "mocap": "sgnav.bridge.mocap:MocapNode",
+    "gcs": "sgnav.bridge.gcs:GcsNode",
 }
 """Long-running roles: the module and class of each node (imported on use, so the router loads no torch)."""
 CAR_ROLES = ("robot", "orca", "driver")

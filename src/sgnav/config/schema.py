@@ -448,6 +448,14 @@ class MocapSchema:
 
 
 @dataclass(frozen=True)
+class GcsSchema:
+    host: str = spec()
+    port: int = spec(ge=0, le=65535)
+    rate_hz: float = spec(gt=0, le=100, unit="Hz")
+    trail: int = spec(ge=1)
+
+
+@dataclass(frozen=True)
 class EstopSchema:
     value: bool = spec()
     fleet: bool = spec()
@@ -554,7 +562,7 @@ class BenchConfig:
 class BridgeConfig:
     """``python -m sgnav.bridge`` (conf/bridge.yaml)."""
 
-    role: Literal["router", "world", "robot", "orca", "driver", "mocap", "recorder", "estop", "sil"] = spec()
+    role: Literal["router", "world", "robot", "orca", "driver", "mocap", "recorder", "gcs", "estop", "sil"] = spec()
     car_id: str = spec(pattern=r"[a-z0-9_]+")
     checkpoint: str | None = spec()
     seed: int = spec(ge=0, le=SEED_MAX)
@@ -570,6 +578,7 @@ class BridgeConfig:
     clock: ClockSchema = spec()
     safety: SafetySchema = spec()
     world: WorldSchema = spec()
+    gcs: GcsSchema = spec()
     estop: EstopSchema = spec()
     sil: SilSchema = spec()
 
