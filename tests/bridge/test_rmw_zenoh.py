@@ -21,6 +21,7 @@ from sgnav.bridge.rmw_zenoh import (
     ATTACHMENT_SIZE,
     Attachment,
     data_key,
+    declare_subscriber_tokens,
     decode_attachment,
     entity_token,
     node_token,
@@ -157,3 +158,27 @@ def test_the_mocap_takes_rmw_zenoh_poses_and_counts_malformed_attachments():
     node.on_pose("robot", sample(None))
     node.on_pose("robot", sample(b"\x00" * 5))
     assert node.counters["poses"] == 1 and node.counters["rejected_pose_attachment"] == 2
+
+
+def test_a_subscribing_node_announces_its_subscriptions():
+    port = free_port()
+    cfg = bridge_config(port)
+    with zenoh.open(zenoh_config(cfg, "router")):
+        wait_for_port(port)
+        with zenoh.open(zenoh_config(cfg, "client")) as ros, zenoh.open(zenoh_config(cfg, "client")) as mocap:
+            topics = ["/vrpn_mocap/robot/pose", "/vrpn_mocap/car_0/pose"]
+            tokens = declare_subscriber_tokens(mocap, 0, topics, "geometry_msgs/msg/PoseStamped", "sgnav_bridge_mocap")
+            time.sleep(0.2)
+            seen = sorted(str(r.ok.key_expr) for r in ros.liveliness().get("@ros2_lv/0/**", timeout=2) if r.ok)
+            for token in tokens:
+                token.undeclare()
+    zid = str(mocap.zid())
+    assert seen == sorted(
+        [
+            node_token(0, zid, 0, "", "sgnav_bridge_mocap"),
+            *(
+                entity_token(0, zid, 0, i + 1, "MS", "", "sgnav_bridge_mocap", t, "geometry_msgs/msg/PoseStamped")
+                for i, t in enumerate(topics)
+            ),
+        ]
+    )

@@ -21,7 +21,7 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.messages import ODOMETRY, POSE_STAMPED, CarState, Pose2D, Rejected, decode_pose, encode_state
 from sgnav.bridge.node import Node, key
-from sgnav.bridge.rmw_zenoh import data_key, sample_attachment
+from sgnav.bridge.rmw_zenoh import data_key, declare_subscriber_tokens, sample_attachment
 
 
 @dataclass(frozen=True)
@@ -113,6 +113,11 @@ class MocapNode(Node):
 
     def setup(self) -> None:
         ros2 = self.cfg.ros2
+        if self.rmw:
+            topics = ["/" + str(self.cfg.mocap.pose_key).format(car=c) for c in self.cars]
+            self.tokens = declare_subscriber_tokens(
+                self.session, int(ros2.domain), topics, POSE_STAMPED, f"{ros2.node}_mocap"
+            )
         for car in self.cars:
             keyexpr = str(self.cfg.mocap.pose_key).format(car=car)
             if self.rmw:

@@ -260,6 +260,17 @@ class RmwPublisher:
         self.pub.undeclare()
 
 
+def declare_subscriber_tokens(
+    session: zenoh.Session, domain: int, topics: list[str], ros_type: str, node: str, namespace: str = ""
+) -> list[zenoh.LivelinessToken]:
+    """The liveliness tokens of a node that subscribes to ``topics`` (one ``MS`` entity each), so the
+    ROS graph (``ros2 topic info``) sees it as rmw_zenoh's subscribers are seen."""
+    zid = str(session.zid())
+    keys = [node_token(domain, zid, 0, namespace, node)]
+    keys += [entity_token(domain, zid, 0, i + 1, "MS", namespace, node, t, ros_type) for i, t in enumerate(topics)]
+    return [session.liveliness().declare_token(k) for k in keys]
+
+
 def sample_attachment(sample: zenoh.Sample) -> Attachment:
     """The attachment of an rmw_zenoh sample; Rejected (``attachment``) as :func:`decode_attachment`."""
     return decode_attachment(None if sample.attachment is None else sample.attachment.to_bytes())
