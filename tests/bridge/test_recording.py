@@ -30,11 +30,11 @@ from sgnav.sim.rewards import Outcome
 EPISODE = {"policy": "sg_hdrl", "seed": 1000, "time_step": 0.25, "robot_radius": 0.3, "human_radius": 0.3}
 
 
-def write_episode(folder: Path, *, collide: bool = False) -> None:
+def write_episode(folder: Path, *, collide: bool = False, states: int = 161) -> None:
     """The robot drives from (0, -4) to the goal (0, 4) at 1 m/s, states at 20 Hz; a human stands at
     (2, 0) (or, with ``collide``, at (0, 0), in its way)."""
     bag = BagWriter(folder, EPISODE | {"goal_x": 0.0, "goal_y": 4.0})
-    for k in range(161):
+    for k in range(states):
         t = k * 0.05
         yaw = math.pi / 2  # heading +y: the body-frame twist is (1, 0)
         robot = CarState("robot", t, 0.0, -4.0 + t, 0.0, 1.0, yaw)
@@ -83,11 +83,16 @@ def test_a_recording_is_an_episode_judged_by_crowdnavs_rules(tmp_path):
     write_episode(tmp_path / "ok")
     trace = recording_trace(tmp_path / "ok")
     assert trace.outcome == Outcome.SUCCESS and trace.time_step == 0.25
-    assert trace.robot_pos.shape == (33, 2) and trace.human_pos.shape == (33, 1, 2)  # 0 .. 8 s every 0.25 s
+    # within its radius of the goal at 7.7 s (the states come every 0.05 s): the trace ends at step 31, 7.75 s
+    assert trace.robot_pos.shape == (32, 2) and trace.human_pos.shape == (32, 1, 2)
     np.testing.assert_allclose(trace.robot_pos[4], [0.0, -3.0], atol=1e-9)
+    # The world ends the episode at its arrival, 7.7 s, between two steps: success all the same.
+    write_episode(tmp_path / "arrived", states=155)
+    arrived = recording_trace(tmp_path / "arrived")
+    assert arrived.outcome == Outcome.SUCCESS and arrived.steps == 31
     write_episode(tmp_path / "hit", collide=True)
     hit = recording_trace(tmp_path / "hit")
-    # the robot's disc first overlaps the human's (0.6 m between centres) after 3.5 s: step 14
+    # the robot's disc first overlaps the human's (less than 0.6 m between centres) at 3.4 s: step 14 ends it
     assert hit.outcome == Outcome.COLLISION and hit.steps == 14
 
 

@@ -133,9 +133,11 @@ def read_episode(folder: str | Path) -> dict[str, str]:
 
 def recording_trace(folder: str | Path) -> EpisodeTrace:
     """A recording as a simulated episode's trace: every car's latest state at each multiple of the
-    time step, from the robot's first state to its last; the outcome judged by CrowdNav's rules on those
-    positions (a collision where the robot overlaps a car, success where it ends within its radius of
-    the goal, else a time-out); rewards and d_min are not recorded (NaN)."""
+    time step from the robot's first state. The outcome is judged by CrowdNav's rules on every recorded
+    state of the robot (states come faster than steps): a collision where it first overlaps a car's
+    latest state, success where it first comes within its radius of the goal, else a time-out at its
+    last state; the trace ends at the first step at or after that moment. Rewards and d_min are not
+    recorded (NaN)."""
     from sgnav.eval.trace import EpisodeTrace  # torch and the policies: not for the recorder node
 
     ep = read_episode(folder)
@@ -145,22 +147,33 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
     humans = sorted((c for c in paths if c != "robot"), key=lambda c: int(c.removeprefix("car_")))
     dt = float(ep["time_step"])
     robot = paths["robot"]
-    grid = np.arange(robot[0, 0], robot[-1, 0] + 1e-9, dt)
-
-    def at(rows: np.ndarray) -> np.ndarray:
-        i = np.clip(np.searchsorted(rows[:, 0], grid + 1e-6, side="right") - 1, 0, len(rows) - 1)
-        return rows[i, 1:]
-
-    r, h = at(robot), np.stack([at(paths[c]) for c in humans], axis=1) if humans else np.zeros((len(grid), 0, 4))
     robot_radius, human_radius = float(ep["robot_radius"]), float(ep["human_radius"])
     goal = np.array([float(ep["goal_x"]), float(ep["goal_y"])])
-    gap = np.linalg.norm(h[..., :2] - r[:, None, :2], axis=-1) - robot_radius - human_radius
-    hit = np.flatnonzero((gap < 0).any(axis=1)) if humans else np.array([], dtype=int)
-    end = int(hit[0]) if hit.size else len(grid) - 1
-    outcome = Outcome.COLLISION if hit.size else Outcome.TIMEOUT
-    if not hit.size and np.linalg.norm(r[end, :2] - goal) < robot_radius:
-        outcome = Outcome.SUCCESS
-    steps = end
+
+    def at(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Each car's latest state at ``times`` (its first one before it has any)."""
+        i = np.clip(np.searchsorted(rows[:, 0], times + 1e-6, side="right") - 1, 0, len(rows) - 1)
+        return rows[i, 1:]
+
+    def humans_at(times: np.ndarray) -> np.ndarray:
+        if not humans:
+            return np.zeros((len(times), 0, 4))
+        return np.stack([at(paths[c], times) for c in humans], axis=1)
+
+    gap = np.linalg.norm(humans_at(robot[:, 0])[..., :2] - robot[:, None, 1:3], axis=-1) - robot_radius - human_radius
+    hits = np.flatnonzero((gap < 0).any(axis=1))
+    arrivals = np.flatnonzero(np.linalg.norm(robot[:, 1:3] - goal, axis=-1) < robot_radius)
+    first_hit = int(hits[0]) if hits.size else len(robot)
+    first_arrival = int(arrivals[0]) if arrivals.size else len(robot)
+    if first_hit < len(robot) and first_hit <= first_arrival:
+        outcome, last = Outcome.COLLISION, first_hit
+    elif first_arrival < len(robot):
+        outcome, last = Outcome.SUCCESS, first_arrival
+    else:
+        outcome, last = Outcome.TIMEOUT, len(robot) - 1
+    steps = int(np.ceil((robot[last, 0] - robot[0, 0]) / dt - 1e-6))
+    grid = robot[0, 0] + dt * np.arange(steps + 1)
+    r, h = at(robot, grid), humans_at(grid)
     return EpisodeTrace(
         policy=ep["policy"],
         seed=int(ep["seed"]),
@@ -169,10 +182,10 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
         goal=goal,
         robot_radius=robot_radius,
         human_radius=np.full(len(humans), human_radius),
-        robot_pos=r[: steps + 1, :2],
-        robot_vel=r[: steps + 1, 2:],
-        human_pos=h[: steps + 1, :, :2],
-        human_vel=h[: steps + 1, :, 2:],
+        robot_pos=r[:, :2],
+        robot_vel=r[:, 2:],
+        human_pos=h[..., :2],
+        human_vel=h[..., 2:],
         reward=np.full(steps, np.nan),
         d_min=np.full(steps, np.nan),
     )
