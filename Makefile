@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -149,6 +149,12 @@ bench: $(STAMP)
 	mkdir -p experiments/results/bench
 	$(PY) -m sgnav.bench | tee experiments/results/bench/bench.jsonl
 	$(PY) -m sgnav.report bench
+
+# The bridge's loopback command latency alone, over TCP and over mutual TLS (the bench's bridge records)
+bench-bridge: $(STAMP)
+	mkdir -p experiments/results/bench
+	$(PY) -m sgnav.bench bench.crowds=[] bench.policies=[] bench.train_minutes=0 bench.rvo2_scenes=0 \
+		bench.overhead_envs=0 bench.reference=false bench.profile=false | tee experiments/results/bench/bridge.jsonl
 
 # The training loops alone: frames/s, updates/s and core-seconds of sync and async collection.
 bench-train: $(STAMP)
