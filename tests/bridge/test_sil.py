@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sgnav.bridge.recording import recording_trace
+from sgnav.bridge.recording import read_trajectories, recording_trace
 from sgnav.bridge.sil import path_deviation
 from sgnav.sim.rewards import Outcome
 
@@ -46,9 +46,13 @@ def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path, tls):
     assert (tmp_path / "recorder.png").stat().st_size > 5_000
     lines = (tmp_path / "recorder.jsonl").read_text().splitlines()
     assert any(json.loads(line)["kind"] == "cmd_vel" for line in lines[:2000])
-    # The MCAP recording, drawn as an episode, reaches the goal as the world judged it.
+    # The MCAP recording holds the whole fleet and the robot's arrival: the world judges the goal on its
+    # 40 Hz physics and stops, so the last recorded state (20 Hz) is at most one state period short of
+    # the goal radius (1.5 m/s x 0.05 s).
     trace = recording_trace(tmp_path / "recording")
-    assert trace.outcome == Outcome.SUCCESS and trace.human_pos.shape[1] == 5
+    assert trace.human_pos.shape[1] == 5 and trace.outcome != Outcome.COLLISION
+    last = read_trajectories(tmp_path / "recording")["robot"][-1]
+    assert np.linalg.norm(last[1:3] - trace.goal) < trace.robot_radius + 1.5 * 0.05 + 1e-6
 
 
 @pytest.mark.realtime

@@ -137,7 +137,9 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
     state of the robot (states come faster than steps): a collision where it first overlaps a car's
     latest state, success where it first comes within its radius of the goal, else a time-out at its
     last state; the trace ends at the first step at or after that moment. Rewards and d_min are not
-    recorded (NaN)."""
+    recorded (NaN). The verdict reads the states as recorded: the SIL world judges the goal on its own
+    physics ticks and stops there, so its last published state may still be up to one state period
+    short of the goal radius, and such a recording reads as a time-out."""
     from sgnav.eval.trace import EpisodeTrace  # torch and the policies: not for the recorder node
 
     ep = read_episode(folder)
