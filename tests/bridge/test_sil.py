@@ -47,12 +47,12 @@ def test_sil_episode_reaches_the_goal_close_to_the_simulator(tmp_path, tls):
     lines = (tmp_path / "recorder.jsonl").read_text().splitlines()
     assert any(json.loads(line)["kind"] == "cmd_vel" for line in lines[:2000])
     # The MCAP recording holds the whole fleet and the robot's arrival: the world judges the goal on its
-    # 40 Hz physics and stops, so the last recorded state (20 Hz) is at most one state period short of
-    # the goal radius (1.5 m/s x 0.05 s).
+    # 40 Hz physics and stops, so the last recorded state (20 Hz) is one state period short of the goal
+    # radius at most (1.5 m/s x 0.05 s), two where a loaded machine drops one (states go with DROP).
     trace = recording_trace(tmp_path / "recording")
     assert trace.human_pos.shape[1] == 5 and trace.outcome != Outcome.COLLISION
     last = read_trajectories(tmp_path / "recording")["robot"][-1]
-    assert np.linalg.norm(last[1:3] - trace.goal) < trace.robot_radius + 1.5 * 0.05 + 1e-6
+    assert np.linalg.norm(last[1:3] - trace.goal) < trace.robot_radius + 1.5 * 2 * 0.05
 
 
 @pytest.mark.realtime
