@@ -25,11 +25,12 @@ class RecorderNode(StateListener):
         super().__init__(cfg, "recorder")
         self.out.mkdir(parents=True, exist_ok=True)
         self.file = (self.out / "recorder.jsonl").open("w")
-        scene = crowdnav_config(cfg.env).scene
+        env = crowdnav_config(cfg.env)
+        scene = env.scene
         episode = {
             "policy": cfg.policy.name,
             "seed": int(cfg.seed),
-            "time_step": crowdnav_config(cfg.env).time_step,
+            "time_step": env.time_step,
             "robot_radius": scene.robot_radius,
             "human_radius": scene.human_radius,
             "goal_x": scene.robot_goal[0],

@@ -16,10 +16,9 @@ import numpy as np
 import yaml
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
-from mcap_ros2.decoder import DecoderFactory
 from rosbags.typesys import Stores, get_typestore
 
-from sgnav.bridge.messages import ODOMETRY
+from sgnav.bridge.messages import ODOMETRY, decode_state
 from sgnav.sim.rewards import Outcome
 
 if TYPE_CHECKING:
@@ -195,19 +194,13 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
 
 def read_trajectories(folder: str | Path) -> dict[str, np.ndarray]:
     """Every car's states in a recording: ``{car: [T, 5]}`` rows of stamp (s), x, y, vx, vy (m, m/s;
-    world frame, the body-frame twist rotated by the pose's yaw), in the order received."""
+    world frame, decoded as the bridge decodes a state), in the order received."""
     rows: dict[str, list[tuple[float, ...]]] = {}
     with (Path(folder) / MCAP_NAME).open("rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for schema, channel, _, msg in reader.iter_decoded_messages():
-            if schema is None or schema.name != ODOMETRY:
-                continue
+        for schema, channel, message in make_reader(f).iter_messages():
             parts = channel.topic.strip("/").split("/")
-            if len(parts) != 3 or parts[2] != "state":
+            if schema is None or schema.name != ODOMETRY or len(parts) != 3 or parts[2] != "state":
                 continue
-            p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-            yaw = np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
-            c, s = np.cos(yaw), np.sin(yaw)
-            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            rows.setdefault(parts[1], []).append((stamp, p.x, p.y, c * t.x - s * t.y, s * t.x + c * t.y))
+            s = decode_state(message.data, None, parts[1])
+            rows.setdefault(parts[1], []).append((s.stamp, s.x, s.y, s.vx, s.vy))
     return {car: np.asarray(r) for car, r in rows.items()}

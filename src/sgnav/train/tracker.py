@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from sgnav.envs.factory import base_env
 from sgnav.eval.evaluate import run_episodes
+from sgnav.eval.metrics import compute_metrics
 from sgnav.selection import Validation, candidates, pick
 from sgnav.sim.rewards import Outcome
 from sgnav.train.logger import RunLogger
@@ -47,9 +48,9 @@ def validation_metrics(env: EnvBase, policy: TensorDictModuleBase, episodes: int
     scenarios 0 .. episodes - 1 (CrowdNav's val seeds)."""
     env.set_seed(0)
     rec = run_episodes(env, policy, episodes)
-    success = rec.outcome == Outcome.SUCCESS
-    time_to_goal = float(rec.steps[success].mean()) * base_env(env).cfg.time_step if success.any() else math.nan
-    return float(success.mean()), time_to_goal
+    cfg = base_env(env).cfg
+    m = compute_metrics(rec, cfg.time_step, cfg.time_limit)
+    return m["success_rate"], math.nan if m["time_to_goal_mean"] is None else m["time_to_goal_mean"]
 
 
 class TrainingTracker:
