@@ -177,9 +177,12 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     rows.append(("driver's link stalled", time_to_zero(ap, t_stall, time.monotonic()), 0.6 + PERIOD + MARGIN))
     proxy.mode = "forward"
     wait_moving(ap)
-    t_garbage = feeder.last_cmd
+    # The flag first, then the time of the last valid command actually sent: read before the flag, it
+    # missed a valid command the feeder sent in between and measured from too early.
     feeder.garbage = True
-    time.sleep(1.5)
+    time.sleep(0.2)
+    t_garbage = feeder.last_cmd
+    time.sleep(1.3)
     rows.append(("garbage cmd_vel only", time_to_zero(ap, t_garbage, time.monotonic()), 0.6 + PERIOD + MARGIN))
     feeder.garbage = False
     wait_moving(ap)
