@@ -64,6 +64,7 @@ clock:
   state_hz: 20           # world: Odometry of every car (the motion-capture stand-in)
   physics_hz: 40         # world: integration of the commanded velocities
   heartbeat_hz: 10       # router: ground-station heartbeat on sgnav/heartbeat
+  status_hz: 2           # every node: its health (level, stops, counters) on sgnav/<node>/status (wall Hz; 0: none)
   start_timeout: 60      # world: wait this long (wall s) for every car to be alive
 
 safety:

@@ -32,9 +32,19 @@ def test_cells_by_hand():
 
 
 def test_committed_tables_are_what_the_committed_runs_give(tmp_path):
-    for name in ("bench.jsonl", "train.jsonl"):
+    for name in ("bench.jsonl", "train.jsonl", "bridge.jsonl"):
         (tmp_path / name).write_text((BENCH / name).read_text())
     assert write_bench_tables(tmp_path).read_text() == (BENCH / "bench.md").read_text()
+
+
+def test_the_bridge_line_takes_make_bench_bridge_where_it_ran():
+    tcp = {"name": "bridge_cmd_latency", "value": 0.5, "p90": 0.6, "p99": 0.7, "max": 2.0, "messages": 500}
+    tls = {"name": "bridge_cmd_latency_tls", "value": 0.6, "p90": 0.7, "p99": 0.8, "max": 3.0, "messages": 500}
+    old = {"name": "bridge_cmd_latency", "value": 0.25, "p90": 0.3, "p99": 0.4, "max": 1.0, "messages": 500}
+    assert "takes 0.250 ms one way" in bench_markdown([*ROWS, old])
+    md = bench_markdown([*ROWS, old], bridge=[tcp, tls])
+    assert "Bridge (`make bench-bridge`, TCP and TLS in one run): a `cmd_vel`" in md and "takes 0.500 ms" in md
+    assert "Over mutual TLS with the fleet's access-control list: 0.600 ms" in md and "+0.100 ms at the median" in md
 
 
 def test_refuses_other_files(tmp_path):

@@ -111,8 +111,9 @@ def collectors_table(rows: list[Row]) -> list[str]:
     return _table([*header, "CPU core-s per 1M frames sync / async"], body)
 
 
-def bench_markdown(bench: list[Row], train: list[Row] | None = None) -> str:
-    """The benchmark page's tables from ``bench.jsonl`` (and ``train.jsonl`` of ``make bench-train``)."""
+def bench_markdown(bench: list[Row], train: list[Row] | None = None, bridge: list[Row] | None = None) -> str:
+    """The benchmark page's tables from ``bench.jsonl`` (and ``train.jsonl`` of ``make bench-train``; the
+    bridge's latencies from ``bridge.jsonl`` of ``make bench-bridge`` when given, else from ``bench.jsonl``)."""
     if not _pick(bench, "crowdnav_env"):
         raise ValueError("no crowdnav_env rows: not the output of python -m sgnav.bench")
     parts = [
@@ -126,15 +127,17 @@ def bench_markdown(bench: list[Row], train: list[Row] | None = None) -> str:
         parts += simulator_table(bench, "torch")
     if _pick(bench, "policy_decisions"):
         parts += ["", "Policies (fresh weights; the cost does not depend on them):", "", *policy_table(bench)]
-    latency = _one(bench, "bridge_cmd_latency")
+    latencies = bridge if bridge and _one(bridge, "bridge_cmd_latency") else bench
+    latency = _one(latencies, "bridge_cmd_latency")
     if latency:
+        source = " (`make bench-bridge`, TCP and TLS in one run)" if latencies is bridge else ""
         parts += [
             "",
-            f"Bridge: a `cmd_vel` from one node to another through the router on 127.0.0.1 takes "
+            f"Bridge{source}: a `cmd_vel` from one node to another through the router on 127.0.0.1 takes "
             f"{latency['value']:.3f} ms one way (p90 {latency['p90']:.3f}, p99 {latency['p99']:.3f}, max "
             f"{latency['max']:.2f} ms; {latency['messages']} messages).",
         ]
-    tls = _one(bench, "bridge_cmd_latency_tls")
+    tls = _one(latencies, "bridge_cmd_latency_tls")
     if latency and tls:
         parts[-1] += (
             f" Over mutual TLS with the fleet's access-control list: {tls['value']:.3f} ms (p90 {tls['p90']:.3f},"
@@ -147,10 +150,15 @@ def bench_markdown(bench: list[Row], train: list[Row] | None = None) -> str:
 
 
 def write_bench_tables(results: str | Path) -> Path:
-    """Write ``results/bench.md`` from ``results/bench.jsonl`` (and ``train.jsonl`` when present)."""
+    """Write ``results/bench.md`` from ``results/bench.jsonl`` (and ``train.jsonl`` and ``bridge.jsonl``
+    when present)."""
     results = Path(results)
-    train = results / "train.jsonl"
-    md = bench_markdown(read_jsonl(results / "bench.jsonl"), read_jsonl(train) if train.is_file() else None)
+    train, bridge = results / "train.jsonl", results / "bridge.jsonl"
+    md = bench_markdown(
+        read_jsonl(results / "bench.jsonl"),
+        read_jsonl(train) if train.is_file() else None,
+        read_jsonl(bridge) if bridge.is_file() else None,
+    )
     out = results / "bench.md"
     out.write_text(md)
     return out

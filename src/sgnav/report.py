@@ -14,6 +14,7 @@
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
+    python -m sgnav.report compare --group LABEL EVAL [EVAL ...] --group LABEL2 EVAL ... --out DIR
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
 ``env=square_crossing``). Figures are drawn headless (Agg) unless ``--show`` opens a window.
@@ -24,6 +25,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -174,6 +176,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("compare", "recipes side by side: each seed's evaluation, each recipe's mean +- std", overrides=False)
+    p.add_argument(
+        "--group",
+        nargs="+",
+        action="append",
+        required=True,
+        metavar="LABEL EVAL",
+        help="a recipe's label, then its evaluation folders (one per training seed); the first group is the baseline",
+    )
+    p.add_argument("--out", type=Path, required=True)
     p = add("bench", "the benchmark tables (bench.md) from make bench's JSON lines", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results/bench"), help="bench.jsonl's folder")
     return parser
@@ -317,6 +329,16 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.tables import cross_table
 
         written += [cross_table(args.results, args.out), args.out / "cross.csv"]
+    elif args.command == "compare":
+        from sgnav.eval.compare import compare
+
+        groups: dict[str, list[Path]] = {}
+        for label, *folders in args.group:
+            if not folders or label in groups:
+                raise SystemExit(f"--group {label!r}: each group needs a new label and at least one evaluation folder")
+            groups[label] = [Path(f) for f in folders]
+        command = "python -m sgnav.report " + shlex.join(args.argv)
+        written += [compare(groups, args.out, command), args.out / "compare.csv"]
     elif args.command == "bench":
         from sgnav.bench_tables import write_bench_tables
 
@@ -329,6 +351,7 @@ def run(args: argparse.Namespace) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else argv  # the command as typed, for the files that cite it
     if args.show and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or sys.platform != "linux"):
         raise SystemExit("--show needs a display (DISPLAY is not set); drop --show to only write files")
     if not args.show:

@@ -1,6 +1,7 @@
 """The ground control station in a real headless browser (Debian's chromium through its chromedriver):
-the page shows the SIL cars moving, its E-STOP stops the robot within the e-stop bound, and its release
-lets the fleet go again; its recording button writes a bag."""
+the page shows the SIL cars moving, the robot's attention and what every node reports of itself, its
+E-STOP stops the robot within the e-stop bound (and the robot reports it), and its release lets the fleet
+go again; its recording button writes a bag."""
 
 from __future__ import annotations
 
@@ -79,6 +80,20 @@ def test_the_page_shows_the_fleet_and_its_estop_stops_the_robot(tmp_path):
         )
         rows = browser.execute_script("return [...document.querySelectorAll('#health tbody tr')].map(r => r.id)")
         assert rows == ["car-robot", "car-car_0", "car-car_1", "car-car_2"]  # redrawn at each snapshot
+        # The robot's attention over the three humans, and what every car and the world report of themselves.
+        attention = browser.execute_script("return window.sgnav.attention")
+        assert sorted(attention) == ["car_0", "car_1", "car_2"]
+        assert all(w > 0 for w in attention.values()) and sum(attention.values()) < 1
+        wait_for(
+            lambda: (
+                browser.execute_script("return [...document.querySelectorAll('#reports tbody tr')].map(r => r.id)")
+                == ["report-robot", "report-car_0", "report-car_1", "report-car_2", "report-gcs", "report-world"]
+            ),
+            10,
+            "every node's report on the page",
+        )
+        assert browser.execute_script("return window.sgnav.cars.robot.reported.robot.level") == "ok"
+        assert browser.execute_script("return esc('<img src=x>')") == "&#60;img src=x&#62;"  # reports are text
 
         record = browser.find_element(By.ID, "record")
         record.click()  # start a recording, then stop it
@@ -100,6 +115,14 @@ def test_the_page_shows_the_fleet_and_its_estop_stops_the_robot(tmp_path):
             f"standstill {stopped.stamp - clicked:.3f} s after the click"
         )
         wait_for(lambda: browser.find_element(By.ID, "banner").text == "FLEET E-STOP ENGAGED", 5, "the banner")
+        report = wait_for(
+            lambda: browser.execute_script(
+                "const r = window.sgnav.cars.robot.reported.robot; return r.level === 'error' ? r : null"
+            ),
+            5,
+            "the robot to report its e-stop",
+        )
+        assert report["message"] == "estop" and int(report["values"]["stops.estop"]) >= 1
         held_until = stopped.stamp + 1.0
         while (s := robot(gcs)).stamp < held_until:
             assert math.hypot(s.vx, s.vy) < 1e-9, "the robot moved while the e-stop was engaged"

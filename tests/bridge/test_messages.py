@@ -10,19 +10,26 @@ from rosbags.typesys import Stores, get_typestore
 
 from sgnav.bridge.messages import (
     BOOL,
+    DIAGNOSTIC_STATUS,
+    FLOAT32_ARRAY,
     ODOMETRY,
     TWIST_STAMPED,
     CarState,
+    NodeStatus,
     Rejected,
     VelocityCommand,
     check_car_id,
+    decode_attention,
     decode_bool,
     decode_command,
     decode_engage,
     decode_state,
+    decode_status,
+    encode_attention,
     encode_bool,
     encode_command,
     encode_state,
+    encode_status,
     encoding,
 )
 
@@ -107,3 +114,38 @@ def test_an_engage_only_estop_refuses_a_release():
     with pytest.raises(Rejected, match="engage-only") as e:
         decode_engage(encode_bool(False), None)
     assert e.value.reason == "engage_only"
+
+
+def test_a_status_round_trips_as_a_ros_diagnostic_status():
+    status = NodeStatus(
+        "robot_driver", "warn", "no_command", {"stops.no_command": "1", "counters.rejected_cmd_size": "3"}
+    )
+    payload = encode_status(status)
+    assert decode_status(payload, encoding(DIAGNOSTIC_STATUS), "robot_driver") == status
+    msg = TS.deserialize_cdr(payload, DIAGNOSTIC_STATUS)  # what ROS 2 tools read
+    assert (msg.level, msg.name, msg.hardware_id, msg.message) == (1, "robot_driver", "robot_driver", "no_command")
+    assert [(kv.key, kv.value) for kv in msg.values] == list(status.values.items())
+
+
+def test_a_status_of_another_node_an_unknown_level_or_a_repeated_key_is_rejected():
+    ok = NodeStatus("car_0", "ok", "", {"a": "1"})
+    assert reason(decode_status, encode_status(ok), None, "car_1") == "name"
+    kv = TS.types["diagnostic_msgs/msg/KeyValue"]
+    for level, values in ((4, [kv(key="a", value="1")]), (0, [kv(key="a", value="1"), kv(key="a", value="2")])):
+        msg = TS.types[DIAGNOSTIC_STATUS](level=level, name="car_0", message="", hardware_id="car_0", values=values)
+        assert reason(decode_status, bytes(TS.serialize_cdr(msg, DIAGNOSTIC_STATUS)), None, "car_0") == "decode"
+    big = NodeStatus("car_0", "ok", "", {f"k{i}": "x" * 100 for i in range(200)})
+    assert reason(decode_status, encode_status(big), None, "car_0") == "size"
+    with pytest.raises(ValueError, match="level"):
+        encode_status(NodeStatus("car_0", "fine", "", {}))
+
+
+def test_attention_round_trips_and_must_be_shares_of_one():
+    payload = encode_attention([0.5, 0.25, 0.125])
+    assert decode_attention(payload, encoding(FLOAT32_ARRAY), 3) == (0.5, 0.25, 0.125)
+    msg = TS.deserialize_cdr(payload, FLOAT32_ARRAY)
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [("humans", 3, 3)]
+    assert reason(decode_attention, payload, None, 4) == "size"
+    assert reason(decode_attention, encode_attention([0.7, 0.6]), None, 2) == "decode"
+    assert reason(decode_attention, encode_attention([-0.1, 0.6]), None, 2) == "decode"
+    assert reason(decode_attention, encode_attention([math.nan, 0.1]), None, 2) == "non_finite"

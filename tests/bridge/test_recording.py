@@ -15,13 +15,18 @@ from rosbags.typesys import Stores, get_typestore
 
 from sgnav.bridge.messages import (
     BOOL,
+    DIAGNOSTIC_STATUS,
+    FLOAT32_ARRAY,
     ODOMETRY,
     TWIST_STAMPED,
     CarState,
+    NodeStatus,
     VelocityCommand,
+    encode_attention,
     encode_bool,
     encode_command,
     encode_state,
+    encode_status,
 )
 from sgnav.bridge.recording import BagWriter, read_trajectories, recording_trace
 from sgnav.report import main
@@ -45,6 +50,9 @@ def write_episode(folder: Path, *, collide: bool = False, states: int = 161) -> 
             "sgnav/robot/cmd_vel", TWIST_STAMPED, encode_command(VelocityCommand("robot", t, 0.0, 1.0)), 10**18 + k
         )
     bag.write("sgnav/estop", BOOL, encode_bool(True), 10**18 + 9 * 10**9)
+    status = NodeStatus("robot", "error", "estop", {"stops.estop": "1"})
+    bag.write("sgnav/robot/status", DIAGNOSTIC_STATUS, encode_status(status), 10**18 + 9 * 10**9 + 1)
+    bag.write("sgnav/robot/attention", FLOAT32_ARRAY, encode_attention([0.25]), 10**18 + 9 * 10**9 + 2)
     bag.close()
 
 
@@ -54,15 +62,22 @@ def test_the_recording_reads_back_with_mcap_ros2_and_rosbags(tmp_path):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         schemas = {s.name: s.encoding for s in summary.schemas.values()}
-        assert schemas == {ODOMETRY: "ros2msg", TWIST_STAMPED: "ros2msg", BOOL: "ros2msg"}
+        types = (ODOMETRY, TWIST_STAMPED, BOOL, DIAGNOSTIC_STATUS, FLOAT32_ARRAY)
+        assert schemas == dict.fromkeys(types, "ros2msg")
         assert {c.topic: c.message_encoding for c in summary.channels.values()} == {
             "/sgnav/robot/state": "cdr",
             "/sgnav/car_0/state": "cdr",
             "/sgnav/robot/cmd_vel": "cdr",
             "/sgnav/estop": "cdr",
+            "/sgnav/robot/status": "cdr",
+            "/sgnav/robot/attention": "cdr",
         }
-        cmd = next(m for _, c, _, m in reader.iter_decoded_messages() if c.topic == "/sgnav/robot/cmd_vel")
+        decoded = {c.topic: m for _, c, _, m in reader.iter_decoded_messages()}  # the last of each topic
+        cmd = decoded["/sgnav/robot/cmd_vel"]
         assert (cmd.twist.linear.x, cmd.twist.linear.y, cmd.header.frame_id) == (0.0, 1.0, "map")
+        status = decoded["/sgnav/robot/status"]
+        assert (status.level, status.message, status.values[0].key) == (2, "estop", "stops.estop")
+        assert list(decoded["/sgnav/robot/attention"].data) == [0.25]
     with AnyReader([tmp_path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as bag:
         counts = {c.topic: c.msgcount for c in bag.connections}
         assert counts == {
@@ -70,6 +85,8 @@ def test_the_recording_reads_back_with_mcap_ros2_and_rosbags(tmp_path):
             "/sgnav/car_0/state": 161,
             "/sgnav/robot/cmd_vel": 161,
             "/sgnav/estop": 1,
+            "/sgnav/robot/status": 1,
+            "/sgnav/robot/attention": 1,
         }
         conn = next(c for c in bag.connections if c.topic == "/sgnav/robot/state")
         last = [bag.deserialize(raw, conn.msgtype) for _, _, raw in bag.messages(connections=[conn])][-1]

@@ -20,7 +20,7 @@ from hydra import compose, initialize_config_dir
 from sgnav._conf import CONF_DIR
 from sgnav.bridge.access import COMMANDER, fleet_acl, fleet_identities, role_identity, tls_file
 from sgnav.bridge.certs import common_name, ensure, identity_files, issue
-from sgnav.bridge.messages import VelocityCommand, encode_bool, encode_command
+from sgnav.bridge.messages import NodeStatus, VelocityCommand, encode_bool, encode_command, encode_status
 from sgnav.bridge.node import fleet, insert_tls, zenoh_config
 from sgnav.bridge.router import RouterNode
 from sgnav.bridge.sil import free_port, wait_for_port
@@ -158,3 +158,35 @@ def test_only_the_commander_drives_and_only_the_ground_station_releases(fleet_ro
     assert got["cmd"] == [encode_command(VelocityCommand("robot", 1.0, 4.0, 0.0))]  # the commander's alone
     assert got["estop"] == [encode_bool(False)]  # the ground station's release; car_0's and the commander's refused
     assert got["engage"] == [encode_bool(True)]  # any node may engage
+
+
+@pytest.mark.realtime
+def test_a_node_reports_its_own_status_and_no_other(fleet_router):
+    cfg, _ = fleet_router
+    heard: list[str] = []
+    tries = {
+        "car_0": ["sgnav/car_0_driver/status", "sgnav/robot/status", "sgnav/robot_driver/status"],
+        COMMANDER: ["sgnav/robot/status", "sgnav/car_0/status", "sgnav/world/status", "sgnav/car_0_driver/status"],
+        "world": ["sgnav/world/status", "sgnav/gcs/status"],
+        "gcs": ["sgnav/gcs/status", "sgnav/recorder/status", "sgnav/robot/status"],
+    }
+    with zenoh.open(client(cfg, "gcs")) as station:
+        station.declare_subscriber("sgnav/*/status", lambda s: heard.append(str(s.key_expr)))
+        time.sleep(0.3)
+        for identity, keys in tries.items():
+            with zenoh.open(client(cfg, identity)) as s:
+                for k in keys:
+                    node = k.split("/")[1]
+                    s.put(k, encode_status(NodeStatus(node, "ok", "", {"by": identity})))
+                time.sleep(0.3)
+        time.sleep(0.3)
+    assert sorted(heard) == sorted(
+        [
+            "sgnav/car_0_driver/status",  # a driver for itself
+            "sgnav/robot/status",  # the commander for the cars it drives
+            "sgnav/car_0/status",
+            "sgnav/world/status",  # a state source for itself
+            "sgnav/gcs/status",  # the ground station for its own services
+            "sgnav/recorder/status",
+        ]
+    )

@@ -7,7 +7,7 @@ import torch
 
 from sgnav.envs.factory import make_env
 from sgnav.eval.evaluate import run_episodes
-from sgnav.eval.trace import attention_reader, record_episodes
+from sgnav.eval.trace import record_episodes
 from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import build_value, lookahead_policy
 from sgnav.sim.kinematics import action_velocities
@@ -44,13 +44,6 @@ def test_trace_kinematics_and_held_subgoals(sg_traces):
 def test_orca_trace_has_no_values(orca_trace):
     assert orca_trace.action_value is None and orca_trace.subgoal_pos is None and orca_trace.attention is None
     assert orca_trace.outcome == Outcome.COLLISION
-
-
-def test_attention_is_read_only_where_there_is_some():
-    cfg = eval_cfg("policy=orca")
-    entry = get_policy("orca")
-    env = make_env(cfg.env, 1, 0, action_type=entry.action_type)
-    assert attention_reader(entry.build(cfg.policy, env.cfg, None)) is None
 
 
 def test_lm_sarl_trace_has_lookahead_values_and_attention():

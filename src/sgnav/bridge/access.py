@@ -7,7 +7,12 @@ certificate (behind it, a car would see only the router's). Puts from a node are
 in (ingress); everything the router forwards goes out to everyone (egress), so every identity may read
 every state, command and e-stop.
 
-- ``sgnav/<car>/cmd_vel`` and ``sgnav/<car>/subgoal``: the commander only (the policy nodes);
+- ``sgnav/<car>/cmd_vel``, ``sgnav/<car>/subgoal`` and ``sgnav/<car>/attention``: the commander only (the
+  policy nodes);
+- ``sgnav/<node>/status`` (a node's health): that node's identity only, so no node can report for
+  another: the commander for the cars' decision makers (``sgnav/<car>/status``), a car's driver for
+  ``sgnav/<car>_driver/status``, the state sources for ``world`` and ``mocap``, the ground station for
+  ``gcs`` and ``recorder``;
 - ``sgnav/<car>/state``: the state sources only (the world in SIL, the motion capture on a real fleet);
 - ``sgnav/estop`` and ``sgnav/<car>/estop`` (true engages, false releases): the ground station only;
 - ``sgnav/engage_estop`` and ``sgnav/<car>/engage_estop`` (engage only; a false there is refused by the
@@ -83,11 +88,22 @@ def fleet_acl(
         _rule("subscribe", ["declare_subscriber", *liveliness[1:]], ["**"], "ingress"),
         _rule("announce", liveliness[:1], ["sgnav/**", "@ros2_lv/**"], "ingress"),
         _rule("engage_estop", ["put"], ["sgnav/engage_estop", "sgnav/*/engage_estop"], "ingress"),
-        _rule("command", ["put"], ["sgnav/*/cmd_vel", "sgnav/*/subgoal"], "ingress"),
+        _rule("command", ["put"], ["sgnav/*/cmd_vel", "sgnav/*/subgoal", "sgnav/*/attention"], "ingress"),
+        _rule("status_commander", ["put"], [f"sgnav/{check_car_id(c)}/status" for c in cars], "ingress"),
+        _rule("status_state_sources", ["put"], [f"sgnav/{n}/status" for n in STATE_SOURCES], "ingress"),
+        _rule("status_ground_station", ["put"], ["sgnav/gcs/status", "sgnav/recorder/status"], "ingress"),
         _rule("state", ["put"], ["sgnav/*/state"], "ingress"),
         _rule("estop", ["put"], ["sgnav/estop", "sgnav/*/estop", "sgnav/heartbeat"], "ingress"),
         _rule("poses", ["put"], [ros(pose_key.format(car="*"))], "ingress"),
-        *(_rule(f"drive_{c}", ["put"], [ros(ros2_cmd_key.format(car=check_car_id(c)))], "ingress") for c in cars),
+        *(
+            _rule(
+                f"drive_{c}",
+                ["put"],
+                [ros(ros2_cmd_key.format(car=check_car_id(c))), f"sgnav/{c}_driver/status"],
+                "ingress",
+            )
+            for c in cars
+        ),
     ]
 
     def names(*cns: str) -> dict:
@@ -102,9 +118,9 @@ def fleet_acl(
     ]
     policies = [
         {"rules": ["forward_everything", "subscribe", "announce", "engage_estop"], "subjects": ["authenticated"]},
-        {"rules": ["command"], "subjects": ["commander"]},
-        {"rules": ["state", "poses"], "subjects": ["state_sources"]},
-        {"rules": ["estop"], "subjects": ["ground_station"]},
+        {"rules": ["command", "status_commander"], "subjects": ["commander"]},
+        {"rules": ["state", "poses", "status_state_sources"], "subjects": ["state_sources"]},
+        {"rules": ["estop", "status_ground_station"], "subjects": ["ground_station"]},
         *({"rules": [f"drive_{c}"], "subjects": [f"driver_{c}"]} for c in cars),
     ]
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}

@@ -9,8 +9,8 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.commands import command_format
-from sgnav.bridge.messages import CarState, check_car_id
-from sgnav.bridge.node import StateListener, key, safety_config
+from sgnav.bridge.messages import CarState, NodeStatus, check_car_id
+from sgnav.bridge.node import StateListener, key, safety_config, safety_health, status_values
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
 
@@ -112,3 +112,7 @@ class CarNode(StateListener):
         out = super().status()
         out.update(commands_sent=self.commands_sent, decisions=self.decisions, stops=dict(self.safety.stops))
         return out
+
+    def health(self) -> NodeStatus:
+        """Its watchdog's verdict on the last command it streamed (:func:`safety_health`) and its status."""
+        return NodeStatus(self.name, *safety_health(self.safety), status_values(self.status()))

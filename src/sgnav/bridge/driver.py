@@ -20,8 +20,8 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.commands import CommandFormat, command_format
-from sgnav.bridge.messages import check_car_id, decode_bool, decode_state
-from sgnav.bridge.node import HEARTBEAT_KEY, Node, control_publisher, key, safety_config
+from sgnav.bridge.messages import NodeStatus, check_car_id, decode_bool, decode_state
+from sgnav.bridge.node import HEARTBEAT_KEY, Node, control_publisher, key, safety_config, safety_health, status_values
 from sgnav.bridge.rmw_zenoh import RmwPublisher
 from sgnav.bridge.safety import CarSafety
 
@@ -158,3 +158,9 @@ class DriverNode(Node):
                 last_speed=speed,
             )
         return out
+
+    def health(self) -> NodeStatus:
+        """Its watchdog's verdict on the last setpoint it streamed (:func:`safety_health`) and its status."""
+        with self.lock:
+            level, message = safety_health(self.safety)
+        return NodeStatus(self.name, level, message, status_values(self.status()))

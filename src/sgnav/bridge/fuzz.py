@@ -1,8 +1,9 @@
-"""Fuzzing the bridge's decoders (the five message types and the rmw_zenoh attachment): valid payloads
+"""Fuzzing the bridge's decoders (the seven message types and the rmw_zenoh attachment): valid payloads
 with 1-4 octets changed, cut short or with octets appended, and random buffers. Every decoder must return
 a valid message or raise :class:`Rejected` with one of :data:`~sgnav.bridge.messages.REASONS`; anything
 else (another exception, or a message with a non-finite number, a yaw outside [-pi, pi], a negative stamp,
-or an attachment out of its ranges) is an escape.
+an attachment out of its ranges, a status of another node or level, attention weights that are not a
+distribution's share) is an escape.
 
     python -m sgnav.bridge.fuzz --inputs 1000000 --out experiments/results/fuzz     (make fuzz)
 """
@@ -22,19 +23,25 @@ from pathlib import Path
 
 from sgnav.bridge.messages import (
     REASONS,
+    STATUS_LEVELS,
     CarState,
+    NodeStatus,
     Pose2D,
     Rejected,
     VelocityCommand,
+    decode_attention,
     decode_bool,
     decode_command,
     decode_pose,
     decode_state,
+    decode_status,
     decode_twist,
+    encode_attention,
     encode_bool,
     encode_command,
     encode_pose,
     encode_state,
+    encode_status,
     encode_twist,
 )
 from sgnav.bridge.rmw_zenoh import GID_SIZE, Attachment, decode_attachment
@@ -42,6 +49,7 @@ from sgnav.bridge.rmw_zenoh import GID_SIZE, Attachment, decode_attachment
 log = logging.getLogger("sgnav.bridge")
 
 CAR = "robot"
+HUMANS = 5
 MUTATIONS = ("octets", "truncate", "append", "random")
 DECODERS: dict[str, Callable[[bytes], object]] = {
     "state": lambda p: decode_state(p, None, CAR),
@@ -49,6 +57,8 @@ DECODERS: dict[str, Callable[[bytes], object]] = {
     "twist": lambda p: decode_twist(p, None),
     "pose": lambda p: decode_pose(p, None, "map"),
     "bool": lambda p: decode_bool(p, None),
+    "status": lambda p: decode_status(p, None, CAR),
+    "attention": lambda p: decode_attention(p, None, HUMANS),
     "attachment": decode_attachment,
 }
 """Each decoder as a subscriber calls it (the encoding unchecked, so that only the bytes are under test)."""
@@ -73,6 +83,13 @@ def valid_payload(kind: str, rng: random.Random) -> bytes:
         return encode_pose(Pose2D(stamp, _number(rng), _number(rng), yaw), little_endian=little)
     if kind == "bool":
         return encode_bool(rng.random() < 0.5, little_endian=little)
+    if kind == "status":
+        values = {f"counters.rejected_{r}": str(rng.randint(0, 10**6)) for r in rng.sample(REASONS, rng.randint(0, 4))}
+        status = NodeStatus(CAR, rng.choice(STATUS_LEVELS), rng.choice(("", "no_command", "estop")), values)
+        return encode_status(status, little_endian=little)
+    if kind == "attention":
+        w = [rng.random() for _ in range(HUMANS + 1)]
+        return encode_attention([x / sum(w) for x in w[1:]], little_endian=little)
     if kind == "attachment":
         return Attachment(rng.randint(1, 2**63 - 1), rng.randint(0, 2**63 - 1), rng.randbytes(GID_SIZE)).encode()
     raise ValueError(f"unknown decoder {kind!r}; expected one of {', '.join(DECODERS)}")
@@ -103,6 +120,13 @@ def invalid(kind: str, msg: object) -> str | None:
     if kind == "attachment":
         ok = isinstance(msg, Attachment) and msg.sequence >= 1 and msg.timestamp >= 0 and len(msg.gid) == GID_SIZE
         return None if ok else f"not a valid attachment: {msg!r}"
+    if kind == "status":
+        ok = isinstance(msg, NodeStatus) and msg.node == CAR and msg.level in STATUS_LEVELS
+        ok = ok and isinstance(msg.message, str) and all(isinstance(v, str) for v in msg.values.values())
+        return None if ok else f"not a valid status: {msg!r}"
+    if kind == "attention":
+        ok = len(msg) == HUMANS and all(isinstance(w, float) and 0 <= w <= 1 for w in msg) and sum(msg) <= 1 + 1e-4
+        return None if ok else f"not attention weights: {msg!r}"
     if kind == "twist":
         numbers = {"vx": msg[0], "vy": msg[1]}
     else:

@@ -1,13 +1,15 @@
 """``role=gcs``: the ground control station in the browser, served on ``gcs.host:gcs.port`` (127.0.0.1
 by default) by aiohttp: a live map of every car (position, heading, velocity, trail), the robot's
-current subgoal, each car's health, the fleet e-stop and its release, and the start and stop of a
-recording (a ROS 2 bag in MCAP, :mod:`sgnav.bridge.recording`).
+current subgoal and its attention over the humans, each car's health, the fleet e-stop and its release,
+and the start and stop of a recording (a ROS 2 bag in MCAP, :mod:`sgnav.bridge.recording`).
 
 The page (``gcs.html``) holds a WebSocket to ``/ws``: the station pushes a snapshot of the fleet at
 ``gcs.rate_hz`` and takes the operator's commands (``estop``, ``release``, ``record_start``,
-``record_stop``). Health is what the station hears: each car's state and command ages (node clock), its
-liveliness token, and the watchdog verdict a car's driver would reach from the same ages (state older
-than ``safety.state_timeout``, command older than ``safety.cmd_timeout``, e-stop engaged). An e-stop
+``record_stop``). Health is both what the station hears (each car's state and command ages on its own
+clock, its liveliness token, and the watchdog verdict a car's driver would reach from the same ages:
+state older than ``safety.state_timeout``, command older than ``safety.cmd_timeout``, e-stop engaged) and
+what every node reports on ``sgnav/<node>/status`` (its level, the reason it stands still, its safety
+stops and rejection counters; a car's decision maker and its driver each report). An e-stop
 goes out on ``sgnav/engage_estop``, a release on ``sgnav/estop``: under TLS the station's identity
 (``gcs``) is the only one whose release the router lets through.
 """
@@ -22,14 +24,15 @@ import time
 from collections import deque
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import zenoh
 from aiohttp import WSMsgType, web
 from omegaconf import DictConfig
 
-from sgnav.bridge.commands import command_format
-from sgnav.bridge.messages import BOOL, ODOMETRY, CarState, decode_state, encode_bool
-from sgnav.bridge.node import FLEET_ENGAGE_KEY, FLEET_ESTOP_KEY, ROBOT, StateListener
+from sgnav.bridge.listener import FleetListener
+from sgnav.bridge.messages import BOOL, CarState, NodeStatus, encode_bool
+from sgnav.bridge.node import FLEET_ENGAGE_KEY, FLEET_ESTOP_KEY, ROBOT, SERVICE_NODES
 from sgnav.bridge.recording import BagWriter
 
 log = logging.getLogger("sgnav.bridge")
@@ -37,7 +40,7 @@ log = logging.getLogger("sgnav.bridge")
 COMMANDS = ("estop", "release", "record_start", "record_stop")
 
 
-class GcsNode(StateListener):
+class GcsNode(FleetListener):
     """The ground station's session and web server (see the module)."""
 
     def __init__(self, cfg: DictConfig) -> None:
@@ -46,8 +49,9 @@ class GcsNode(StateListener):
         self.host, self.port, self.rate = str(g.host), int(g.port), float(g.rate_hz)
         self.trails: dict[str, deque] = {c: deque(maxlen=int(g.trail)) for c in self.cars}
         self.commands: dict[str, tuple[float, float, float]] = {}
-        self.formats = {c: command_format(cfg, c) for c in self.cars}
         self.subgoal: tuple[float, float] | None = None
+        self.attention: tuple[float, ...] | None = None
+        self.reports: dict[str, tuple[NodeStatus, float]] = {}
         self.alive: set[str] = set()
         self.estop_engaged = False
         self.bag: BagWriter | None = None
@@ -60,42 +64,24 @@ class GcsNode(StateListener):
         with self.lock:
             self.trails[car].append((round(state.x, 3), round(state.y, 3)))
 
-    def on_state(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "state", lambda p, e, car: decode_state(p, e, car, self.known))
-        if got is not None:
-            self.record(sample, ODOMETRY)
-            self.keep_state(*got, self.clock.now())
-
-    def on_command(self, sample: zenoh.Sample) -> None:
+    def heard(
+        self, topic: str, who: str | None, value: Any, sample: zenoh.Sample, ros_type: str, stamp: float | None
+    ) -> None:
         now = self.clock.now()
-
-        def decode(p: bytes, e: str | None, car: str):
-            with self.lock:
-                yaw = self.states[car][0].yaw if car in self.states else 0.0
-            return self.formats[car].decode(p, e, car, yaw, now)
-
-        got = self.accept(sample, "cmd", decode)
-        if got is not None:
-            car, cmd = got
-            self.record(sample, self.formats[car].ros_type)
-            with self.lock:
-                self.commands[car] = (cmd.vx, cmd.vy, now)
-
-    def on_subgoal(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "subgoal", lambda p, e, car: decode_state(p, e, car, self.known))
-        if got is not None:
-            self.record(sample, ODOMETRY)
-            with self.lock:
-                self.subgoal = (got[1].x, got[1].y)
-
-    def on_estop(self, sample: zenoh.Sample) -> None:
-        got = self.estop_sample(sample)
-        if got is not None:
-            self.record(sample, BOOL)
-            car, value = got
-            if car is None:  # a car's own e-stop shows in its row, through its commands going to zero
-                with self.lock:
-                    self.estop_engaged = value
+        with self.lock:
+            if self.bag is not None:
+                publish_ns = None if stamp is None else round(stamp * 1e9)
+                self.bag.write(str(sample.key_expr), ros_type, sample.payload.to_bytes(), time.time_ns(), publish_ns)
+            if topic == "cmd_vel":
+                self.commands[who] = (value.vx, value.vy, now)
+            elif topic == "subgoal":
+                self.subgoal = (value.x, value.y)
+            elif topic == "attention":
+                self.attention = value
+            elif topic == "status":
+                self.reports[who] = (value, now)
+            elif topic == "estop" and who is None:  # a car's own e-stop shows in its row, its commands at zero
+                self.estop_engaged = value
 
     def on_alive(self, sample: zenoh.Sample) -> None:
         name = str(sample.key_expr).split("/")[1]
@@ -104,11 +90,6 @@ class GcsNode(StateListener):
                 self.alive.discard(name)
             else:
                 self.alive.add(name)
-
-    def record(self, sample: zenoh.Sample, ros_type: str) -> None:
-        with self.lock:
-            if self.bag is not None:
-                self.bag.write(str(sample.key_expr), ros_type, sample.payload.to_bytes(), time.time_ns())
 
     # --- what the operator does --------------------------------------------------------------------
     def command(self, name: str) -> dict:
@@ -167,24 +148,34 @@ class GcsNode(StateListener):
                     row |= {"x": st.x, "y": st.y, "yaw": st.yaw, "vx": st.vx, "vy": st.vy, "stamp": st.stamp}
                 if cmd is not None:
                     row |= {"cmd_vx": cmd[0], "cmd_vy": cmd[1]}
+                row["reported"] = {n: self._report(n, now) for n in (car, f"{car}_driver") if n in self.reports}
                 cars[car] = row
             return {
                 "t": now,
                 "robot": ROBOT,
                 "cars": cars,
                 "subgoal": self.subgoal,
+                "attention": None if self.attention is None else dict(zip(self.cars[1:], self.attention, strict=True)),
+                "services": {n: self._report(n, now) for n in sorted(self.reports) if n in SERVICE_NODES},
                 "estop": self.estop_engaged,
                 "recording": self.bag is not None,
                 "counters": dict(self.counters),
             }
 
+    def _report(self, node: str, now: float) -> dict:
+        """A node's last status as the page shows it (its age in s on this node's clock); under the lock."""
+        status, received = self.reports[node]
+        return {
+            "level": status.level,
+            "message": status.message,
+            "values": status.values,
+            "age": round(now - received, 3),
+        }
+
     # --- the node ----------------------------------------------------------------------------------
     def setup(self) -> None:
         super().setup()
         s = self.session
-        s.declare_subscriber("sgnav/*/cmd_vel", self.on_command)
-        s.declare_subscriber("sgnav/*/subgoal", self.on_subgoal)
-        self.declare_estop_subscribers(self.on_estop, "*")
         s.liveliness().declare_subscriber("sgnav/*/alive", self.on_alive, history=True)
         self.engage = self.publisher(FLEET_ENGAGE_KEY, BOOL, control=True)
         self.release = self.publisher(FLEET_ESTOP_KEY, BOOL, control=True)

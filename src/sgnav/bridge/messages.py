@@ -1,5 +1,6 @@
 """ROS 2 messages on the bridge: CDR of ``nav_msgs/msg/Odometry`` (car state), ``geometry_msgs/msg/
-TwistStamped`` (velocity command) and ``std_msgs/msg/Bool`` (e-stop), serialised with rosbags.
+TwistStamped`` (velocity command), ``std_msgs/msg/Bool`` (e-stop), ``diagnostic_msgs/msg/DiagnosticStatus``
+(a node's health) and ``std_msgs/msg/Float32MultiArray`` (the robot's attention), serialised with rosbags.
 
 Decoding accepts every valid XCDR1 (plain CDR) form a DDS writer or bridge sends, and nothing else:
 
@@ -35,6 +36,8 @@ TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 TWIST = "geometry_msgs/msg/Twist"
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 BOOL = "std_msgs/msg/Bool"
+DIAGNOSTIC_STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
+FLOAT32_ARRAY = "std_msgs/msg/Float32MultiArray"
 CMD_FRAMES = ("map", "base_link")
 """Frames of a velocity command: the world (``map``) or the car's body (``<car>/base_link``, REP 103/105:
 x forward, y left), where a ROS 2 base controller takes cmd_vel."""
@@ -57,6 +60,7 @@ REASONS = (
     "unknown_car",
     "engage_only",
     "attachment",
+    "name",
 )
 """Every reason a decoder gives: the counters a subscriber keeps."""
 
@@ -337,3 +341,81 @@ def decode_engage(payload: bytes, enc: str | None) -> bool:
     if not decode_bool(payload, enc):
         raise Rejected("engage_only", "a release on an engage-only e-stop key")
     return True
+
+
+STATUS_LEVELS = ("ok", "warn", "error", "stale")
+"""A node's health, as DiagnosticStatus's level byte 0 .. 3 (OK, WARN, ERROR, STALE)."""
+MAX_STATUS_BYTES = 16384
+"""The largest status payload a receiver decodes: a node's counters fit in a few hundred bytes."""
+
+
+@dataclass(frozen=True)
+class NodeStatus:
+    """A node's health: its name, a level of :data:`STATUS_LEVELS`, a one-line message (the reason it is
+    not ok), and named values (its counters, stops and settings) as strings."""
+
+    node: str
+    level: str
+    message: str
+    values: dict[str, str]
+
+
+def encode_status(status: NodeStatus, *, little_endian: bool = True) -> bytes:
+    """CDR DiagnosticStatus: name and hardware_id the node's name, level byte, message, key-value pairs."""
+    check_car_id(status.node)
+    if status.level not in STATUS_LEVELS:
+        raise ValueError(f"status level must be one of {', '.join(STATUS_LEVELS)}, got {status.level!r}")
+    pairs = [_T["diagnostic_msgs/msg/KeyValue"](key=str(k), value=str(v)) for k, v in status.values.items()]
+    msg = _T[DIAGNOSTIC_STATUS](
+        level=STATUS_LEVELS.index(status.level),
+        name=status.node,
+        message=status.message,
+        hardware_id=status.node,
+        values=pairs,
+    )
+    return _serialize(msg, DIAGNOSTIC_STATUS, little_endian)
+
+
+def decode_status(payload: bytes, enc: str | None, node: str) -> NodeStatus:
+    """The status of ``node`` (the node named by the key) from a DiagnosticStatus payload; Rejected when it
+    is larger than :data:`MAX_STATUS_BYTES`, names another node, has an unknown level or repeats a key."""
+    if len(payload) > MAX_STATUS_BYTES:
+        raise Rejected("size", f"{len(payload)} bytes, at most {MAX_STATUS_BYTES} for a status")
+    msg = _deserialize(payload, enc, DIAGNOSTIC_STATUS)
+    if msg.name != node or msg.hardware_id != node:
+        raise Rejected("name", f"status of {msg.name!r} ({msg.hardware_id!r}) on the key of {node!r}")
+    level = int(msg.level)
+    if not 0 <= level < len(STATUS_LEVELS):
+        raise Rejected("decode", f"status level {level}, expected 0 .. {len(STATUS_LEVELS) - 1}")
+    values = {kv.key: kv.value for kv in msg.values}
+    if len(values) != len(msg.values):
+        raise Rejected("decode", "a status key appears twice")
+    return NodeStatus(node, STATUS_LEVELS[level], msg.message, values)
+
+
+def encode_attention(weights: list[float] | np.ndarray, label: str = "humans", *, little_endian: bool = True) -> bytes:
+    """CDR Float32MultiArray: one weight per human in the fleet's order (``car_0`` ..), one dimension."""
+    data = np.asarray(weights, dtype=np.float32).reshape(-1)
+    dim = _T["std_msgs/msg/MultiArrayDimension"](label=label, size=data.size, stride=data.size)
+    msg = _T[FLOAT32_ARRAY](layout=_T["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0), data=data)
+    return _serialize(msg, FLOAT32_ARRAY, little_endian)
+
+
+def decode_attention(payload: bytes, enc: str | None, humans: int) -> tuple[float, ...]:
+    """The robot's attention over ``humans`` humans (weights in [0, 1], summing to at most 1: the rest is
+    the robot's attention to itself) from a Float32MultiArray payload; Rejected otherwise."""
+    if len(payload) > 64 + 4 * humans + 256:  # header, layout with a short label, the weights
+        raise Rejected("size", f"{len(payload)} bytes for {humans} weights")
+    msg = _deserialize(payload, enc, FLOAT32_ARRAY)
+    dims = msg.layout.dim
+    if len(dims) != 1 or dims[0].size != humans or msg.layout.data_offset != 0 or len(msg.data) != humans:
+        raise Rejected(
+            "size", f"{len(msg.data)} weights in layout {[(d.label, d.size) for d in dims]}, expected {humans}"
+        )
+    with np.errstate(invalid="ignore"):  # a signalling NaN warns when cast
+        w = np.asarray(msg.data, dtype=np.float64)
+    if not np.isfinite(w).all():
+        raise Rejected("non_finite", "attention weight")
+    if (w < 0).any() or w.sum() > 1 + 1e-4:
+        raise Rejected("decode", "attention weights must be >= 0 and sum to at most 1")
+    return tuple(float(x) for x in w)

@@ -5,6 +5,10 @@ rejections, the safety limits from the config, and a node that keeps the latest 
 Zenoh callbacks only decode and store (Zenoh forbids blocking calls in them); a control loop per node
 reads what they stored, decides, and publishes. Ages are measured with the receiving node's clock
 (monotonic, times ``clock.time_scale``), never with the sender's stamps.
+
+Every node but the router publishes its health on ``sgnav/<node>/status`` (a DiagnosticStatus: level,
+the reason it is not ok, its counters and stops) every ``1 / clock.status_hz`` wall seconds, from a
+thread of its own, so that the ground station shows what each car itself reports.
 """
 
 from __future__ import annotations
@@ -23,7 +27,18 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.access import fleet_acl, role_identity
 from sgnav.bridge.certs import Identity, identity_files
-from sgnav.bridge.messages import CarState, Rejected, check_car_id, decode_bool, decode_engage, decode_state, encoding
+from sgnav.bridge.messages import (
+    DIAGNOSTIC_STATUS,
+    CarState,
+    NodeStatus,
+    Rejected,
+    check_car_id,
+    decode_bool,
+    decode_engage,
+    decode_state,
+    encode_status,
+    encoding,
+)
 from sgnav.bridge.safety import CarSafety, SafetyConfig
 
 T = TypeVar("T")
@@ -39,6 +54,40 @@ FLEET_ENGAGE_KEY = "sgnav/engage_estop"
 def fleet(num_humans: int) -> list[str]:
     """Car ids: the robot, then one ORCA car per simulated human (``car_0`` ...)."""
     return [ROBOT, *(f"car_{j}" for j in range(num_humans))]
+
+
+def fleet_nodes(cars: list[str]) -> frozenset[str]:
+    """Every node name that may publish a status in a fleet of ``cars``: each car's decision maker and
+    driver, and the fleet's services."""
+    return frozenset([*cars, *(f"{c}_driver" for c in cars), *SERVICE_NODES])
+
+
+SERVICE_NODES = ("world", "mocap", "recorder", "gcs")
+"""The nodes of a fleet that are not a car's."""
+
+
+def status_values(status: dict, prefix: str = "") -> dict[str, str]:
+    """A node's ``status()`` as DiagnosticStatus values: nested keys joined by dots, numbers to 6
+    significant digits, everything else as ``str``."""
+    out: dict[str, str] = {}
+    for k, v in status.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out |= status_values(v, f"{name}.")
+        elif isinstance(v, float):
+            out[name] = format(v, ".6g")
+        else:
+            out[name] = str(v)
+    return out
+
+
+def safety_health(safety: CarSafety) -> tuple[str, str]:
+    """A car's level and message from the reason of its last output: ``error`` under an e-stop, ``warn``
+    while a watchdog holds it at standstill (the reason), ``ok`` while it follows its commands."""
+    reason = safety.reason
+    if reason is None:
+        return "ok", ""
+    return ("error" if reason == "estop" else "warn"), reason
 
 
 def key(car_id: str, topic: str) -> str:
@@ -189,14 +238,20 @@ class Node:
             return control_publisher(self.session, key_expr, ros_type)
         return self.session.declare_publisher(key_expr, encoding=zenoh.Encoding(encoding(ros_type)))
 
-    def accept(self, sample: zenoh.Sample, kind: str, decode: Callable[[bytes, str | None, str | None], T]):
+    def accept(
+        self,
+        sample: zenoh.Sample,
+        kind: str,
+        decode: Callable[[bytes, str | None, str | None], T],
+        names: frozenset[str] | None = None,
+    ):
         """``(car, decode(payload, encoding, car))`` for a valid sample of ``sgnav/<car>/<topic>`` (car
         None for fleet keys such as ``sgnav/estop``), else None with ``rejected_<kind>_<reason>`` counted.
-        A car chunk must name a car of the fleet."""
+        A car chunk must name a car of the fleet (or one of ``names``)."""
         parts = str(sample.key_expr).split("/")
         car = parts[1] if len(parts) == 3 else None
         try:
-            if car is not None and car not in self.known:
+            if car is not None and car not in (self.known if names is None else names):
                 raise Rejected("unknown_car", str(sample.key_expr))
             return car, decode(sample.payload.to_bytes(), self.encoding_of(sample), car)
         except Rejected as e:
@@ -217,6 +272,17 @@ class Node:
         with self.lock:
             return {"node": self.name, "counters": dict(self.counters)}
 
+    def health(self) -> NodeStatus:
+        """What this node publishes on ``sgnav/<name>/status``: ok, with its ``status()`` values."""
+        return NodeStatus(self.name, "ok", "", status_values(self.status()))
+
+    def publish_status(self) -> None:
+        """Publish :meth:`health` every ``1 / clock.status_hz`` wall seconds until the node stops (a thread)."""
+        pub = self.publisher(key(self.name, "status"), DIAGNOSTIC_STATUS, control=False)
+        period = 1.0 / float(self.cfg.clock.status_hz)
+        while not self.stop.wait(period):
+            pub.put(encode_status(self.health()))
+
     def run(self) -> dict:
         for sig in (signal.SIGTERM, signal.SIGINT):
             if threading.current_thread() is threading.main_thread():
@@ -227,6 +293,8 @@ class Node:
             self.setup()
             if self.name != "router":
                 token = self.session.liveliness().declare_token(f"sgnav/{self.name}/alive")
+                if float(self.cfg.clock.status_hz) > 0:
+                    threading.Thread(target=self.publish_status, name=f"{self.name}-status", daemon=True).start()
             self.loop()
         finally:
             try:

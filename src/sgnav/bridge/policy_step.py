@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 from tensordict import TensorDict
 
 from sgnav.policies import get_policy
+from sgnav.policies.attention import attention_reader
 from sgnav.sim.config import crowdnav_config
 from sgnav.sim.kinematics import action_velocities, subgoal_offsets
 
@@ -42,6 +43,7 @@ class PolicyStepper:
         self.period = None if period is None else int(period)
         self.actions = action_velocities(self.cfg.robot_v_pref, self.cfg.speed_samples, self.cfg.rotation_samples)
         self.num_subgoals = subgoal_offsets().shape[0]
+        self.read_attention = attention_reader(self.policy)
         self.reset()
 
     def reset(self) -> None:
@@ -95,3 +97,11 @@ class PolicyStepper:
             return None
         pos = self.last["subgoal_pos"].reshape(2)
         return float(pos[0]), float(pos[1])
+
+    @torch.no_grad()
+    def attention(self) -> list[float] | None:
+        """The robot's attention over the humans [N] in the last step's observation (the rest of 1 is its
+        attention to itself); None for policies without attention or before the first step."""
+        if self.read_attention is None or self.last is None:
+            return None
+        return self.read_attention(self.last).reshape(-1).tolist()

@@ -1,23 +1,24 @@
-"""``role=recorder``: every state, command, subgoal and e-stop on the bus, to a ROS 2 bag in MCAP
-(``out/recording/``, :mod:`sgnav.bridge.recording`), a JSON-lines log and a figure."""
+"""``role=recorder``: every state, command, subgoal, attention, status and e-stop on the bus, to a ROS 2
+bag in MCAP (``out/recording/``, :mod:`sgnav.bridge.recording`), a JSON-lines log and a figure."""
 
 from __future__ import annotations
 
 import json
 import time
+from typing import Any
 
 import numpy as np
 import zenoh
 from omegaconf import DictConfig
 
-from sgnav.bridge.commands import command_format
-from sgnav.bridge.messages import BOOL, ODOMETRY, CarState, decode_state
-from sgnav.bridge.node import ROBOT, StateListener
+from sgnav.bridge.listener import FleetListener
+from sgnav.bridge.messages import CarState
+from sgnav.bridge.node import ROBOT
 from sgnav.bridge.recording import BagWriter
 from sgnav.sim.config import crowdnav_config
 
 
-class RecorderNode(StateListener):
+class RecorderNode(FleetListener):
     """Records every valid sample it hears in ``out/recording/`` (their CDR bytes) and the states and
     commands in ``recorder.jsonl``; plots the trajectories at exit."""
 
@@ -38,14 +39,15 @@ class RecorderNode(StateListener):
         }
         self.bag = BagWriter(self.out / "recording", episode)
         self.paths: dict[str, list[tuple[float, float]]] = {}
-        self.formats = {c: command_format(cfg, c) for c in self.cars}
 
     def write(self, row: dict) -> None:
         with self.lock:
             self.file.write(json.dumps(row) + "\n")
 
-    def record(self, sample: zenoh.Sample, ros_type: str, stamp: float | None = None) -> None:
-        """An accepted sample's bytes to the bag (``stamp``: its header's, s)."""
+    def heard(
+        self, topic: str, who: str | None, value: Any, sample: zenoh.Sample, ros_type: str, stamp: float | None
+    ) -> None:
+        """Every valid sample's bytes to the bag (with its header's stamp), each command to the log."""
         with self.lock:
             self.bag.write(
                 str(sample.key_expr),
@@ -54,47 +56,14 @@ class RecorderNode(StateListener):
                 time.time_ns(),
                 None if stamp is None else round(stamp * 1e9),
             )
-
-    def on_state(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "state", lambda p, e, car: decode_state(p, e, car, self.known))
-        if got is not None:
-            self.record(sample, ODOMETRY, got[1].stamp)
-            self.keep_state(*got, self.clock.now())
-
-    def on_subgoal(self, sample: zenoh.Sample) -> None:
-        got = self.accept(sample, "subgoal", lambda p, e, car: decode_state(p, e, car, self.known))
-        if got is not None:
-            self.record(sample, ODOMETRY, got[1].stamp)
-
-    def on_estop(self, sample: zenoh.Sample) -> None:
-        if self.estop_sample(sample) is not None:
-            self.record(sample, BOOL)
+        if topic == "cmd_vel":
+            self.write({"t": self.clock.now(), "kind": "cmd_vel", "car": who, "vx": value.vx, "vy": value.vy})
 
     def keep_state(self, car: str, state: CarState, now: float) -> None:
         super().keep_state(car, state, now)
         self.write({"t": now, "kind": "state", "car": car, "x": state.x, "y": state.y, "vx": state.vx, "vy": state.vy})
         with self.lock:
             self.paths.setdefault(car, []).append((state.x, state.y))
-
-    def on_command(self, sample: zenoh.Sample) -> None:
-        now = self.clock.now()
-        got = self.accept(sample, "cmd", lambda p, e, car: self.formats[car].decode(p, e, car, self.yaw(car), now))
-        if got is not None:
-            car, cmd = got
-            stamped = self.formats[car].message != "twist"  # a plain Twist has no stamp of its own
-            self.record(sample, self.formats[car].ros_type, cmd.stamp if stamped else None)
-            self.write({"t": now, "kind": "cmd_vel", "car": car, "vx": cmd.vx, "vy": cmd.vy})
-
-    def yaw(self, car: str) -> float:
-        """The car's last known yaw (rad), to read a base_link command in the world frame."""
-        with self.lock:
-            return self.states[car][0].yaw if car in self.states else 0.0
-
-    def setup(self) -> None:
-        super().setup()
-        self.session.declare_subscriber("sgnav/*/cmd_vel", self.on_command)
-        self.session.declare_subscriber("sgnav/*/subgoal", self.on_subgoal)
-        self.declare_estop_subscribers(self.on_estop, "*")
 
     def shutdown(self) -> None:
         import matplotlib

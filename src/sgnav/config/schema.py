@@ -354,6 +354,7 @@ class ClockSchema:
     state_hz: float = spec(gt=0, unit="Hz")
     physics_hz: float = spec(gt=0, unit="Hz")
     heartbeat_hz: float = spec(gt=0, unit="Hz")
+    status_hz: float = spec(ge=0, unit="Hz")
     start_timeout: float = spec(gt=0, unit="s")
 
 

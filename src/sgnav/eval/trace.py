@@ -2,21 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 from omegaconf import DictConfig
-from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import step_mdp
 
 from sgnav.envs.factory import base_env, make_env
-from sgnav.models import STGANetQ
 from sgnav.policies import get_policy
-from sgnav.policies.lm_sarl import OneStepLookahead
+from sgnav.policies.attention import attention_reader
 from sgnav.sim.rewards import Outcome
 
 
@@ -59,24 +56,6 @@ class EpisodeTrace:
     def times(self) -> np.ndarray:
         """Time of each state row (s), [S + 1]."""
         return np.arange(self.steps + 1) * self.time_step
-
-
-def attention_reader(policy: TensorDictModuleBase) -> Callable[[TensorDictBase], torch.Tensor] | None:
-    """A function giving the robot's attention over the humans [B, N] for an observation: the current-slice
-    weights of the ST-GANet Q-network that writes ``action_value``, or SARL's attention pooling in the
-    current state for a lookahead policy; None for policies without attention (ORCA)."""
-    for m in policy.modules():
-        if isinstance(m, TensorDictModule) and isinstance(m.module, STGANetQ) and "action_value" in m.out_keys:
-            net = m.module
-            return lambda td: net.attention(td["robot_state"], td["human_history"])[..., -1, 1:]
-        if isinstance(m, OneStepLookahead):
-
-            def sarl_attention(td: TensorDictBase, value=m.value) -> torch.Tensor:
-                humans = td["human_states"]
-                return value.net.value_and_attention(td["robot_state"], humans, value.maps(humans))[1]
-
-            return sarl_attention
-    return None
 
 
 @torch.no_grad()
