@@ -14,6 +14,7 @@
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
+    python -m sgnav.report subgoals --policy sg_hdrl=CKPT [--policy sg_hdrl=CKPT2 --label A --label B] --out DIR
     python -m sgnav.report compare --group LABEL EVAL [EVAL ...] --group LABEL2 EVAL ... --out DIR
 
 Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.num_humans=8``,
@@ -176,6 +177,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("subgoals", "how often the high level picks each subgoal on the test episodes", policies="many")
+    p.add_argument("--label", action="append", default=None, help="one per --policy (default: NAME or CHECKPOINT)")
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, required=True)
     p = add("compare", "recipes side by side: each seed's evaluation, each recipe's mean +- std", overrides=False)
     p.add_argument(
         "--group",
@@ -329,6 +335,19 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.tables import cross_table
 
         written += [cross_table(args.results, args.out), args.out / "cross.csv"]
+    elif args.command == "subgoals":
+        from sgnav.eval.subgoals import subgoal_figure, write_counts
+        from sgnav.eval.trace import trace_policy
+
+        labels = args.label or [ckpt or name for name, ckpt in args.policy]
+        if len(labels) != len(args.policy) or len(set(labels)) != len(labels):
+            raise SystemExit(f"--label: one distinct label per --policy, got {labels} for {len(args.policy)}")
+        traces = {}
+        for label, (name, ckpt) in zip(labels, args.policy, strict=True):
+            cfg = eval_config([f"policy={name}", *args.overrides])
+            traces[label] = trace_policy(cfg.env, cfg.policy, ckpt, args.seed, args.episodes)
+        written.append(write_counts(traces, args.out / "subgoals.csv"))
+        written.append(_save(subgoal_figure(traces), args.out / "subgoals.png"))
     elif args.command == "compare":
         from sgnav.eval.compare import compare
 

@@ -37,6 +37,7 @@ def test_trace_kinematics_and_held_subgoals(sg_traces):
     # The subgoal is fixed in the world between decisions.
     np.testing.assert_array_equal(t.subgoal_pos[1::2], t.subgoal_pos[0::2][: t.subgoal_pos[1::2].shape[0]])
     assert np.argmax(t.action_value, axis=-1).tolist() == t.action.tolist()
+    assert t.subgoal.reshape(-1).tolist() == np.repeat(np.argmax(t.subgoal_value[0::2], -1), 2)[: t.steps].tolist()
     assert t.attention.shape == (t.steps, 5) and (t.attention > 0).all() and (t.attention.sum(-1) < 1).all()
     assert t.outcome == Outcome.SUCCESS and np.linalg.norm(t.robot_pos[-1] - t.goal) < t.robot_radius
 

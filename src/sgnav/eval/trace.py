@@ -43,6 +43,7 @@ class EpisodeTrace:
     v_pref: float = 1.0
     speed_samples: int = 5
     rotation_samples: int = 16
+    subgoal: np.ndarray | None = None
     subgoal_pos: np.ndarray | None = None
     subgoal_value: np.ndarray | None = None
     decision: np.ndarray | None = None
@@ -77,7 +78,7 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     for k in range(max_steps):
         td = policy(td)
         step = {"action": td["action"]}
-        for key in ("action_value", "subgoal_pos", "subgoal_value"):
+        for key in ("action_value", "subgoal", "subgoal_pos", "subgoal_value"):
             if key in td.keys():
                 step[key] = td[key]
         if "option_step" in td.keys():
