@@ -30,6 +30,7 @@ bench:
   latency_repeats: 200     # batch-1 decisions timed for the latency
   train_minutes: 0.5        # length of the training-throughput run per policy and collector (0: skip)
   train_collectors: [sync, async]   # one process, or collection in a second process (train.collector)
+  train_parallel_levels: [false, true]   # train.parallel_levels of each run (true: sg_hdrl only, the one with two levels)
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
 
 hydra:

@@ -37,6 +37,29 @@ def test_committed_tables_are_what_the_committed_runs_give(tmp_path):
     assert write_bench_tables(tmp_path).read_text() == (BENCH / "bench.md").read_text()
 
 
+def test_the_training_table_sets_every_loop_against_the_serial_sync_one():
+    def rows(policy, collector, parallel, frames):
+        where = {"policy": policy, "collector": collector} | ({} if parallel is None else {"parallel_levels": parallel})
+        return [
+            {"name": "train_frames", **where, "value": frames},
+            {"name": "train_updates", **where, "value": frames / 50},
+            {"name": "train_core_seconds", **where, "value": 800.0},
+        ]
+
+    train = [
+        *rows("sg_hdrl", "sync", False, 1000.0),
+        *rows("sg_hdrl", "async", False, 1300.0),
+        *rows("sg_hdrl", "sync", True, 1200.0),
+        *rows("sg_hdrl", "async", True, 1600.0),
+        *rows("sg_hdrl_l", "sync", None, 2000.0),  # an older run: no parallel_levels field, serial
+        *rows("sg_hdrl_l", "async", None, 2500.0),
+    ]
+    md = bench_markdown(ROWS, train)
+    assert "| `sg_hdrl` | in turn | 1,000 | 1,300 | 1.00x / 1.30x | 20.0 / 26.0 | 800 / 800 |" in md
+    assert "| `sg_hdrl` | at once | 1,200 | 1,600 | 1.20x / 1.60x | 24.0 / 32.0 | 800 / 800 |" in md
+    assert "| `sg_hdrl_l` |  | 2,000 | 2,500 | 1.00x / 1.25x | 40.0 / 50.0 | 800 / 800 |" in md
+
+
 def test_the_bridge_line_takes_make_bench_bridge_where_it_ran():
     tcp = {"name": "bridge_cmd_latency", "value": 0.5, "p90": 0.6, "p99": 0.7, "max": 2.0, "messages": 500}
     tls = {"name": "bridge_cmd_latency_tls", "value": 0.6, "p90": 0.7, "p99": 0.8, "max": 3.0, "messages": 500}

@@ -7,6 +7,7 @@ in the same run, ``reference`` and ``ratio``.
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import resource
@@ -280,10 +281,13 @@ def _cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def training_throughput(policy: str, minutes: float, collector: str = "sync") -> dict[str, float]:
+def training_throughput(
+    policy: str, minutes: float, collector: str = "sync", parallel_levels: bool = False
+) -> dict[str, float]:
     """Env frames/s, gradient updates/s and CPU core-seconds per 1M frames of the default training loop with
-    ``collector`` (sync or async), over a short real run without demonstrations (for lm_sarl / sarl: of the
-    TD stage, after a short imitation stage whose wall time is not counted; its CPU time is)."""
+    ``collector`` (sync or async) and ``train.parallel_levels``, over a short real run without
+    demonstrations (for lm_sarl / sarl: of the TD stage, after a short imitation stage whose wall time is
+    not counted; its CPU time is)."""
     with tempfile.TemporaryDirectory() as out:
         cfg = _train_config(
             policy,
@@ -291,6 +295,7 @@ def training_throughput(policy: str, minutes: float, collector: str = "sync") ->
                 f"train.out={out}",
                 f"train.time_budget_min={minutes}",
                 f"train.collector={collector}",
+                f"train.parallel_levels={parallel_levels}",
                 "policy.demo_frames=null",  # the steady loop, not the ORCA warm start of sg_hdrl_l
                 "logger=none",
                 "train.progress=false",
@@ -450,19 +455,25 @@ def main(cfg: DictConfig) -> None:
             {"name": "policy_latency_batch1", "policy": policy, "value": round(latency, 3), "unit": "ms", "threads": 1}
         )
         frames_per_s = {}
-        for collector in b.train_collectors if b.train_minutes else []:
-            rates = training_throughput(policy, float(b.train_minutes), collector)
-            frames_per_s[collector] = rates["frames_per_s"]
-            where = {"policy": policy, "collector": collector}
+        levels = [p for p in b.train_parallel_levels if not p or policy == "sg_hdrl"]  # one level: nothing to overlap
+        for collector, parallel in itertools.product(b.train_collectors if b.train_minutes else [], levels):
+            rates = training_throughput(policy, float(b.train_minutes), collector, bool(parallel))
+            frames_per_s[collector, bool(parallel)] = rates["frames_per_s"]
+            where = {"policy": policy, "collector": collector, "parallel_levels": bool(parallel)}
             _emit({"name": "train_frames", **where, "value": round(rates["frames_per_s"], 1), "unit": "env frames/s"})
             _emit({"name": "train_updates", **where, "value": round(rates["updates_per_s"], 2),
                    "unit": "gradient updates/s (one per level)"})  # fmt: skip
             _emit({"name": "train_core_seconds", **where, "value": round(rates["core_s_per_1M_frames"], 1),
                    "unit": "CPU core-s per 1M frames (all processes)"})  # fmt: skip
-        if {"sync", "async"} <= frames_per_s.keys():
-            speedup = frames_per_s["async"] / frames_per_s["sync"]
+        if {("sync", False), ("async", False)} <= frames_per_s.keys():
+            speedup = frames_per_s["async", False] / frames_per_s["sync", False]
             _emit({"name": "train_async_speedup", "policy": policy, "value": round(speedup, 2),
                    "unit": "x (async frames/s over sync)"})  # fmt: skip
+        for (collector, parallel), rate in frames_per_s.items():
+            if parallel and ("sync", False) in frames_per_s:
+                _emit({"name": "train_parallel_levels_speedup", "policy": policy, "collector": collector,
+                       "value": round(rate / frames_per_s["sync", False], 2),
+                       "unit": "x (frames/s with train.parallel_levels over serial sync)"})  # fmt: skip
 
 
 if __name__ == "__main__":

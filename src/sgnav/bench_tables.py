@@ -87,28 +87,45 @@ def policy_table(rows: list[Row]) -> list[str]:
 
 
 def collectors_table(rows: list[Row]) -> list[str]:
-    """The training loops with the sync and async collectors: frames/s, updates/s and CPU cost."""
-    policies = list(dict.fromkeys(r["policy"] for r in _pick(rows, "train_frames") if "collector" in r))
+    """The training loops with the sync and async collectors, the two levels' updates one after the other
+    or at once (``train.parallel_levels``): frames/s, each against the serial sync loop, updates/s and CPU
+    cost. Rows without ``parallel_levels`` (older runs) are serial."""
+    frames = _pick(rows, "train_frames")
+    variants = list(dict.fromkeys((r["policy"], bool(r.get("parallel_levels"))) for r in frames if "collector" in r))
+
+    def value(name: str, policy: str, collector: str, parallel: bool) -> float | None:
+        found = [
+            r
+            for r in _pick(rows, name, policy=policy, collector=collector)
+            if bool(r.get("parallel_levels")) == parallel
+        ]
+        return found[0]["value"] if found else None
+
     body = []
-    for p in policies:
+    for p, parallel in variants:
         got = {
-            (n, c): (_one(rows, n, policy=p, collector=c) or {}).get("value")
+            (n, c): value(n, p, c, parallel)
             for n in ("train_frames", "train_updates", "train_core_seconds")
             for c in ("sync", "async")
         }
-        speedup = _one(rows, "train_async_speedup", policy=p)
+        base = value("train_frames", p, "sync", False)
+        ratios = [
+            f"{got['train_frames', c] / base:.2f}x" if base and got["train_frames", c] else ""
+            for c in ("sync", "async")
+        ]
         body.append(
             [
                 f"`{p}`",
+                "at once" if parallel else "in turn" if (p, True) in variants else "",
                 _num(got["train_frames", "sync"]),
                 _num(got["train_frames", "async"]),
-                f"{speedup['value']:.2f}x" if speedup else "",
+                " / ".join(ratios),
                 f"{_num(got['train_updates', 'sync'], 1)} / {_num(got['train_updates', 'async'], 1)}",
                 f"{_num(got['train_core_seconds', 'sync'])} / {_num(got['train_core_seconds', 'async'])}",
             ]
         )
-    header = ["policy", "sync frames/s", "async frames/s", "async / sync", "updates/s sync / async"]
-    return _table([*header, "CPU core-s per 1M frames sync / async"], body)
+    header = ["policy", "levels' updates", "sync frames/s", "async frames/s", "sync / async over serial sync"]
+    return _table([*header, "updates/s sync / async", "CPU core-s per 1M frames sync / async"], body)
 
 
 def bench_markdown(bench: list[Row], train: list[Row] | None = None, bridge: list[Row] | None = None) -> str:

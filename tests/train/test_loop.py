@@ -228,3 +228,19 @@ def test_polyak_update_matches_torchrls_soft_update():
     ours_target.step()
     after = ours_loss.target_value_network_params.flatten_keys()
     assert any(not torch.equal(before[k], after[k]) for k in after.keys())
+
+
+def test_the_levels_updated_in_two_threads_give_the_same_run_bit_for_bit(tmp_path):
+    runs = {}
+    for parallel in (False, True):
+        out = tmp_path / f"parallel_{parallel}"
+        tiny = [*TINY[:-2], "train.total_frames=256", "train.updates_per_batch=2", "train.threads=1"]
+        run("sgnav.train", "policy=sg_hdrl", f"train.out={out}", f"train.parallel_levels={parallel}", *tiny)
+        runs[parallel] = load_checkpoint(out / "last.pt")
+    serial, parallel = runs[False], runs[True]
+    assert serial.state["counters"]["updates"] == parallel.state["counters"]["updates"] > 0
+    for net in serial.state["nets"]:
+        a, b = serial.state["nets"][net], parallel.state["nets"][net]
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a), net
+    for opt in ("low_opt", "high_opt"):  # the high level's optimiser took its steps too
+        assert serial.state[opt]["state"][0]["step"] == parallel.state[opt]["state"][0]["step"] > 0

@@ -238,6 +238,7 @@ class TrainSchema:
     select_margin: float = spec(ge=0, le=1)
     success_window: int = spec(ge=1)
     threads: int = spec(ge=1)
+    parallel_levels: bool = spec()
     snapshots: bool = spec()
     progress: bool = spec()
     imitation: ImitationSchema = spec()
@@ -317,6 +318,7 @@ class BenchSchema:
     latency_repeats: int = spec(ge=1)
     train_minutes: float = spec(ge=0, unit="min")
     train_collectors: list[Literal["sync", "async"]] = spec()
+    train_parallel_levels: list[bool] = spec()
     bridge_messages: int = spec(ge=0)
 
     def rules(self, root: Any) -> Iterator[Problem]:

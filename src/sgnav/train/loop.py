@@ -5,6 +5,11 @@ buffer with R_L = R_E + alpha * R_I and the subgoal held on both sides of the tr
 decision goes, once its option has ended, to the high-level buffer as one SMDP transition
 (``OptionTransitions``). Each level has its own DQN loss and discount (gamma_l per step, gamma_h per
 decision), target network, optimiser and epsilon schedule. Read top to bottom, as CleanRL's dqn.py.
+
+With ``train.parallel_levels`` the two levels' gradient steps run at once, the high level's in a second
+thread (torch releases the GIL in its kernels, the backward pass and the optimiser): both batches are
+drawn first, in the serial loop's order, and the updates share nothing and draw no random numbers, so
+the run is the same bit for bit.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import logging
 import math
 import warnings
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import torch
@@ -267,6 +273,7 @@ def train(cfg: DictConfig) -> Path:
         name, counters, tc, int(tc.total_frames), int(tc.val_interval_frames), out, logger, validate, save
     )
     loss_l = loss_h = math.nan
+    levels = ThreadPoolExecutor(1, thread_name_prefix="high-level") if hier and tc.parallel_levels else None
     for data in collector:
         tracker.record(data)
         counters["next_train_seed"] = next_train_seed(env, data)
@@ -291,9 +298,17 @@ def train(cfg: DictConfig) -> Path:
             log.info("pre-training on %d demonstration frames: %d updates", counters["frames"], updates)
         if counters["frames"] >= tc.warmup_frames:
             for _ in range(updates):
-                loss_l = _dqn_update(low_loss, low_opt, low_target, low_rb.sample(), tc.grad_clip, margin)
+                low_batch = low_rb.sample()
+                high_args = None
                 if hier and len(high_rb) >= tc.batch_size:
-                    loss_h = _dqn_update(high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
+                    high_args = (high_loss, high_opt, high_target, high_rb.sample(), tc.grad_clip)
+                parallel = levels is not None and high_args is not None
+                pending = levels.submit(_dqn_update, *high_args) if parallel else None
+                loss_l = _dqn_update(low_loss, low_opt, low_target, low_batch, tc.grad_clip, margin)
+                if pending is not None:
+                    loss_h = pending.result()
+                elif high_args is not None:
+                    loss_h = _dqn_update(*high_args)
                 counters["updates"] += 1
             # No weight push: the collector acts with these modules (sync) or reads them from shared
             # memory (async); update_policy_weights_ would only copy them again, every batch.
@@ -302,6 +317,8 @@ def train(cfg: DictConfig) -> Path:
             break
     tracker.close()
     collector.shutdown()
+    if levels is not None:
+        levels.shutdown()
     final = save(out / "last.pt")
     logger.close()
     log.info(
