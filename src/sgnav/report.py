@@ -14,6 +14,7 @@
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
+    python -m sgnav.report pick RUN_OR_CURVE [...] --margin 0.005 --out DIR
     python -m sgnav.report subgoals --policy sg_hdrl=CKPT [--policy sg_hdrl=CKPT2 --label A --label B] --out DIR
     python -m sgnav.report compare --group LABEL EVAL [EVAL ...] --group LABEL2 EVAL ... --out DIR
 
@@ -24,6 +25,7 @@ Trailing ``KEY=VALUE`` arguments are Hydra overrides of the eval config (``env.n
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import shlex
@@ -177,6 +179,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("pick", "what the selection rule and success alone pick among recorded validations", overrides=False)
+    p.add_argument("sources", nargs="+", type=Path, help="run folders, training logs or select-best learning_curve.csv")
+    p.add_argument("--margin", type=float, required=True, help="the rule's success margin (train.select_margin)")
+    p.add_argument("--out", type=Path, required=True)
     p = add("subgoals", "how often the high level picks each subgoal on the test episodes", policies="many")
     p.add_argument("--label", action="append", default=None, help="one per --policy (default: NAME or CHECKPOINT)")
     p.add_argument("--episodes", type=count, default=500)
@@ -335,6 +341,15 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.tables import cross_table
 
         written += [cross_table(args.results, args.out), args.out / "cross.csv"]
+    elif args.command == "pick":
+        from sgnav.eval.learning_curve import picks, picks_markdown
+
+        results = [picks(src, args.margin) for src in args.sources]
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "picks.json").write_text(json.dumps(results, indent=2) + "\n")
+        command = "python -m sgnav.report " + shlex.join(args.argv)
+        (args.out / "picks.md").write_text(picks_markdown(results) + f"\nWritten by `{command}`.\n")
+        written += [args.out / "picks.json", args.out / "picks.md"]
     elif args.command == "subgoals":
         from sgnav.eval.subgoals import subgoal_figure, write_counts
         from sgnav.eval.trace import trace_policy

@@ -1,6 +1,7 @@
 """Test-set learning curve of a training run: every snapshot (``train.snapshots=true``) evaluated on the
 test episodes, against env frames and wall-clock minutes; and best.pt chosen again among the snapshots on
-a larger validation set, by training's own rule (``sgnav.selection``)."""
+a larger validation set, by training's own rule (``sgnav.selection``); and what that rule and the older
+one (success alone) pick among the validations a run already recorded."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
 from sgnav.policies import get_policy
+from sgnav.runlog import find_log, read_rows
 from sgnav.selection import Validation, pick
 
 log = logging.getLogger("sgnav.report")
@@ -120,3 +122,54 @@ def curve_figure(rows: list[dict], episodes: str = "test") -> Figure:
     axes[0].legend()
     fig.tight_layout()
     return fig
+
+
+def recorded_validations(path: str | Path) -> list[Validation]:
+    """The validations a file records: a validation curve (``select-best``'s ``learning_curve.csv``) or a
+    training log (its rows with ``val_success``; time to goal NaN where the log predates it)."""
+    path = Path(path)
+    if path.suffix == ".csv" and not path.name.startswith("log"):
+        with path.open() as f:
+            rows = list(csv.DictReader(f))
+        if not rows or "success_rate" not in rows[0]:
+            raise ValueError(f"{path}: not a validation curve (no success_rate column)")
+        return [Validation(int(r["frames"]), float(r["success_rate"]), _time(r["time_to_goal_mean"])) for r in rows]
+    rows = [r for r in read_rows(find_log(path)) if r.get("val_success")]
+    return [Validation(int(r["frames"]), float(r["val_success"]), _time(r.get("val_time_to_goal"))) for r in rows]
+
+
+def _time(cell: str | None) -> float:
+    return float(cell) if cell else math.nan
+
+
+def picks(path: str | Path, margin: float) -> dict:
+    """What the rule (:func:`sgnav.selection.pick`, ``margin``) and success alone (the rule before it:
+    the highest success, the latest of ties) pick among the validations ``path`` records."""
+    vals = recorded_validations(path)
+    if not vals:
+        raise ValueError(f"{path}: no validations recorded")
+    rule = vals[pick(vals, margin)]
+    top = max(v.success for v in vals)
+    older = [v for v in vals if v.success == top][-1]
+    return {
+        "source": str(path),
+        "validations": len(vals),
+        "margin": margin,
+        "rule": rule._asdict(),
+        "success_alone": older._asdict(),
+    }
+
+
+def picks_markdown(results: list[dict]) -> str:
+    """One row per file: the rule's pick and the success-alone pick (frames, success, time to goal)."""
+    lines = [
+        "| validations of | count | the rule's pick: frames, success, time to goal (s) | success alone's |",
+        "|---|---|---|---|",
+    ]
+    for r in results:
+        cells = [
+            f"{v['frames'] / 1e6:.1f}M, {v['success']:.3f}, {v['time_to_goal']:.2f}"
+            for v in (r["rule"], r["success_alone"])
+        ]
+        lines.append(f"| `{r['source']}` | {r['validations']} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines) + "\n"
