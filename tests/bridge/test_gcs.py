@@ -123,6 +123,10 @@ def test_the_page_shows_the_fleet_and_its_estop_stops_the_robot(tmp_path):
             "the robot to report its e-stop",
         )
         assert report["message"] == "estop" and int(report["values"]["stops.estop"]) >= 1
+        # Every status and attention sample decoded: none too large (the world reports no trajectory)
+        counters = browser.execute_script("return window.sgnav.counters")
+        assert not [k for k in counters if k.startswith(("rejected_status", "rejected_attention"))], counters
+        assert browser.execute_script("return window.sgnav.services.world.age") < 1.0
         held_until = stopped.stamp + 1.0
         while (s := robot(gcs)).stamp < held_until:
             assert math.hypot(s.vx, s.vy) < 1e-9, "the robot moved while the e-stop was engaged"

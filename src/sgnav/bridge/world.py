@@ -12,8 +12,8 @@ import zenoh
 from omegaconf import DictConfig
 
 from sgnav.bridge.commands import command_format
-from sgnav.bridge.messages import ODOMETRY, CarState, decode_bool, encode_state
-from sgnav.bridge.node import HEARTBEAT_KEY, Clock, StateListener, key, safety_config
+from sgnav.bridge.messages import ODOMETRY, CarState, NodeStatus, decode_bool, encode_state
+from sgnav.bridge.node import HEARTBEAT_KEY, Clock, StateListener, key, safety_config, status_values
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
 from sgnav.sim.scenarios import generate_scenes
@@ -164,16 +164,24 @@ class WorldNode(StateListener):
         if self.autopilot is not None:
             self.autopilot.close()
 
-    def status(self) -> dict:
+    def counts(self) -> dict:
+        """Its status without the recorded trajectory: what it reports on ``sgnav/world/status``."""
         out = super().status()
         if self.autopilot is not None:
             out["autopilot"] = {"car": self.autopilot_car, "setpoints": len(self.autopilot.setpoints)}
         with self.lock:
             out.update(
                 self.outcome,
-                cars=self.cars,
                 commands_received=dict(self.commands),
                 driver_stops={c: dict(d.stops) for c, d in self.drivers.items()},
+            )
+        return out
+
+    def status(self) -> dict:
+        out = self.counts()
+        with self.lock:
+            out.update(
+                cars=self.cars,
                 trajectory={
                     "t": self.record["t"],
                     "pos": np.asarray(self.record["pos"]).tolist(),
@@ -181,3 +189,6 @@ class WorldNode(StateListener):
                 },
             )
         return out
+
+    def health(self) -> NodeStatus:
+        return NodeStatus(self.name, "ok", "", status_values(self.counts()))
