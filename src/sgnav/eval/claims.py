@@ -51,6 +51,14 @@ class Verdict:
     low: float
     high: float
 
+    def interval_text(self) -> tuple[str, str]:
+        """'(higher is better)' or '(lower ...)', then the difference and its interval in the metric's unit."""
+        unit = f" {self.metric.unit}" if self.metric.unit else ""
+        better = "higher" if self.metric.higher_is_better else "lower"
+        return f"({better} is better)", (
+            f"difference {self.difference:+.2f}{unit}, 95% interval [{self.low:+.2f}, {self.high:+.2f}]{unit}"
+        )
+
     @property
     def held(self) -> bool:
         if self.metric.higher_is_better:
@@ -120,10 +128,8 @@ def claims_markdown(verdicts: list[Verdict]) -> str:
         return "- no claim can be checked: a pair of its methods is missing"
     lines = []
     for v in verdicts:
-        unit = f" {v.metric.unit}" if v.metric.unit else ""
-        better = "higher" if v.metric.higher_is_better else "lower"
+        better, interval = v.interval_text()
         lines.append(
-            f"- {v.a} beats {v.b} in {v.metric.label} ({better} is better): **{'held' if v.held else 'not held'}**"
-            f" — difference {v.difference:+.2f}{unit}, 95% interval [{v.low:+.2f}, {v.high:+.2f}]{unit}"
+            f"- {v.a} beats {v.b} in {v.metric.label} {better}: **{'held' if v.held else 'not held'}** — {interval}"
         )
     return "\n".join(lines)

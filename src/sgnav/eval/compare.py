@@ -135,12 +135,9 @@ def compare_markdown(groups: dict[str, list[Evaluation]], verdict_list: list[Ver
         lines.append(f"| {group} | mean +- std of {len(evals)} | | | " + " | ".join(cells) + " |")
     lines.append("")
     for v in verdict_list:
-        unit = f" {v.metric.unit}" if v.metric.unit else ""
-        better = "higher" if v.metric.higher_is_better else "lower"
-        lines.append(
-            f"- {v.a} against {v.b}, {v.metric.label} ({better} is better): difference {v.difference:+.2f}{unit},"
-            f" 95% interval [{v.low:+.2f}, {v.high:+.2f}]{unit}: **{'better' if v.held else _worse_or_open(v)}**"
-        )
+        better, interval = v.interval_text()
+        verdict = "better" if v.held else _worse_or_open(v)
+        lines.append(f"- {v.a} against {v.b}, {v.metric.label} {better}: {interval}: **{verdict}**")
     return "\n".join(lines) + "\n"
 
 
