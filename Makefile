@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -140,6 +140,13 @@ faults: $(STAMP)
 	mkdir -p experiments/results/bridge && rm -f experiments/results/bridge/faults.jsonl experiments/results/bridge/mocap.jsonl
 	SGNAV_FAULT_TABLE=$(CURDIR)/experiments/results/bridge/faults.jsonl SGNAV_MOCAP_TABLE=$(CURDIR)/experiments/results/bridge/mocap.jsonl \
 		$(PY) -m pytest -q tests/bridge/test_faults.py tests/bridge/test_driver.py tests/bridge/test_mocap.py
+
+# pytest -m realtime RUNS times in a row beside BUSY spinning processes (about 10 min a run on 2 cores)
+RUNS ?= 10
+BUSY ?= 1
+SOAK_OUT ?= $(CURDIR)/experiments/results/bridge/realtime_soak.jsonl
+realtime-soak: $(STAMP)
+	$(PY) scripts/realtime_soak.py --runs $(RUNS) --busy $(BUSY) --out $(SOAK_OUT)
 
 # Every bridge decoder on 1M mutated payloads and random buffers (about 6 minutes on 2 cores)
 fuzz: $(STAMP)
