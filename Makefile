@@ -44,8 +44,8 @@ docs-serve: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs serve --strict
 
 lint: $(STAMP)
-	$(PY) -m ruff check src tests docs/hooks
-	$(PY) -m ruff format --check src tests docs/hooks
+	$(PY) -m ruff check src tests docs/hooks scripts
+	$(PY) -m ruff format --check src tests docs/hooks scripts
 
 train: $(STAMP)
 	$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5

@@ -3,6 +3,7 @@
 - ``reference/configuration.md`` from ``sgnav.config.reference`` (the schemas and ``conf/``);
 - the environment's specs table (``<!-- generated: env-specs -->``) from a real ``CrowdNavEnv``;
 - the bridge's fault table (``<!-- generated: fault-table -->``) from ``make faults``' JSON lines;
+- the realtime soak's tables (``<!-- generated: realtime-soak -->``) from ``make realtime-soak``'s;
 - the figures under ``experiments/results/`` as ``assets/results/...`` (pages link them there).
 
 The generated result tables (Table 1, benchmarks, ...) are included with pymdownx.snippets (``--8<--``)
@@ -19,7 +20,9 @@ ROOT = Path(__file__).resolve().parents[2]
 FIGURES = ("*.png", "*.gif")
 SPECS_MARK = "<!-- generated: env-specs -->"
 FAULTS_MARK = "<!-- generated: fault-table -->"
+SOAK_MARK = "<!-- generated: realtime-soak -->"
 FAULTS = ROOT / "experiments" / "results" / "bridge" / "faults.jsonl"
+SOAK = ROOT / "experiments" / "results" / "bridge" / "realtime_soak.jsonl"
 WIDE_PAGE = "---\nhide:\n  - navigation\n  - toc\n---\n\n"  # Material: the tables get the whole width
 
 
@@ -92,9 +95,37 @@ def fault_table(path: Path = FAULTS) -> str:
     return "\n".join(lines)
 
 
+def soak_tables(path: Path = SOAK) -> str:
+    """``make realtime-soak``: a row per run (outcome, wall time, load), then each fault's worst time to
+    zero over the runs and the least slack under its bound."""
+    import json
+
+    runs = [json.loads(line) for line in path.read_text().splitlines()]
+    lines = ["| run | started (UTC) | commit | passed | failed | skipped | wall (s) | load before / after | failures |"]
+    lines.append("|---|---|---|---|---|---|---|---|---|")
+    measured: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    for run in runs:
+        failures = "; ".join(f"`{f['test'].rsplit('.', 1)[-1]}`: {f['message']}" for f in run["failures"])
+        load = f"{run['load_1min_before']:.2f} / {run['load_1min_after']:.2f}"
+        cells = [run["run"], run["started"].replace("T", " ")[:16], run["commit"][:7], run["passed"], run["failed"]]
+        cells += [run["skipped"], f"{run['wall_s']:.0f}", load, failures]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+        for row in run["faults"]:
+            if row.get("time_to_zero_s") is not None and row.get("bound_s") is not None:
+                measured.setdefault((row["fault"], row["car"]), []).append((row["time_to_zero_s"], row["bound_s"]))
+    lines += ["", "| fault | car | rows | worst to zero (s) | bound (s) | least slack (s) |"]
+    lines.append("|---|---|---|---|---|---|")
+    for (fault, car), rows in measured.items():
+        to_zero, bound = max(rows, key=lambda r: r[0] - r[1])
+        lines.append(f"| {fault} | {car} | {len(rows)} | {to_zero:.3f} | {bound:.3f} | {bound - to_zero:.3f} |")
+    return "\n".join(lines)
+
+
 def on_page_markdown(markdown: str, page, config, files) -> str:
     if SPECS_MARK in markdown:
         markdown = markdown.replace(SPECS_MARK, env_specs_table())
     if FAULTS_MARK in markdown:
         markdown = markdown.replace(FAULTS_MARK, fault_table())
+    if SOAK_MARK in markdown:
+        markdown = markdown.replace(SOAK_MARK, soak_tables())
     return markdown

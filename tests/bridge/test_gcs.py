@@ -92,7 +92,20 @@ def test_the_page_shows_the_fleet_and_its_estop_stops_the_robot(tmp_path):
             10,
             "every node's report on the page",
         )
-        assert browser.execute_script("return window.sgnav.cars.robot.reported.robot.level") == "ok"
+        # Driving, the robot reports ok; on a loaded machine a watchdog may hold it for a moment first (a
+        # stale state or command: level warn, the reason as its message), never an error before the e-stop.
+        seen = []
+
+        def robot_reports_ok():
+            report = browser.execute_script("return window.sgnav.cars.robot.reported.robot")
+            seen.append((report["level"], report["message"]))
+            return report["level"] == "ok"
+
+        try:
+            wait_for(robot_reports_ok, 5, "the robot to report ok")
+        except AssertionError as timed_out:
+            raise AssertionError(f"{timed_out}; it reported {sorted(set(seen))}") from None
+        assert all(level in ("ok", "warn") for level, _ in seen), seen
         assert browser.execute_script("return esc('<img src=x>')") == "&#60;img src=x&#62;"  # reports are text
 
         record = browser.find_element(By.ID, "record")
