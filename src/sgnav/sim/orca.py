@@ -24,12 +24,17 @@ can differ by as much as the speed limits allow; use float32 where RVO2 parity m
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import Tensor
 from torch.profiler import record_function
+
+from sgnav.sim.obstacles import ObstacleArrays, ObstacleSet, Polygon
 
 
 @dataclass(frozen=True)
@@ -44,6 +49,9 @@ class OrcaConfig:
 
 RVO_EPSILON = 1e-5
 """RVO2's threshold below which two constraint lines count as parallel."""
+
+_NUMPY = {torch.float16: np.float16, torch.float32: np.float32, torch.float64: np.float64}
+"""The numpy precision in which the obstacles are processed for agents of each torch dtype."""
 
 
 def _sqrt(x: Tensor) -> Tensor:
@@ -238,9 +246,18 @@ def _linear_program1(
 
 
 def _linear_program3(
-    ptx: Tensor, pty: Tensor, dx: Tensor, dy: Tensor, valid: Tensor, begin: Tensor, speed: Tensor, result: Tensor
+    ptx: Tensor,
+    pty: Tensor,
+    dx: Tensor,
+    dy: Tensor,
+    valid: Tensor,
+    begin: Tensor,
+    speed: Tensor,
+    result: Tensor,
+    n_obst: int = 0,
 ) -> Tensor:
-    """RVO2's ``linearProgram3`` over lines [L, M]: the velocity that least violates the lines from ``begin`` on."""
+    """RVO2's ``linearProgram3`` over lines [L, M]: the velocity that least violates the lines from ``begin``
+    on, the first ``n_obst`` line slots (the obstacles') kept as hard constraints."""
     n_lines = ptx.shape[0]
     rx, ry = result[:, 0], result[:, 1]
     distance = torch.zeros_like(rx)
@@ -250,7 +267,8 @@ def _linear_program3(
         if rows.numel() == 0:
             continue
         pix, piy, dix, diy = (t[i].index_select(0, rows) for t in (ptx, pty, dx, dy))
-        pjx, pjy, djx, djy, vj = (t[:i].index_select(1, rows) for t in (ptx, pty, dx, dy, valid))
+        hard = tuple(t[:n_obst].index_select(1, rows) for t in (ptx, pty, dx, dy, valid))
+        pjx, pjy, djx, djy, vj = (t[n_obst:i].index_select(1, rows) for t in (ptx, pty, dx, dy, valid))
         det_ij = _det(dix, diy, djx, djy)
         parallel = torch.abs(det_ij) <= RVO_EPSILON
         same_dir = (dix * djx + diy * djy) > 0
@@ -260,16 +278,230 @@ def _linear_program3(
         ex, ey = djx - dix, djy - diy
         inv_len = 1.0 / _sqrt(ex * ex + ey * ey)
         opt = torch.stack((-diy, dix), dim=-1)
-        new, fail = _linear_program2(
-            proj_px, proj_py, ex * inv_len, ey * inv_len, vj & ~(parallel & same_dir), speed[rows], opt, True
+        lines = (
+            torch.cat((hard[0], proj_px)),
+            torch.cat((hard[1], proj_py)),
+            torch.cat((hard[2], ex * inv_len)),
+            torch.cat((hard[3], ey * inv_len)),
+            torch.cat((hard[4], vj & ~(parallel & same_dir))),
         )
+        new, fail = _linear_program2(*lines, speed[rows], opt, True)
         # A failure here is floating-point noise (RVO2's comment): the previous result is kept.
-        keep = fail >= i
+        keep = fail >= lines[0].shape[0]
         nrx = torch.where(keep, new[:, 0], rx[rows])
         nry = torch.where(keep, new[:, 1], ry[rows])
         rx, ry = rx.index_copy(0, rows, nrx), ry.index_copy(0, rows, nry)
         distance = distance.index_copy(0, rows, _det(dix, diy, pix - nrx, piy - nry))
     return torch.stack((rx, ry), dim=-1)
+
+
+MAX_TREE_DEPTH = 32
+"""The deepest obstacle tree the torch backend orders edges in (its traversal keys are base-3 numbers
+that float64 holds exactly up to 3^33)."""
+
+
+@dataclass(frozen=True)
+class _TorchObstacles:
+    """``ObstacleArrays`` as tensors, with what the batched tree traversal needs per node.
+
+    in_left / in_right [V, V] float64: row A, column D is 1 when node D lies in node A's left / right
+    subtree; weight [V] float64: 3^(MAX_TREE_DEPTH - depth), a node's digit in its traversal key.
+    """
+
+    point: Tensor
+    direction: Tensor
+    convex: Tensor
+    next: Tensor
+    prev: Tensor
+    node_vertex: Tensor
+    in_left: Tensor
+    in_right: Tensor
+    weight: Tensor
+
+    @staticmethod
+    def build(o: ObstacleArrays, dtype: torch.dtype, device: torch.device) -> _TorchObstacles:
+        depth = int(o.node_depth.max())
+        if depth > MAX_TREE_DEPTH:
+            raise ValueError(
+                f"orca_velocities: the obstacle tree is {depth} levels deep; the torch backend orders edges in "
+                f"trees of up to {MAX_TREE_DEPTH}; use backend='numba'"
+            )
+        v = o.num_vertices
+        in_left, in_right = np.zeros((v, v)), np.zeros((v, v))
+        parent = np.full(v, -1)
+        for node in range(v):
+            for child in (o.node_left[node], o.node_right[node]):
+                if child >= 0:
+                    parent[child] = node
+        for node in range(v):
+            child, up = node, parent[node]
+            while up >= 0:
+                (in_left if o.node_left[up] == child else in_right)[up, node] = 1.0
+                child, up = up, parent[up]
+        weight = 3.0 ** (MAX_TREE_DEPTH - o.node_depth.astype(np.float64))
+
+        def t(a, dt=None):
+            return torch.as_tensor(a, device=device, dtype=dt)
+
+        return _TorchObstacles(
+            point=t(o.point, dtype),
+            direction=t(o.direction, dtype),
+            convex=t(o.convex),
+            next=t(o.next),
+            prev=t(o.prev),
+            node_vertex=t(o.node_vertex),
+            in_left=t(in_left, torch.float64),
+            in_right=t(in_right, torch.float64),
+            weight=t(weight, torch.float64),
+        )
+
+
+def _obstacle_neighbors(p: Tensor, range_sq: Tensor, geo: _TorchObstacles) -> tuple[Tensor, Tensor]:
+    """RVO2's obstacle-tree query for agents at p [A, 2] (m) within ``range_sq`` [A] (m^2): the start vertices
+    [A, C] of the edges each agent takes into account, nearest first, ties in the tree's order, and a mask.
+
+    The tree's recursion becomes two masks per node: visited (every ancestor either recursed into this
+    side first or had it in range) and a traversal key (base 3: near subtree, node, far subtree per level).
+    """
+    v1 = geo.node_vertex
+    a, b = geo.point[v1], geo.point[geo.next[v1]]
+    ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    px, py = p[:, 0:1], p[:, 1:2]
+    left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)
+    ex, ey = bx - ax, by - ay
+    len_sq = ex * ex + ey * ey
+    near_left = left_of >= 0
+    reach = left_of * left_of / len_sq < range_sq.unsqueeze(-1)
+    cut = ~reach
+    blocked = (~near_left & cut).double() @ geo.in_left + (near_left & cut).double() @ geo.in_right
+    r = ((px - ax) * ex + (py - ay) * ey) / len_sq
+    qx = torch.where(r < 0, px - ax, torch.where(r > 1, px - bx, px - (ax + r * ex)))
+    qy = torch.where(r < 0, py - ay, torch.where(r > 1, py - by, py - (ay + r * ey)))
+    dist_sq = qx * qx + qy * qy
+    insert = (blocked == 0) & (left_of < 0) & reach & (dist_sq < range_sq.unsqueeze(-1))
+    far_left, far_right = (~near_left).double(), near_left.double()
+    key = geo.weight + 2 * (far_left @ (geo.in_left * geo.weight.unsqueeze(-1)))
+    key = key + 2 * (far_right @ (geo.in_right * geo.weight.unsqueeze(-1)))
+    by_tree = torch.argsort(key, dim=-1)
+    dist = torch.where(insert, dist_sq, torch.full_like(dist_sq, torch.inf)).gather(1, by_tree)
+    dist, by_dist = torch.sort(dist, dim=-1, stable=True)
+    count = int(insert.sum(-1).max()) if insert.numel() else 0
+    nodes = by_tree.gather(1, by_dist)[:, :count]
+    return v1[nodes], torch.isfinite(dist[:, :count])
+
+
+def _obstacle_lines(
+    p: Tensor, vel: Tensor, r: Tensor, inv_tho: Tensor, order: Tensor, valid: Tensor, geo: _TorchObstacles
+) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+    """RVO2's obstacle ORCA lines of agents [A] for their edges ``order`` [A, C]: (point x, y, direction
+    x, y) [A, C] and how many lines each agent has [A], packed from slot 0 in RVO2's order."""
+    n_agents, count = order.shape
+    px, py, vx, vy = p[:, 0], p[:, 1], vel[:, 0], vel[:, 1]
+    buf = [p.new_zeros(n_agents, count) for _ in range(4)]
+    n_lines = torch.zeros(n_agents, dtype=torch.long, device=p.device)
+    slots = torch.arange(count, device=p.device)
+    point, direction, convex = geo.point, geo.direction, geo.convex
+    rows = torch.arange(n_agents, device=p.device)
+    zero, inf = p.new_zeros(()), p.new_full((), torch.inf)
+    radius_sq = r * r
+    scale = r * inv_tho
+    for q in range(count):
+        v1 = order[:, q]
+        v2 = geo.next[v1]
+        r1x, r1y = point[v1, 0] - px, point[v1, 1] - py
+        r2x, r2y = point[v2, 0] - px, point[v2, 1] - py
+        ptx_b, pty_b, dx_b, dy_b = buf
+        earlier = slots < n_lines.unsqueeze(-1)
+        c1 = _det(inv_tho.unsqueeze(-1) * r1x.unsqueeze(-1) - ptx_b, inv_tho.unsqueeze(-1) * r1y.unsqueeze(-1) - pty_b,
+                  dx_b, dy_b) - (inv_tho * r).unsqueeze(-1) >= -RVO_EPSILON  # fmt: skip
+        c2 = _det(inv_tho.unsqueeze(-1) * r2x.unsqueeze(-1) - ptx_b, inv_tho.unsqueeze(-1) * r2y.unsqueeze(-1) - pty_b,
+                  dx_b, dy_b) - (inv_tho * r).unsqueeze(-1) >= -RVO_EPSILON  # fmt: skip
+        covered = (earlier & c1 & c2).any(-1)
+        dist_sq1, dist_sq2 = r1x * r1x + r1y * r1y, r2x * r2x + r2y * r2y
+        ovx, ovy = point[v2, 0] - point[v1, 0], point[v2, 1] - point[v1, 1]
+        s = (-r1x * ovx + -r1y * ovy) / (ovx * ovx + ovy * ovy)
+        lx, ly = -r1x - s * ovx, -r1y - s * ovy
+        dist_sq_line = lx * lx + ly * ly
+        cvx1, cvx2 = convex[v1], convex[v2]
+        # Colliding with the first vertex, the second, or the edge itself: a line through the origin.
+        hit1 = (s < 0) & (dist_sq1 <= radius_sq)
+        hit2 = ~hit1 & (s > 1) & (dist_sq2 <= radius_sq)
+        hit_edge = ~hit1 & ~hit2 & (s >= 0) & (s <= 1) & (dist_sq_line <= radius_sq)
+        inv1 = 1.0 / _sqrt(r1y * r1y + r1x * r1x)
+        inv2 = 1.0 / _sqrt(r2y * r2y + r2x * r2x)
+        hit_dx = torch.where(hit1, -r1y * inv1, torch.where(hit2, -r2y * inv2, -direction[v1, 0]))
+        hit_dy = torch.where(hit1, r1x * inv1, torch.where(hit2, r2x * inv2, -direction[v1, 1]))
+        det2 = _det(r2x, r2y, direction[v2, 0], direction[v2, 1])
+        hit_emit = (hit1 & cvx1) | (hit2 & cvx2 & (det2 >= 0)) | hit_edge
+        hit = hit1 | hit2 | hit_edge
+        # Otherwise the legs, both from one vertex when the edge is seen obliquely.
+        oblique1 = (s < 0) & (dist_sq_line <= radius_sq)
+        oblique2 = ~oblique1 & (s > 1) & (dist_sq_line <= radius_sq)
+        leg_emit = ~((oblique1 & ~cvx1) | (oblique2 & ~cvx2))
+        leg1 = _sqrt(dist_sq1 - radius_sq)
+        leg2 = _sqrt(dist_sq2 - radius_sq)
+        id1, id2 = 1.0 / dist_sq1, 1.0 / dist_sq2
+        l1x, l1y = (r1x * leg1 - r1y * r) * id1, (r1x * r + r1y * leg1) * id1
+        q1x, q1y = (r1x * leg1 + r1y * r) * id1, (-r1x * r + r1y * leg1) * id1
+        l2x, l2y = (r2x * leg2 - r2y * r) * id2, (r2x * r + r2y * leg2) * id2
+        q2x, q2y = (r2x * leg2 + r2y * r) * id2, (-r2x * r + r2y * leg2) * id2
+        usual_lx = torch.where(cvx1, l1x, -direction[v1, 0])
+        usual_ly = torch.where(cvx1, l1y, -direction[v1, 1])
+        usual_rx = torch.where(cvx2, q2x, direction[v1, 0])
+        usual_ry = torch.where(cvx2, q2y, direction[v1, 1])
+        left_x = torch.where(oblique1, l1x, torch.where(oblique2, l2x, usual_lx))
+        left_y = torch.where(oblique1, l1y, torch.where(oblique2, l2y, usual_ly))
+        right_x = torch.where(oblique1, q1x, torch.where(oblique2, q2x, usual_rx))
+        right_y = torch.where(oblique1, q1y, torch.where(oblique2, q2y, usual_ry))
+        e1 = torch.where(oblique2, v2, v1)
+        e2 = torch.where(oblique1, v1, v2)
+        left_nb = geo.prev[e1]
+        left_foreign = convex[e1] & (_det(left_x, left_y, -direction[left_nb, 0], -direction[left_nb, 1]) >= 0)
+        left_x = torch.where(left_foreign, -direction[left_nb, 0], left_x)
+        left_y = torch.where(left_foreign, -direction[left_nb, 1], left_y)
+        right_foreign = convex[e2] & (_det(right_x, right_y, direction[e2, 0], direction[e2, 1]) <= 0)
+        right_x = torch.where(right_foreign, direction[e2, 0], right_x)
+        right_y = torch.where(right_foreign, direction[e2, 1], right_y)
+        lcx, lcy = inv_tho * (point[e1, 0] - px), inv_tho * (point[e1, 1] - py)
+        rcx, rcy = inv_tho * (point[e2, 0] - px), inv_tho * (point[e2, 1] - py)
+        cvx, cvy = rcx - lcx, rcy - lcy
+        one_vertex = e1 == e2
+        t_cut = ((vx - lcx) * cvx + (vy - lcy) * cvy) / (cvx * cvx + cvy * cvy)
+        t = torch.where(one_vertex, p.new_full((), 0.5), t_cut)
+        t_left = (vx - lcx) * left_x + (vy - lcy) * left_y
+        t_right = (vx - rcx) * right_x + (vy - rcy) * right_y
+        on_left = ((t < 0) & (t_left < 0)) | (one_vertex & (t_left < 0) & (t_right < 0))
+        on_right = ~on_left & (t > 1) & (t_right < 0)
+        wx, wy = torch.where(on_left, vx - lcx, vx - rcx), torch.where(on_left, vy - lcy, vy - rcy)
+        inv_w = 1.0 / _sqrt(wx * wx + wy * wy)
+        ux, uy = wx * inv_w, wy * inv_w
+        circle_px = torch.where(on_left, lcx, rcx) + scale * ux
+        circle_py = torch.where(on_left, lcy, rcy) + scale * uy
+        cqx, cqy = vx - (lcx + t * cvx), vy - (lcy + t * cvy)
+        d_cut = torch.where((t < 0) | (t > 1) | one_vertex, inf, cqx * cqx + cqy * cqy)
+        lqx, lqy = vx - (lcx + t_left * left_x), vy - (lcy + t_left * left_y)
+        d_left = torch.where(t_left < 0, inf, lqx * lqx + lqy * lqy)
+        rqx, rqy = vx - (rcx + t_right * right_x), vy - (rcy + t_right * right_y)
+        d_right = torch.where(t_right < 0, inf, rqx * rqx + rqy * rqy)
+        on_cut = (d_cut <= d_left) & (d_cut <= d_right)
+        on_left_leg = ~on_cut & (d_left <= d_right)
+        leg_dx = torch.where(on_cut, -direction[e1, 0], torch.where(on_left_leg, left_x, -right_x))
+        leg_dy = torch.where(on_cut, -direction[e1, 1], torch.where(on_left_leg, left_y, -right_y))
+        base_x = torch.where(on_cut | on_left_leg, lcx, rcx)
+        base_y = torch.where(on_cut | on_left_leg, lcy, rcy)
+        leg_px, leg_py = base_x + scale * -leg_dy, base_y + scale * leg_dx
+        leg_emit &= on_left | on_right | on_cut | (on_left_leg & ~left_foreign) | (~on_left_leg & ~right_foreign)
+        circle = on_left | on_right
+        new_px = torch.where(hit, zero, torch.where(circle, circle_px, leg_px))
+        new_py = torch.where(hit, zero, torch.where(circle, circle_py, leg_py))
+        new_dx = torch.where(hit, hit_dx, torch.where(circle, uy, leg_dx))
+        new_dy = torch.where(hit, hit_dy, torch.where(circle, -ux, leg_dy))
+        emit = valid[:, q] & ~covered & torch.where(hit, hit_emit, leg_emit)
+        slot = n_lines.clamp(max=count - 1)
+        for b_, new in zip(buf, (new_px, new_py, new_dx, new_dy), strict=True):
+            b_[rows, slot] = torch.where(emit, new, b_[rows, slot])
+        n_lines = n_lines + emit.long()
+    return (*buf, n_lines)
 
 
 def _per_agent(name: str, value: float | Tensor, pos: Tensor) -> Tensor:
@@ -300,6 +532,8 @@ def _kernel_velocities(
     time_step: float,
     max_neighbors: int,
     sees: Tensor | None,
+    obstacles: ObstacleArrays | None,
+    time_horizon_obst: Tensor,
 ) -> Tensor:
     from sgnav.sim.orca_kernel import orca_kernel
 
@@ -321,8 +555,15 @@ def _kernel_velocities(
         max_neighbors,
         None if sees is None else arr(sees, n),
         torch.get_num_threads(),
+        None if obstacles is None else _obstacle_fields(obstacles),
+        arr(time_horizon_obst),
     )
     return torch.from_numpy(new_vel).reshape(pos.shape)
+
+
+def _obstacle_fields(obstacles: ObstacleArrays) -> tuple:
+    o = obstacles
+    return (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
 
 
 BACKENDS = ("numba", "torch")
@@ -340,6 +581,8 @@ def orca_velocities(
     neighbor_dist: float | Tensor = 10.0,
     max_neighbors: int = 10,
     sees: Tensor | None = None,
+    obstacles: ObstacleSet | Sequence[Polygon] | None = None,
+    time_horizon_obst: float | Tensor = 5.0,
     backend: str | None = None,
 ) -> Tensor:
     """New ORCA velocities of all agents, equal to RVO2's ``doStep`` velocities.
@@ -355,6 +598,10 @@ def orca_velocities(
         neighbor_dist: agents at this distance (m) or farther are ignored; a float or [..., N].
         max_neighbors: how many of the nearest agents each agent takes into account.
         sees: optional bool [..., N, N]; ``sees[..., i, j]`` says agent i takes agent j into account.
+        obstacles: static polygons shared by every scene, as RVO2's ``addObstacle`` takes them (vertex
+            lists (m), counter-clockwise; two vertices are a segment), or an ``ObstacleSet``; processed
+            as ``processObstacles`` does (``sgnav.sim.obstacles``).
+        time_horizon_obst: ORCA time horizon (s) against obstacles, a float or [..., N].
         backend: "numba" (the compiled CPU kernel, ``sgnav.sim.orca_kernel``; float32/float64), "torch"
             (this module's tensor version, any device and dtype), or None: numba for float32/float64 CPU
             tensors, torch otherwise.
@@ -374,6 +621,11 @@ def orca_velocities(
         raise ValueError(f"orca_velocities: unknown backend {backend!r}; expected one of {', '.join(BACKENDS)} or None")
     time_horizon = _per_agent("time_horizon", time_horizon, pos)
     neighbor_dist = _per_agent("neighbor_dist", neighbor_dist, pos)
+    time_horizon_obst = _per_agent("time_horizon_obst", time_horizon_obst, pos)
+    if obstacles is not None and not isinstance(obstacles, ObstacleSet):
+        obstacles = ObstacleSet(obstacles)
+    if not obstacles:
+        obstacles = None
     if backend == "numba":
         if not compiled:
             raise ValueError(
@@ -382,37 +634,52 @@ def orca_velocities(
             )
         with record_function("orca.kernel"):
             return _kernel_velocities(
-                pos, vel, radius, pref_vel, max_speed, neighbor_dist, time_horizon, time_step, max_neighbors, sees
-            )
+                pos, vel, radius, pref_vel, max_speed, neighbor_dist, time_horizon, time_step, max_neighbors, sees,
+                None if obstacles is None else obstacles.arrays(_NUMPY[pos.dtype]), time_horizon_obst,
+            )  # fmt: skip
     batch_shape, n = pos.shape[:-2], pos.shape[-2]
     m = batch_shape.numel()
     p = pos.reshape(m, n, 2)
-    k = min(max_neighbors, n - 1)
+    k = max(min(max_neighbors, n - 1), 0)
     speed = max_speed.reshape(m * n)
     pref = pref_vel.reshape(m * n, 2)
-    if k <= 0 or m == 0:
-        none = p.new_zeros(0, m * n)
-        no_lines = torch.zeros(0, m * n, dtype=torch.bool, device=p.device)
-        new_vel, _ = _linear_program2(none, none, none, none, no_lines, speed, pref, direction_opt=False)
-        return new_vel.reshape(pos.shape)
-
-    # The phases are labelled for torch.profiler (``python -m sgnav.bench bench.profile=true``).
-    with record_function("orca.neighbors"):
-        nd = neighbor_dist.reshape(m, n)
-        idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), nd, k)
-    with record_function("orca.half_planes"):
-        # RVO2 computes the reciprocals in the agents' precision.
-        inv_th = (1.0 / time_horizon).reshape(m, n, 1)
-        inv_dt = p.new_ones(()) / time_step
-        ptx, pty, dx, dy = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
-        # Line-major [k, M*N]: the incremental programs walk the lines in order, each one contiguous.
-        ptx, pty, dx, dy, valid = (t.reshape(m * n, k).t().contiguous() for t in (ptx, pty, dx, dy, valid))
+    # Line-major [L, M*N] lines: the incremental programs walk the lines in order, each one contiguous.
+    lines = [p.new_zeros(0, m * n) for _ in range(4)] + [torch.zeros(0, m * n, dtype=torch.bool, device=p.device)]
+    n_obst = 0
+    if obstacles is not None and m * n > 0:
+        with record_function("orca.obstacles"):
+            geo = _torch_obstacles(obstacles, pos.dtype, pos.device)
+            flat_p, flat_v, r = p.reshape(m * n, 2), vel.reshape(m * n, 2), radius.reshape(m * n)
+            tho = time_horizon_obst.reshape(m * n)
+            reach = tho * speed + r
+            order, found = _obstacle_neighbors(flat_p, reach * reach, geo)
+            *obst_lines, count = _obstacle_lines(flat_p, flat_v, r, 1.0 / tho, order, found, geo)
+            n_obst = order.shape[1]
+            used = torch.arange(n_obst, device=p.device) < count.unsqueeze(-1)
+            lines = [t.t().contiguous() for t in (*obst_lines, used)]
+    if k > 0 and m > 0:
+        # The phases are labelled for torch.profiler (``python -m sgnav.bench bench.profile=true``).
+        with record_function("orca.neighbors"):
+            nd = neighbor_dist.reshape(m, n)
+            idx, valid = _neighbors(p, None if sees is None else sees.reshape(m, n, n), nd, k)
+        with record_function("orca.half_planes"):
+            # RVO2 computes the reciprocals in the agents' precision.
+            inv_th = (1.0 / time_horizon).reshape(m, n, 1)
+            inv_dt = p.new_ones(()) / time_step
+            agent_lines = _orca_lines(p, vel.reshape(m, n, 2), radius.reshape(m, n), idx, inv_th, inv_dt)
+            agent_lines = (t.reshape(m * n, k).t() for t in (*agent_lines, valid))
+            lines = [torch.cat((a, b)).contiguous() for a, b in zip(lines, agent_lines, strict=True)]
     with record_function("orca.linear_program2"):
-        result, fail = _linear_program2(ptx, pty, dx, dy, valid, speed, pref, direction_opt=False)
+        result, fail = _linear_program2(*lines, speed, pref, direction_opt=False)
     with record_function("orca.linear_program3"):
-        infeasible = torch.nonzero(fail < k).squeeze(-1)
+        infeasible = torch.nonzero(fail < lines[0].shape[0]).squeeze(-1)
         if infeasible.numel() > 0:
-            lines = (t.index_select(1, infeasible) for t in (ptx, pty, dx, dy, valid))
-            sub = _linear_program3(*lines, fail[infeasible], speed[infeasible], result[infeasible])
+            sub_lines = (t.index_select(1, infeasible) for t in lines)
+            sub = _linear_program3(*sub_lines, fail[infeasible], speed[infeasible], result[infeasible], n_obst)
             result = result.index_copy(0, infeasible, sub)
     return result.reshape(*batch_shape, n, 2)
+
+
+@functools.lru_cache(maxsize=16)
+def _torch_obstacles(obstacles: ObstacleSet, dtype: torch.dtype, device: torch.device) -> _TorchObstacles:
+    return _TorchObstacles.build(obstacles.arrays(_NUMPY.get(dtype, np.float32)), dtype, device)

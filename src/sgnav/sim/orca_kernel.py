@@ -1,11 +1,13 @@
 """RVO2's ORCA compiled for the CPU with numba: one agent at a time, scenes in parallel.
 
-The same algorithm as ``RVO::Agent::computeNeighbors`` / ``computeNewVelocity`` of RVO2 2.0 for
-agents without static obstacles, written as RVO2 writes it (scalar code, the same operation order,
-the incremental ``linearProgram1/2`` with early exits and the ``linearProgram3`` fallback), so that
+The same algorithm as ``RVO::Agent::computeNeighbors`` / ``computeNewVelocity`` of RVO2 2.0, static
+obstacles included, written as RVO2 writes it (scalar code, the same operation order, the obstacle
+tree's traversal, the obstacles' ORCA lines before the agents', the incremental ``linearProgram1/2``
+with early exits and the ``linearProgram3`` fallback that keeps the obstacle lines hard), so that
 float32 inputs give RVO2's float32 results bit for bit. The neighbour lists are RVO2's (the
 ``max_neighbors`` nearest strictly within ``neighbor_dist``, nearest first; equal distances keep the
-lower index). ``sgnav.sim.orca.orca_velocities`` is the public entry point.
+lower index; obstacle edges in the tree's order, nearest first). ``sgnav.sim.orca.orca_velocities`` is
+the public entry point; ``sgnav.sim.obstacles`` processes the polygons.
 
 Numba types float32 arithmetic as float32 only when every operand is float32, so the constants
 below are numpy float32 scalars: a bare Python float would silently promote the arithmetic to
@@ -20,6 +22,7 @@ import numpy as np
 ZERO = np.float32(0.0)
 HALF = np.float32(0.5)
 ONE = np.float32(1.0)
+INF = np.float32(np.inf)
 
 PAD = 16
 """Unused elements after each thread's row of the working arrays (>= 64 bytes), so that two threads
@@ -96,14 +99,17 @@ def _linear_program2(ptx, pty, dx, dy, n_lines, speed, optx, opty, direction_opt
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tmp):
-    """RVO2's ``linearProgram3`` (no obstacle lines): the velocity that least violates lines [begin, n_lines)."""
+def _linear_program3(ptx, pty, dx, dy, n_lines, n_obst, begin, speed, eps, out, proj, tmp):
+    """RVO2's ``linearProgram3``: the velocity that least violates lines [begin, n_lines), the first
+    ``n_obst`` (the obstacles') kept as hard constraints."""
     qx, qy, qdx, qdy = proj[0], proj[1], proj[2], proj[3]
+    for j in range(n_obst):
+        qx[j], qy[j], qdx[j], qdy[j] = ptx[j], pty[j], dx[j], dy[j]
     distance = ZERO
     for i in range(begin, n_lines):
         if _det(dx[i], dy[i], ptx[i] - out[0], pty[i] - out[1]) > distance:
-            count = 0
-            for j in range(i):
+            count = n_obst
+            for j in range(n_obst, i):
                 determinant = _det(dx[i], dy[i], dx[j], dy[j])
                 if abs(determinant) <= eps:
                     if dx[i] * dx[j] + dy[i] * dy[j] > ZERO:
@@ -127,12 +133,214 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, begin, speed, eps, out, proj, tm
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _obstacle_neighbors(px, py, range_sq, point, nxt, node_vertex, node_left, node_right, stack, ob_d, ob_v):
+    """RVO2's ``queryObstacleTreeRecursive`` with ``insertObstacleNeighbor``: the edges (start vertices in
+    ``ob_v``) within ``range_sq`` that face the agent, nearest first, ties in the tree's order; their count.
+
+    The recursion runs on ``stack`` (node * 2 + phase: 0 before the near side, 1 after it)."""
+    if node_vertex.shape[0] == 0:
+        return 0
+    count = 0
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        code = stack[top]
+        node = code >> 1
+        v = node_vertex[node]
+        w = nxt[v]
+        ax, ay, bx, by = point[v, 0], point[v, 1], point[w, 0], point[w, 1]
+        left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)
+        if (code & 1) == 0:
+            stack[top] = code | 1
+            top += 1
+            child = node_left[node] if left_of >= ZERO else node_right[node]
+            if child >= 0:
+                stack[top] = child << 1
+                top += 1
+            continue
+        ex, ey = bx - ax, by - ay
+        if left_of * left_of / (ex * ex + ey * ey) >= range_sq:
+            continue
+        if left_of < ZERO:
+            r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+            if r < ZERO:
+                qx, qy = px - ax, py - ay
+            elif r > ONE:
+                qx, qy = px - bx, py - by
+            else:
+                qx, qy = px - (ax + r * ex), py - (ay + r * ey)
+            dist_sq = qx * qx + qy * qy
+            if dist_sq < range_sq:
+                slot = count
+                count += 1
+                while slot != 0 and dist_sq < ob_d[slot - 1]:
+                    ob_d[slot], ob_v[slot] = ob_d[slot - 1], ob_v[slot - 1]
+                    slot -= 1
+                ob_d[slot], ob_v[slot] = dist_sq, v
+        child = node_right[node] if left_of >= ZERO else node_left[node]
+        if child >= 0:
+            stack[top] = child << 1
+            top += 1
+    return count
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _obstacle_lines(px, py, vx, vy, r, inv_tho, eps, obst, ob_v, count, ptx, pty, ldx, ldy):
+    """RVO2's obstacle ORCA lines for the ``count`` edges of ``ob_v``, written from line 0; how many."""
+    point, direction, convex, prev, nxt = obst[0], obst[1], obst[2], obst[4], obst[3]
+    n = 0
+    for q in range(count):
+        v1 = ob_v[q]
+        v2 = nxt[v1]
+        r1x, r1y = point[v1, 0] - px, point[v1, 1] - py
+        r2x, r2y = point[v2, 0] - px, point[v2, 1] - py
+        covered = False
+        for j in range(n):
+            if (
+                _det(inv_tho * r1x - ptx[j], inv_tho * r1y - pty[j], ldx[j], ldy[j]) - inv_tho * r >= -eps
+                and _det(inv_tho * r2x - ptx[j], inv_tho * r2y - pty[j], ldx[j], ldy[j]) - inv_tho * r >= -eps
+            ):
+                covered = True
+                break
+        if covered:
+            continue
+        dist_sq1 = r1x * r1x + r1y * r1y
+        dist_sq2 = r2x * r2x + r2y * r2y
+        radius_sq = r * r
+        ovx, ovy = point[v2, 0] - point[v1, 0], point[v2, 1] - point[v1, 1]
+        s = (-r1x * ovx + -r1y * ovy) / (ovx * ovx + ovy * ovy)
+        lx, ly = -r1x - s * ovx, -r1y - s * ovy
+        dist_sq_line = lx * lx + ly * ly
+        if s < ZERO and dist_sq1 <= radius_sq:
+            # Colliding with the edge's first vertex (ignored where it is not convex).
+            if convex[v1]:
+                inv = ONE / np.sqrt(r1y * r1y + r1x * r1x)
+                ptx[n], pty[n], ldx[n], ldy[n] = ZERO, ZERO, -r1y * inv, r1x * inv
+                n += 1
+            continue
+        if s > ONE and dist_sq2 <= radius_sq:
+            # Colliding with its second vertex (left to the next edge unless convex and facing).
+            if convex[v2] and _det(r2x, r2y, direction[v2, 0], direction[v2, 1]) >= ZERO:
+                inv = ONE / np.sqrt(r2y * r2y + r2x * r2x)
+                ptx[n], pty[n], ldx[n], ldy[n] = ZERO, ZERO, -r2y * inv, r2x * inv
+                n += 1
+            continue
+        if s >= ZERO and s <= ONE and dist_sq_line <= radius_sq:
+            ptx[n], pty[n], ldx[n], ldy[n] = ZERO, ZERO, -direction[v1, 0], -direction[v1, 1]
+            n += 1
+            continue
+        # No collision: the legs (both from one vertex when the edge is seen obliquely).
+        if s < ZERO and dist_sq_line <= radius_sq:
+            if not convex[v1]:
+                continue
+            v2 = v1
+            leg = np.sqrt(dist_sq1 - radius_sq)
+            inv = ONE / dist_sq1
+            left_x, left_y = (r1x * leg - r1y * r) * inv, (r1x * r + r1y * leg) * inv
+            right_x, right_y = (r1x * leg + r1y * r) * inv, (-r1x * r + r1y * leg) * inv
+        elif s > ONE and dist_sq_line <= radius_sq:
+            if not convex[v2]:
+                continue
+            v1 = v2
+            leg = np.sqrt(dist_sq2 - radius_sq)
+            inv = ONE / dist_sq2
+            left_x, left_y = (r2x * leg - r2y * r) * inv, (r2x * r + r2y * leg) * inv
+            right_x, right_y = (r2x * leg + r2y * r) * inv, (-r2x * r + r2y * leg) * inv
+        else:
+            if convex[v1]:
+                leg = np.sqrt(dist_sq1 - radius_sq)
+                inv = ONE / dist_sq1
+                left_x, left_y = (r1x * leg - r1y * r) * inv, (r1x * r + r1y * leg) * inv
+            else:
+                left_x, left_y = -direction[v1, 0], -direction[v1, 1]
+            if convex[v2]:
+                leg = np.sqrt(dist_sq2 - radius_sq)
+                inv = ONE / dist_sq2
+                right_x, right_y = (r2x * leg + r2y * r) * inv, (-r2x * r + r2y * leg) * inv
+            else:
+                right_x, right_y = direction[v1, 0], direction[v1, 1]
+        # A leg never points into the neighbouring edge at a convex vertex: that edge's cut-off instead,
+        # and no constraint if the velocity projects on such a "foreign" leg.
+        left_nb = prev[v1]
+        left_foreign = right_foreign = False
+        if convex[v1] and _det(left_x, left_y, -direction[left_nb, 0], -direction[left_nb, 1]) >= ZERO:
+            left_x, left_y = -direction[left_nb, 0], -direction[left_nb, 1]
+            left_foreign = True
+        if convex[v2] and _det(right_x, right_y, direction[v2, 0], direction[v2, 1]) <= ZERO:
+            right_x, right_y = direction[v2, 0], direction[v2, 1]
+            right_foreign = True
+        lcx, lcy = inv_tho * (point[v1, 0] - px), inv_tho * (point[v1, 1] - py)
+        rcx, rcy = inv_tho * (point[v2, 0] - px), inv_tho * (point[v2, 1] - py)
+        cvx, cvy = rcx - lcx, rcy - lcy
+        one_vertex = v1 == v2
+        t = HALF if one_vertex else ((vx - lcx) * cvx + (vy - lcy) * cvy) / (cvx * cvx + cvy * cvy)
+        t_left = (vx - lcx) * left_x + (vy - lcy) * left_y
+        t_right = (vx - rcx) * right_x + (vy - rcy) * right_y
+        scale = r * inv_tho
+        if (t < ZERO and t_left < ZERO) or (one_vertex and t_left < ZERO and t_right < ZERO):
+            wx, wy = vx - lcx, vy - lcy
+            inv = ONE / np.sqrt(wx * wx + wy * wy)
+            ux, uy = wx * inv, wy * inv
+            ptx[n], pty[n], ldx[n], ldy[n] = lcx + scale * ux, lcy + scale * uy, uy, -ux
+            n += 1
+            continue
+        if t > ONE and t_right < ZERO:
+            wx, wy = vx - rcx, vy - rcy
+            inv = ONE / np.sqrt(wx * wx + wy * wy)
+            ux, uy = wx * inv, wy * inv
+            ptx[n], pty[n], ldx[n], ldy[n] = rcx + scale * ux, rcy + scale * uy, uy, -ux
+            n += 1
+            continue
+        dist_sq_cutoff = INF
+        if not (t < ZERO or t > ONE or one_vertex):
+            qx, qy = vx - (lcx + t * cvx), vy - (lcy + t * cvy)
+            dist_sq_cutoff = qx * qx + qy * qy
+        dist_sq_left = INF
+        if not t_left < ZERO:
+            qx, qy = vx - (lcx + t_left * left_x), vy - (lcy + t_left * left_y)
+            dist_sq_left = qx * qx + qy * qy
+        dist_sq_right = INF
+        if not t_right < ZERO:
+            qx, qy = vx - (rcx + t_right * right_x), vy - (rcy + t_right * right_y)
+            dist_sq_right = qx * qx + qy * qy
+        if dist_sq_cutoff <= dist_sq_left and dist_sq_cutoff <= dist_sq_right:
+            dir_x, dir_y = -direction[v1, 0], -direction[v1, 1]
+            ptx[n], pty[n] = lcx + scale * -dir_y, lcy + scale * dir_x
+        elif dist_sq_left <= dist_sq_right:
+            if left_foreign:
+                continue
+            dir_x, dir_y = left_x, left_y
+            ptx[n], pty[n] = lcx + scale * -dir_y, lcy + scale * dir_x
+        else:
+            if right_foreign:
+                continue
+            dir_x, dir_y = -right_x, -right_y
+            ptx[n], pty[n] = rcx + scale * -dir_y, rcy + scale * dir_x
+        ldx[n], ldy[n] = dir_x, dir_y
+        n += 1
+    return n
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx, nb_dsq, lines,
-    proj, cand_d, cand_j,
+    proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
 ):  # fmt: skip
-    """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch."""
+    """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch.
+
+    ``obst`` is ``sgnav.sim.obstacles.ObstacleArrays``' (point, direction, convex, next, prev, node_vertex,
+    node_left, node_right); ``inv_tho`` and ``obst_range_sq`` [M, N] are each agent's 1 / time_horizon_obst
+    and (time_horizon_obst * speed + radius)^2, read only when there are obstacles."""
     px, py = pos[s, i, 0], pos[s, i, 1]
+    vx, vy, r = vel[s, i, 0], vel[s, i, 1], radius[s, i]
+    ptx, pty, ldx, ldy = lines[0], lines[1], lines[2], lines[3]
+    n_obst = 0
+    if obst[5].shape[0] > 0:
+        found = _obstacle_neighbors(
+            px, py, obst_range_sq[s, i], obst[0], obst[3], obst[5], obst[6], obst[7], stack, ob_d, ob_v
+        )
+        n_obst = _obstacle_lines(px, py, vx, vy, r, inv_tho[s, i], eps, obst, ob_v, found, ptx, pty, ldx, ldy)
     # RVO2 keeps the k nearest agents strictly within neighbor_dist, nearest first, by insertion with
     # strict comparisons (equal distances: first seen first). The same list, without the insertion's
     # serial shifts: each candidate's slot is its rank by (distance, index), a loop the compiler vectorises.
@@ -159,10 +367,10 @@ def agent_velocity(
             nb_idx[rank] = cand_j[a]
     count = min(cnt, k)
 
-    ptx, pty, ldx, ldy = lines[0], lines[1], lines[2], lines[3]
-    vx, vy, r, ith = vel[s, i, 0], vel[s, i, 1], radius[s, i], inv_th[s, i]
-    for q in range(count):
-        j = nb_idx[q]
+    ith = inv_th[s, i]
+    for a in range(count):
+        j = nb_idx[a]
+        q = n_obst + a
         rel_px, rel_py = pos[s, j, 0] - px, pos[s, j, 1] - py
         rel_vx, rel_vy = vx - vel[s, j, 0], vy - vel[s, j, 1]
         dist_sq = rel_px * rel_px + rel_py * rel_py
@@ -205,54 +413,79 @@ def agent_velocity(
         pty[q] = vy + HALF * uy
 
     sp = speed[s, i]
-    fail = _linear_program2(ptx, pty, ldx, ldy, count, sp, pref[s, i, 0], pref[s, i, 1], False, eps, out)
-    if fail < count:
-        _linear_program3(ptx, pty, ldx, ldy, count, fail, sp, eps, out, proj, out[2:])
+    n_lines = n_obst + count
+    fail = _linear_program2(ptx, pty, ldx, ldy, n_lines, sp, pref[s, i, 0], pref[s, i, 1], False, eps, out)
+    if fail < n_lines:
+        _linear_program3(ptx, pty, ldx, ldy, n_lines, n_obst, fail, sp, eps, out, proj, out[2:])
 
 
-def scratch(chunks: int, agents: int, k: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
-    """Working arrays of ``agent_velocity`` for ``chunks`` threads, for scenes of ``agents`` agents and
-    up to k neighbours each.
+def scratch(chunks: int, agents: int, k: int, dtype: np.dtype, vertices: int = 0) -> tuple[np.ndarray, ...]:
+    """Working arrays of ``agent_velocity`` for ``chunks`` threads, for scenes of ``agents`` agents, up to k
+    neighbours each and ``vertices`` obstacle vertices.
 
-    (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, K], proj [C, 4, K], out [C, 4], candidate distances
-    [C, A], candidate indices [C, A]), each row padded by ``PAD``: the kernels run without numba's reference counting
-    (``_nrt=False``, which would otherwise cost more than the arithmetic of a small crowd), so they
-    cannot allocate and take these from the caller.
+    (nb_idx [C, K], nb_dsq [C, K], lines [C, 4, V + K], proj [C, 4, V + K], out [C, 4], candidate
+    distances [C, A], candidate indices [C, A]), each row padded by ``PAD``: the kernels run without
+    numba's reference counting (``_nrt=False``, which would otherwise cost more than the arithmetic of a
+    small crowd), so they cannot allocate and take these from the caller.
     """
     width = max(k, 1) + PAD
     return (
         np.empty((chunks, width), np.int64),
         np.empty((chunks, width), dtype),
-        np.empty((chunks, 4, width), dtype),
-        np.empty((chunks, 4, width), dtype),
+        np.empty((chunks, 4, width + vertices), dtype),
+        np.empty((chunks, 4, width + vertices), dtype),
         np.empty((chunks, 4 + PAD), dtype),
         np.empty((chunks, agents + PAD), dtype),
         np.empty((chunks, agents + PAD), np.int64),
     )
 
 
+def obstacle_scratch(chunks: int, vertices: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
+    """Working arrays of the obstacle search: (distances [C, V], edges [C, V], traversal stack [C, 2V + 2])."""
+    return (
+        np.empty((chunks, vertices + PAD), dtype),
+        np.empty((chunks, vertices + PAD), np.int64),
+        np.empty((chunks, 2 * vertices + 2 + PAD), np.int64),
+    )
+
+
+def no_obstacles(dtype: np.dtype) -> tuple[np.ndarray, ...]:
+    """The obstacle arrays of a scene without obstacles (V = 0), in ``agent_velocity``'s order."""
+    ints = np.empty(0, np.int64)
+    return (np.empty((0, 2), dtype), np.empty((0, 2), dtype), np.empty(0, np.bool_), ints, ints, ints, ints, ints)
+
+
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
-def _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c):
+def _scenes(
+    pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, obst, inv_tho, obst_range_sq, lo,
+    hi, new_vel, work, c,
+):  # fmt: skip
     """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``, with the working arrays ``work[:][c]``."""
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
-    cand_d, cand_j = work[5][c], work[6][c]
+    cand_d, cand_j, ob_d, ob_v, stack = work[5][c], work[6][c], work[7][c], work[8][c], work[9][c]
     n = pos.shape[1]
     for s in range(lo, hi):
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx,
-                nb_dsq, lines, proj, cand_d, cand_j,
+                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
             )  # fmt: skip
             new_vel[s, i, 0] = out[0]
             new_vel[s, i, 1] = out[1]
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
-def _scenes_parallel(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, new_vel, work):
+def _scenes_parallel(
+    pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, obst, inv_tho, obst_range_sq,
+    new_vel, work,
+):  # fmt: skip
     m, chunks = pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         lo, hi = c * m // chunks, (c + 1) * m // chunks
-        _scenes(pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, lo, hi, new_vel, work, c)
+        _scenes(
+            pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, obst, inv_tho,
+            obst_range_sq, lo, hi, new_vel, work, c,
+        )  # fmt: skip
 
 
 def worker_threads(threads: int, agents: int) -> int:
@@ -284,11 +517,15 @@ def orca_kernel(
     max_neighbors: int,
     sees: np.ndarray | None,
     threads: int,
+    obstacles: tuple[np.ndarray, ...] | None = None,
+    time_horizon_obst: np.ndarray | None = None,
 ) -> np.ndarray:
     """ORCA velocities [M, N, 2] (m/s) of M scenes of N agents; every array C-contiguous, one float dtype.
 
     Shapes: pos, vel, pref [M, N, 2] (m, m/s); radius, speed, neighbor_dist, time_horizon [M, N]
-    (m, m/s, m, s); sees [M, N, N] bool or None. ``threads`` caps the worker threads.
+    (m, m/s, m, s); sees [M, N, N] bool or None. ``threads`` caps the worker threads. ``obstacles``: the
+    fields of ``sgnav.sim.obstacles.ObstacleArrays`` in the agents' dtype (point, direction, convex, next,
+    prev, node_vertex, node_left, node_right), shared by every scene, with ``time_horizon_obst`` [M, N] (s).
     """
     dtype = pos.dtype.type
     m, n = pos.shape[:2]
@@ -300,12 +537,19 @@ def orca_kernel(
     eps = dtype(1e-5)
     use_sees = sees is not None
     mask = sees if use_sees else np.ones((1, 1, 1), np.bool_)
+    if obstacles is None:
+        obstacles, inv_tho, obst_range_sq = no_obstacles(pos.dtype), inv_th, nd_sq
+    else:
+        inv_tho = dtype(1.0) / time_horizon_obst
+        obst_range = time_horizon_obst * speed + radius
+        obst_range_sq = obst_range * obst_range
+    vertices = obstacles[0].shape[0]
     new_vel = np.empty_like(pos)
     chunks = worker_threads(threads, m * n)
-    work = scratch(chunks, n, k, pos.dtype)
-    args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, k, eps)
+    work = (*scratch(chunks, n, k, pos.dtype, vertices), *obstacle_scratch(chunks, vertices, pos.dtype))
+    args = (pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, mask, use_sees, k, eps, obstacles, inv_tho)
     if chunks == 1:
-        _scenes(*args, 0, m, new_vel, work, 0)
+        _scenes(*args, obst_range_sq, 0, m, new_vel, work, 0)
     else:
-        run_parallel(_scenes_parallel, *args, new_vel, work)
+        run_parallel(_scenes_parallel, *args, obst_range_sq, new_vel, work)
     return new_vel

@@ -11,7 +11,15 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sgnav.sim.orca_kernel import PAD, agent_velocity, run_parallel, scratch, worker_threads
+from sgnav.sim.orca_kernel import (
+    PAD,
+    agent_velocity,
+    no_obstacles,
+    obstacle_scratch,
+    run_parallel,
+    scratch,
+    worker_threads,
+)
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 """``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
@@ -36,6 +44,7 @@ def _scene_steps(
     eps = f32(1e-5)
     one = f32(1.0)
     no_mask = work[15]
+    ob_d, ob_v, stack, obst = work[16][c], work[17][c], work[18][c], work[19]
     for s in range(lo, hi):
         for i in range(n):
             pos[c, i, 0], pos[c, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
@@ -61,7 +70,7 @@ def _scene_steps(
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, a, out, nb_idx,
-                nb_dsq, lines, proj, cand_d, cand_j,
+                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_th, nd_sq, ob_d, ob_v, stack,
             )  # fmt: skip
             new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
 
@@ -148,6 +157,8 @@ def step_scratch(
         *(np.empty((chunks, agents + PAD), f32) for _ in range(4)),
         np.empty((chunks, num_humans + PAD, 2), np.float64),
         np.ones((1, 1, 1), np.bool_),
+        *obstacle_scratch(chunks, 0, np.dtype(f32)),
+        no_obstacles(np.dtype(f32)),
     )
 
 
