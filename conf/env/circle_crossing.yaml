@@ -12,6 +12,7 @@ human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)
 square_width: 10.0         # m, the side of square crossing's square
 discomfort_dist: 0.2       # m: a step with d_min below this is a danger step, with the discomfort penalty
+obstacles: []               # static polygons the humans' ORCA avoids: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
 reward:
   success: 10.0            # for reaching the goal
   collision: -2.5          # for a collision (it ends the episode)
@@ -21,6 +22,7 @@ orca:
   max_neighbors: 10        # RVO2's maxNeighbors
   time_horizon: 5.0        # s, RVO2's timeHorizon
   radius_margin: 0.01      # m added to every radius in ORCA (CrowdNav: 0.01)
+  time_horizon_obst: 5.0  # s, RVO2's timeHorizonObst: how early a human starts to avoid an obstacle
 # Per-human attributes drawn per episode (a pure function of the scenario seed): none (CrowdNav's
 # identical humans), uniform (CrowdNav's randomize_attributes: v_pref U(0.5, 1.5), radius U(0.3, 0.5)) or
 # gaussian (the truncated Gaussians below; see env/paper.yaml). The Gaussians are read only in gaussian mode.

@@ -12,6 +12,7 @@ human_v_pref: 1.0
 circle_radius: 4.0
 square_width: 10.0
 discomfort_dist: 0.2
+obstacles: []
 reward:
   success: 10.0
   collision: -2.5
@@ -21,6 +22,7 @@ orca:
   max_neighbors: 10
   time_horizon: 5.0
   radius_margin: 0.01
+  time_horizon_obst: 5.0
 # Per-human attributes drawn per episode (a pure function of the scenario seed): none (CrowdNav's
 # identical humans), uniform (CrowdNav's randomize_attributes: v_pref U(0.5, 1.5), radius U(0.3, 0.5)) or
 # gaussian (the truncated Gaussians below; see env/paper.yaml). The Gaussians are read only in gaussian mode.

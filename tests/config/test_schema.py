@@ -122,6 +122,26 @@ def test_a_crowd_that_does_not_fit_is_refused_before_any_work():
     assert found.startswith("bench.crowds[0].num_humans = 30: does not fit the circle_crossing scene")
 
 
+def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
+    clockwise = "env.obstacles=[[[0.5,-0.5],[-0.5,-0.5],[-0.5,0.5]],[[1,1]]]"
+    assert problems("eval", "eval", "policy=orca", clockwise) == [
+        "env.obstacles.0 = [[0.5, -0.5], [-0.5, -0.5], [-0.5, 0.5]]: vertices must be counter-clockwise "
+        "(signed area -0.5 m^2); reverse their order",
+        "env.obstacles.1 = [[1.0, 1.0]]: needs at least 2 vertices (a segment), got 1",
+    ]
+    on_the_start = "env.obstacles=[[[-0.5,-4.5],[0.5,-4.5],[0.5,-3.5],[-0.5,-3.5]]]"
+    found = problems("eval", "eval", "policy=orca", on_the_start)
+    assert [p.split(": ", 1)[1] for p in found] == [
+        "the robot's start or goal is within robot_radius of an obstacle",
+        "a human of the first 16 scenarios starts or ends in an obstacle",
+    ]
+    pillar = "env.obstacles=[[[-0.5,-0.5],[0.5,-0.5],[0.5,0.5],[-0.5,0.5]],[[2,2],[2,3]]]"
+    typed = validate_as(composed("eval", "policy=orca", pillar), "eval")
+    assert len(typed.env.obstacles) == 2
+    (found,) = problems("bridge", "bridge", "policy=orca", pillar)
+    assert found.endswith("the bridge's world and ORCA cars have none yet: leave it []")
+
+
 def test_policy_keys_checkpoints_and_training_rules():
     assert problems("eval", "eval", "policy=sg_hdrl") == [
         "checkpoint = null: must be set: policy sg_hdrl needs checkpoint=PATH"

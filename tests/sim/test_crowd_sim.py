@@ -11,6 +11,7 @@ import sgnav.envs  # noqa: F401  (registers sgnav/CrowdNav-v0)
 from sgnav.envs import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
+from sgnav.sim.scenarios import ScenarioConfig
 
 KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
 
@@ -109,3 +110,28 @@ def test_cuda_episodes_follow_the_cpu_ones():
         td_g["action"] = torch.full((64,), 30, device="cuda")
         td_c, td_g = cpu.step(td_c)["next"], gpu.step(td_g)["next"]
     torch.testing.assert_close(td_g["human_states"].cpu(), td_c["human_states"], atol=1e-4, rtol=0)
+
+
+@pytest.mark.parametrize("visible", [False, True])
+def test_humans_avoid_the_scene_obstacles_alike_in_both_steps(visible):
+    pillar = ((-0.7, -0.7), (0.7, -0.7), (0.7, 0.7), (-0.7, 0.7))
+    walled = CrowdNavConfig(scene=ScenarioConfig(obstacles=(pillar,)))
+    runs = {}
+    for name, cfg, backend in (("numba", walled, "numba"), ("torch", walled, "torch"), ("open", None, "numba")):
+        env = CrowdNavEnv(8, 5, "circle_crossing", visible, 1000, config=cfg, backend=backend)
+        td, states = env.reset(), []
+        for _ in range(40):
+            td["action"] = torch.zeros(8, dtype=torch.long)  # the robot stands still on the circle
+            td = env.step(td)["next"]
+            states.append(td["human_states"])
+        runs[name] = torch.stack(states)
+    torch.testing.assert_close(runs["numba"], runs["torch"], atol=0, rtol=0)
+    assert (runs["numba"] - runs["open"]).abs().amax() > 0.5  # the pillar changed the humans' paths
+    # No human's disc ever overlaps the pillar (its centre stays a radius away from every edge).
+    pos = runs["numba"][..., :2].reshape(-1, 2).double()
+    a = torch.tensor(pillar, dtype=torch.float64)
+    ab = a.roll(-1, 0) - a
+    t = (((pos[:, None] - a) * ab).sum(-1) / (ab * ab).sum(-1)).clamp(0, 1)
+    gap = torch.linalg.vector_norm(pos[:, None] - (a + t[..., None] * ab), dim=-1).amin()
+    inside = (pos.abs() < 0.7).all(-1).any()
+    assert not inside and gap >= 0.3 - 1e-3

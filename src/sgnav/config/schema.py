@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from sgnav.config.check import HYDRA_RUNTIME, spec
 
 Problem = tuple[str, Any, str]
@@ -50,6 +52,7 @@ class HumanOrcaSchema:
     max_neighbors: int = spec(ge=1)
     time_horizon: float = spec(gt=0, unit="s")
     radius_margin: float = spec(ge=0, unit="m")
+    time_horizon_obst: float = spec(gt=0, unit="s")
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,7 @@ class EnvSchema:
     circle_radius: float = spec(gt=0, unit="m")
     square_width: float = spec(gt=0, unit="m")
     discomfort_dist: float = spec(ge=0, unit="m")
+    obstacles: list[list[list[float]]] = spec(unit="m")
     reward: RewardSchema = spec()
     orca: HumanOrcaSchema = spec()
     diversity: DiversitySchema = spec()
@@ -101,18 +105,32 @@ class EnvSchema:
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.time_limit <= self.time_step:
             yield "time_limit", self.time_limit, f"must be > env.time_step ({self.time_step:g} s)"
-        yield from crowd_fits(self, "num_humans")
+        from sgnav.sim.obstacles import check_polygon
+
+        bad_geometry = False
+        for i, polygon in enumerate(self.obstacles):
+            try:
+                check_polygon(polygon, i)
+            except ValueError as err:
+                bad_geometry = True
+                yield f"obstacles.{i}", polygon, str(err).removeprefix(f"obstacle {i}: ")
+        if not bad_geometry:
+            yield from crowd_fits(self, "num_humans")
 
 
 def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
     """Whether CrowdNav's rejection sampler places ``env.num_humans`` in the scene of the first
-    PLACEMENT_SEEDS scenarios (what the run would find out later, mid-way)."""
+    PLACEMENT_SEEDS scenarios (what the run would find out later, mid-way), and whether those starts and
+    goals, and the robot's, keep clear of the obstacles."""
     from sgnav.sim.config import crowdnav_config
+    from sgnav.sim.obstacles import clearance
     from sgnav.sim.scenarios import generate_scenes
 
     sim = crowdnav_config(env)
     try:
-        generate_scenes(env.scenario, range(PLACEMENT_SEEDS), env.num_humans, sim.scene, sim.diversity, sim.orca)
+        scenes = generate_scenes(
+            env.scenario, range(PLACEMENT_SEEDS), env.num_humans, sim.scene, sim.diversity, sim.orca
+        )
     except ValueError as err:
         size = (
             f"circle_radius {env.circle_radius:g} m"
@@ -120,6 +138,20 @@ def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
             else f"square_width {env.square_width:g} m"
         )
         yield key, env.num_humans, f"does not fit the {env.scenario} scene ({size}; {err})"
+        return
+    if not sim.scene.obstacles:
+        return
+    robot = clearance(np.array([sim.scene.robot_start, sim.scene.robot_goal]), sim.scene.obstacles)
+    if (robot < env.robot_radius).any():
+        yield "obstacles", env.obstacles, "the robot's start or goal is within robot_radius of an obstacle"
+    radius = scenes.attributes.radius[..., None].repeat(2, -1).reshape(-1)
+    points = np.stack([scenes.human_pos, scenes.human_goal], -2).reshape(-1, 2)
+    if (clearance(points, sim.scene.obstacles) < radius).any():
+        yield (
+            "obstacles",
+            env.obstacles,
+            f"a human of the first {PLACEMENT_SEEDS} scenarios starts or ends in an obstacle",
+        )
 
 
 @dataclass(frozen=True)
@@ -599,6 +631,8 @@ class BridgeConfig:
                 self.safety.state_timeout,
                 (f"must be > 1 / clock.state_hz ({1 / self.clock.state_hz:g} s), the state period"),
             )
+        if self.env.obstacles:
+            yield "env.obstacles", self.env.obstacles, "the bridge's world and ORCA cars have none yet: leave it []"
         if self.role in ("robot", "sil"):
             yield from checkpoint_problems(self.policy.name, self.checkpoint)
         yield from writable("out", self.out)

@@ -42,6 +42,10 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         robot_start=(0.0, -radius),
         robot_goal=(0.0, radius),
         discomfort_dist=float(env_cfg.discomfort_dist),
+        # Configs saved before obstacles existed (older checkpoints) have none.
+        obstacles=tuple(
+            tuple((float(x), float(y)) for x, y in polygon) for polygon in getattr(env_cfg, "obstacles", None) or ()
+        ),
     )
     reward = RewardConfig(
         success_reward=float(env_cfg.reward.success),
@@ -54,6 +58,7 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         max_neighbors=int(env_cfg.orca.max_neighbors),
         time_horizon=float(env_cfg.orca.time_horizon),
         radius_margin=float(env_cfg.orca.radius_margin),
+        time_horizon_obst=float(getattr(env_cfg.orca, "time_horizon_obst", OrcaConfig.time_horizon_obst)),
     )
     div = env_cfg.diversity
     diversity = DiversityConfig(

@@ -1,8 +1,9 @@
 """CrowdSim: the batched simulator state and its step, without any RL interface around it.
 
-Faithful to CrowdNav's CrowdSim: each human runs ORCA (RVO2 semantics, float32 as RVO2) towards the
-antipode of its start, seeing the other humans and the robot only when ``robot_visible``; humans stay
-at their goal and keep taking part in ORCA. Collisions and ``d_min`` use the continuous closest
+Faithful to CrowdNav's CrowdSim: each human runs ORCA (RVO2 semantics, float32 as RVO2; the scene's
+static obstacles, ``config.scene.obstacles``, avoided as RVO2 does) towards the antipode of its start,
+seeing the other humans and the robot only when ``robot_visible``; humans stay at their goal and keep
+taking part in ORCA. The robot does not collide with obstacles yet. Collisions and ``d_min`` use the continuous closest
 approach over the step with the humans' velocities before the step. Checks: time-out (a step that
 starts at ``time_limit - 1`` s or later, CrowdNav's rule), collision, goal, discomfort. The state is
 float64, as CrowdSim's Python floats.
@@ -14,6 +15,7 @@ with ``backend="torch"``, the same arithmetic runs as tensor operations. Both gi
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +24,12 @@ from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity
+from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
+
+log = logging.getLogger(__name__)
 
 STATE_DTYPE = torch.float64
 """Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
@@ -123,9 +128,15 @@ class CrowdSim:
                 rw.collision_penalty,
                 rw.discomfort_dist,
                 rw.discomfort_penalty_factor,
+                cfg.orca.time_horizon_obst,
             ],
             dtype=np.float64,
         )
+        # The scene's static polygons, avoided by the humans' ORCA as RVO2 does (None: no obstacles).
+        self.obstacles = ObstacleSet(scene.obstacles) if scene.obstacles else None
+        if self.obstacles is not None:
+            log.warning("%d obstacles: the humans avoid them; the robot neither collides with nor sees them yet",
+                        len(self.obstacles))  # fmt: skip
         self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
         self._state_np, self._scratch = None, {}
         if backend == "numba":
@@ -237,6 +248,8 @@ class CrowdSim:
             time_horizon=th.to(ORCA_DTYPE),
             neighbor_dist=nd.to(ORCA_DTYPE),
             max_neighbors=orca.max_neighbors,
+            obstacles=self.obstacles,
+            time_horizon_obst=orca.time_horizon_obst,
             backend=self.backend,
         )
         return new_vel[:, : self.num_humans].to(STATE_DTYPE)
@@ -257,8 +270,12 @@ class CrowdSim:
         threads = torch.get_num_threads()
         if threads not in self._scratch:
             n = self.num_humans
+            geometry = None
+            if self.obstacles is not None:
+                o = self.obstacles.arrays(np.float32)
+                geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
             self._scratch[threads] = step_scratch(
-                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads
+                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry
             )
         return self._scratch[threads]
 

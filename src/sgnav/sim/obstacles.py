@@ -243,3 +243,26 @@ def _build(obstacles: list[_Vertex], vertices: list[_Vertex], nodes: list[list],
     nodes[node][1] = _build(lefts, vertices, nodes, depth + 1, real)
     nodes[node][2] = _build(rights, vertices, nodes, depth + 1, real)
     return node
+
+
+def clearance(points: np.ndarray, polygons: Sequence[Polygon]) -> np.ndarray:
+    """Distance (m) from each of ``points`` [P, 2] to the nearest obstacle edge, negative inside a polygon
+    (a segment has no inside); inf without obstacles. Float64, for checking scenes, not for stepping."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    best = np.full(len(points), np.inf)
+    for polygon in polygons:
+        a = np.asarray(polygon, dtype=np.float64)
+        b = np.roll(a, -1, 0) if len(a) > 2 else a[::-1]
+        ab = b - a
+        t = np.clip(((points[:, None] - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+        dist = np.linalg.norm(points[:, None] - (a + t[..., None] * ab), axis=-1).min(-1)
+        if len(a) > 2:
+            # Even-odd rule: a ray to +x crosses the boundary an odd number of times from inside.
+            y0, y1 = a[:, 1], b[:, 1]
+            px, py = points[:, :1], points[:, 1:]
+            crosses = ((y0 > py) != (y1 > py)) & (
+                px < a[:, 0] + (py - y0) * ab[:, 0] / np.where(ab[:, 1] == 0, 1, ab[:, 1])
+            )
+            dist = np.where(crosses.sum(-1) % 2 == 1, -dist, dist)
+        best = np.minimum(best, dist)
+    return best

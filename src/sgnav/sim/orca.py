@@ -45,6 +45,7 @@ class OrcaConfig:
     max_neighbors: int = 10
     time_horizon: float = 5.0
     radius_margin: float = 0.01
+    time_horizon_obst: float = 5.0
 
 
 RVO_EPSILON = 1e-5

@@ -35,6 +35,8 @@ class ScenarioConfig:
     robot_goal: tuple[float, float] = (0.0, 4.0)
     discomfort_dist: float = 0.2
     max_tries_per_human: int = 20_000
+    obstacles: tuple[tuple[tuple[float, float], ...], ...] = ()
+    """Static polygons of the scene (m), as RVO2's ``addObstacle`` takes them (``sgnav.sim.obstacles``)."""
 
 
 @dataclass(frozen=True)

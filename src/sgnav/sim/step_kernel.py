@@ -30,7 +30,7 @@ def _scene_steps(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
     d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, work, c,
 ):  # fmt: skip
-    (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor) = params
+    (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor, tho) = params
     max_neighbors, visible = ints[0], ints[1] != 0
     n = h_pos.shape[1]
     a = n + 1 if visible else n
@@ -45,6 +45,8 @@ def _scene_steps(
     one = f32(1.0)
     no_mask = work[15]
     ob_d, ob_v, stack, obst = work[16][c], work[17][c], work[18][c], work[19]
+    inv_tho, obst_range_sq = work[20], work[21]
+    f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
             pos[c, i, 0], pos[c, i, 1] = f32(h_pos[s, i, 0]), f32(h_pos[s, i, 1])
@@ -59,6 +61,10 @@ def _scene_steps(
             nd = f32(h_nd[s, i])
             nd_sq[c, i] = nd * nd
             inv_th[c, i] = one / f32(h_th[s, i])
+            # RVO2's obstacle range: time_horizon_obst * max_speed + radius, squared in float32.
+            reach = f32_tho * speed[c, i] + radius[c, i]
+            obst_range_sq[c, i] = reach * reach
+            inv_tho[c, i] = one / f32_tho
         if visible:
             # The robot joins as one more agent; its own ORCA row is never computed.
             pos[c, n, 0], pos[c, n, 1] = f32(r_pos[s, 0]), f32(r_pos[s, 1])
@@ -70,7 +76,7 @@ def _scene_steps(
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, a, out, nb_idx,
-                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_th, nd_sq, ob_d, ob_v, stack,
+                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
             )  # fmt: skip
             new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
 
@@ -144,21 +150,31 @@ def _scene_steps_parallel(
 
 
 def step_scratch(
-    num_envs: int, num_humans: int, max_neighbors: int, robot_visible: bool, threads: int
+    num_envs: int,
+    num_humans: int,
+    max_neighbors: int,
+    robot_visible: bool,
+    threads: int,
+    obstacles: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[np.ndarray, ...]:
-    """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step."""
+    """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step.
+
+    ``obstacles``: the scene's processed obstacles in float32, as ``orca_kernel`` takes them."""
     agents = num_humans + int(robot_visible)
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     k = max(min(max_neighbors, agents - 1), 0)
     f32 = np.float32
+    geometry = no_obstacles(np.dtype(f32)) if obstacles is None else obstacles
+    vertices = geometry[0].shape[0]
     return (
-        *scratch(chunks, agents, k, np.dtype(f32)),
+        *scratch(chunks, agents, k, np.dtype(f32), vertices),
         *(np.empty((chunks, agents + PAD, 2), f32) for _ in range(3)),
         *(np.empty((chunks, agents + PAD), f32) for _ in range(4)),
         np.empty((chunks, num_humans + PAD, 2), np.float64),
         np.ones((1, 1, 1), np.bool_),
-        *obstacle_scratch(chunks, 0, np.dtype(f32)),
-        no_obstacles(np.dtype(f32)),
+        *obstacle_scratch(chunks, vertices, np.dtype(f32)),
+        geometry,
+        *(np.empty((chunks, agents + PAD), f32) for _ in range(2)),
     )
 
 
@@ -178,7 +194,7 @@ def step_scenes(
             h_neighbor_dist [B, N], r_pos [B, 2], r_vel [B, 2], steps [B] int64); float64 (m, m/s, s).
         r_cmd: the robot's velocity for this step [B, 2] (m/s).
         params: float64 (dt, time_limit, radius_margin, robot_radius, robot_v_pref, goal_x, goal_y,
-            success, collision, discomfort_dist, discomfort_factor).
+            success, collision, discomfort_dist, discomfort_factor, time_horizon_obst).
         ints: int64 (max_neighbors, robot_visible).
         results: (d_min [B, 1] and reward [B, 1] in the observation dtype, outcome [B, 1] int64, and the
             bool [B, 1] flags (terminated: success or collision, truncated: time-out, done)), written.
