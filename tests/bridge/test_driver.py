@@ -177,6 +177,12 @@ def test_every_fault_gives_zero_setpoints_at_the_autopilot(driver, tmp_path):
     rows.append(("driver's link stalled", time_to_zero(ap, t_stall, time.monotonic()), 0.6 + PERIOD + MARGIN))
     proxy.mode = "forward"
     wait_moving(ap)
+    # The commands sent while the link stalled arrive together when it resumes, up to a command period
+    # late: the next fault is measured from a command sent on the working link, not one the stall held.
+    t_forward = time.monotonic()
+    while feeder.last_cmd <= t_forward:
+        time.sleep(0.01)
+    time.sleep(0.1)
     # The flag first, then the time of the last valid command actually sent: read before the flag, it
     # missed a valid command the feeder sent in between and measured from too early.
     feeder.garbage = True
