@@ -11,6 +11,7 @@ import sgnav.envs  # noqa: F401  (registers sgnav/CrowdNav-v0)
 from sgnav.envs import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
+from sgnav.sim.obstacles import clearance
 from sgnav.sim.scenarios import ScenarioConfig
 
 KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
@@ -127,11 +128,5 @@ def test_humans_avoid_the_scene_obstacles_alike_in_both_steps(visible):
         runs[name] = torch.stack(states)
     torch.testing.assert_close(runs["numba"], runs["torch"], atol=0, rtol=0)
     assert (runs["numba"] - runs["open"]).abs().amax() > 0.5  # the pillar changed the humans' paths
-    # No human's disc ever overlaps the pillar (its centre stays a radius away from every edge).
-    pos = runs["numba"][..., :2].reshape(-1, 2).double()
-    a = torch.tensor(pillar, dtype=torch.float64)
-    ab = a.roll(-1, 0) - a
-    t = (((pos[:, None] - a) * ab).sum(-1) / (ab * ab).sum(-1)).clamp(0, 1)
-    gap = torch.linalg.vector_norm(pos[:, None] - (a + t[..., None] * ab), dim=-1).amin()
-    inside = (pos.abs() < 0.7).all(-1).any()
-    assert not inside and gap >= 0.3 - 1e-3
+    # No human's disc ever overlaps the pillar (its centre stays a radius outside every edge).
+    assert clearance(runs["numba"][..., :2].reshape(-1, 2).numpy(), [pillar]).min() >= 0.3 - 1e-3

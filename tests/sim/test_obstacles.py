@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sgnav.sim.orca as orca_mod
-from sgnav.sim.obstacles import ObstacleSet
+from sgnav.sim.obstacles import ObstacleSet, clearance
 from sgnav.sim.orca import _obstacle_neighbors, _torch_obstacles, orca_velocities
 
 DT, ND, MN, TH, THO = 0.25, 10.0, 10, 5.0, 5.0
@@ -214,18 +214,6 @@ def test_float64_agrees_on_ordinary_scenes(backend):
         np.testing.assert_allclose(got, rvo_velocities(obstacles.polygons, *agents), atol=1e-4, rtol=0)
 
 
-def _edge_distance(pos: torch.Tensor, polygons) -> float:
-    """Smallest distance (m) from any agent centre to any obstacle edge."""
-    best = np.inf
-    for polygon in polygons:
-        pts = torch.tensor(polygon, dtype=pos.dtype)
-        a, b = pts, pts.roll(-1, 0)
-        ab = b - a
-        t = (((pos[:, None] - a) * ab).sum(-1) / (ab * ab).sum(-1)).clamp(0, 1)
-        best = min(best, float(torch.linalg.vector_norm(pos[:, None] - (a + t[..., None] * ab), dim=-1).min()))
-    return best
-
-
 @settings(max_examples=20, deadline=None)
 @given(n=st.integers(2, 10), seed=st.integers(0, 10_000), backend=st.sampled_from(["numba", "torch"]))
 def test_crowds_crossing_a_pillar_never_enter_it(n, seed, backend):
@@ -243,7 +231,7 @@ def test_crowds_crossing_a_pillar_never_enter_it(n, seed, backend):
         pref = torch.where(dist > 1, offset / dist, offset)
         vel = orca_velocities(pos, vel, r, pref, s, time_step=DT, obstacles=[pillar], backend=backend)
         pos = pos + vel * DT
-        closest = min(closest, _edge_distance(pos, [pillar]))
+        closest = min(closest, float(clearance(pos.numpy(), [pillar]).min()))
     assert closest >= body - 1e-3
 
 

@@ -391,6 +391,16 @@ def _obstacle_neighbors(p: Tensor, range_sq: Tensor, geo: _TorchObstacles) -> tu
     return v1[nodes], torch.isfinite(dist[:, :count])
 
 
+def _past_lines(rx: Tensor, ry: Tensor, r: Tensor, inv_tho: Tensor, lines: list[Tensor]) -> Tensor:
+    """Whether a vertex at (rx, ry) [A] (relative, m) has its cut-off disc past each of ``lines`` [A, C]
+    (RVO2's "already covered" test of an obstacle edge against the earlier obstacle lines)."""
+    ptx, pty, dx, dy = lines
+    ith = inv_tho.unsqueeze(-1)
+    return _det(ith * rx.unsqueeze(-1) - ptx, ith * ry.unsqueeze(-1) - pty, dx, dy) - (inv_tho * r).unsqueeze(-1) >= (
+        -RVO_EPSILON
+    )
+
+
 def _obstacle_lines(
     p: Tensor, vel: Tensor, r: Tensor, inv_tho: Tensor, order: Tensor, valid: Tensor, geo: _TorchObstacles
 ) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
@@ -411,13 +421,9 @@ def _obstacle_lines(
         v2 = geo.next[v1]
         r1x, r1y = point[v1, 0] - px, point[v1, 1] - py
         r2x, r2y = point[v2, 0] - px, point[v2, 1] - py
-        ptx_b, pty_b, dx_b, dy_b = buf
         earlier = slots < n_lines.unsqueeze(-1)
-        c1 = _det(inv_tho.unsqueeze(-1) * r1x.unsqueeze(-1) - ptx_b, inv_tho.unsqueeze(-1) * r1y.unsqueeze(-1) - pty_b,
-                  dx_b, dy_b) - (inv_tho * r).unsqueeze(-1) >= -RVO_EPSILON  # fmt: skip
-        c2 = _det(inv_tho.unsqueeze(-1) * r2x.unsqueeze(-1) - ptx_b, inv_tho.unsqueeze(-1) * r2y.unsqueeze(-1) - pty_b,
-                  dx_b, dy_b) - (inv_tho * r).unsqueeze(-1) >= -RVO_EPSILON  # fmt: skip
-        covered = (earlier & c1 & c2).any(-1)
+
+        covered = (earlier & _past_lines(r1x, r1y, r, inv_tho, buf) & _past_lines(r2x, r2y, r, inv_tho, buf)).any(-1)
         dist_sq1, dist_sq2 = r1x * r1x + r1y * r1y, r2x * r2x + r2y * r2y
         ovx, ovy = point[v2, 0] - point[v1, 0], point[v2, 1] - point[v1, 1]
         s = (-r1x * ovx + -r1y * ovy) / (ovx * ovx + ovy * ovy)

@@ -186,6 +186,14 @@ def _obstacle_neighbors(px, py, range_sq, point, nxt, node_vertex, node_left, no
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _vertex_legs(rx, ry, dist_sq, r, radius_sq):
+    """RVO2's left and right leg directions (x, y, x, y) of the velocity obstacle of a vertex at (rx, ry)."""
+    leg = np.sqrt(dist_sq - radius_sq)
+    inv = ONE / dist_sq
+    return (rx * leg - ry * r) * inv, (rx * r + ry * leg) * inv, (rx * leg + ry * r) * inv, (-rx * r + ry * leg) * inv
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _obstacle_lines(px, py, vx, vy, r, inv_tho, eps, obst, ob_v, count, ptx, pty, ldx, ldy):
     """RVO2's obstacle ORCA lines for the ``count`` edges of ``ob_v``, written from line 0; how many."""
     point, direction, convex, prev, nxt = obst[0], obst[1], obst[2], obst[4], obst[3]
@@ -235,31 +243,19 @@ def _obstacle_lines(px, py, vx, vy, r, inv_tho, eps, obst, ob_v, count, ptx, pty
             if not convex[v1]:
                 continue
             v2 = v1
-            leg = np.sqrt(dist_sq1 - radius_sq)
-            inv = ONE / dist_sq1
-            left_x, left_y = (r1x * leg - r1y * r) * inv, (r1x * r + r1y * leg) * inv
-            right_x, right_y = (r1x * leg + r1y * r) * inv, (-r1x * r + r1y * leg) * inv
+            left_x, left_y, right_x, right_y = _vertex_legs(r1x, r1y, dist_sq1, r, radius_sq)
         elif s > ONE and dist_sq_line <= radius_sq:
             if not convex[v2]:
                 continue
             v1 = v2
-            leg = np.sqrt(dist_sq2 - radius_sq)
-            inv = ONE / dist_sq2
-            left_x, left_y = (r2x * leg - r2y * r) * inv, (r2x * r + r2y * leg) * inv
-            right_x, right_y = (r2x * leg + r2y * r) * inv, (-r2x * r + r2y * leg) * inv
+            left_x, left_y, right_x, right_y = _vertex_legs(r2x, r2y, dist_sq2, r, radius_sq)
         else:
+            left_x, left_y = -direction[v1, 0], -direction[v1, 1]
             if convex[v1]:
-                leg = np.sqrt(dist_sq1 - radius_sq)
-                inv = ONE / dist_sq1
-                left_x, left_y = (r1x * leg - r1y * r) * inv, (r1x * r + r1y * leg) * inv
-            else:
-                left_x, left_y = -direction[v1, 0], -direction[v1, 1]
+                left_x, left_y, _, _ = _vertex_legs(r1x, r1y, dist_sq1, r, radius_sq)
+            right_x, right_y = direction[v1, 0], direction[v1, 1]
             if convex[v2]:
-                leg = np.sqrt(dist_sq2 - radius_sq)
-                inv = ONE / dist_sq2
-                right_x, right_y = (r2x * leg + r2y * r) * inv, (-r2x * r + r2y * leg) * inv
-            else:
-                right_x, right_y = direction[v1, 0], direction[v1, 1]
+                _, _, right_x, right_y = _vertex_legs(r2x, r2y, dist_sq2, r, radius_sq)
         # A leg never points into the neighbouring edge at a convex vertex: that edge's cut-off instead,
         # and no constraint if the velocity projects on such a "foreign" leg.
         left_nb = prev[v1]
@@ -278,18 +274,14 @@ def _obstacle_lines(px, py, vx, vy, r, inv_tho, eps, obst, ob_v, count, ptx, pty
         t_left = (vx - lcx) * left_x + (vy - lcy) * left_y
         t_right = (vx - rcx) * right_x + (vy - rcy) * right_y
         scale = r * inv_tho
-        if (t < ZERO and t_left < ZERO) or (one_vertex and t_left < ZERO and t_right < ZERO):
-            wx, wy = vx - lcx, vy - lcy
+        on_left = (t < ZERO and t_left < ZERO) or (one_vertex and t_left < ZERO and t_right < ZERO)
+        if on_left or (t > ONE and t_right < ZERO):
+            # Project on the left or the right cut-off circle.
+            cx, cy = (lcx, lcy) if on_left else (rcx, rcy)
+            wx, wy = vx - cx, vy - cy
             inv = ONE / np.sqrt(wx * wx + wy * wy)
             ux, uy = wx * inv, wy * inv
-            ptx[n], pty[n], ldx[n], ldy[n] = lcx + scale * ux, lcy + scale * uy, uy, -ux
-            n += 1
-            continue
-        if t > ONE and t_right < ZERO:
-            wx, wy = vx - rcx, vy - rcy
-            inv = ONE / np.sqrt(wx * wx + wy * wy)
-            ux, uy = wx * inv, wy * inv
-            ptx[n], pty[n], ldx[n], ldy[n] = rcx + scale * ux, rcy + scale * uy, uy, -ux
+            ptx[n], pty[n], ldx[n], ldy[n] = cx + scale * ux, cy + scale * uy, uy, -ux
             n += 1
             continue
         dist_sq_cutoff = INF
