@@ -8,6 +8,7 @@ from omegaconf import DictConfig
 from sgnav.bridge.car import CarNode
 from sgnav.bridge.messages import CarState
 from sgnav.bridge.node import ROBOT
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import preferred_velocity
 from sgnav.sim.orca import orca_velocities
 from sgnav.sim.scenarios import generate_scenes
@@ -26,26 +27,39 @@ class OrcaNode(CarNode):
         self.goal = torch.as_tensor(scenes.human_goal[0, self.index], dtype=torch.float64)
 
     def decide(self, own: CarState, others: dict[str, CarState]) -> tuple[float, float]:
-        cfg, scene = self.env, self.env.scene
         seen = [others[c] for c in self.cars if c in others and (c != ROBOT or self.cfg.env.robot_visible)]
-        agents = [own, *seen]
-        pos = torch.tensor([[a.x, a.y] for a in agents], dtype=torch.float64)
-        vel = torch.tensor([[a.vx, a.vy] for a in agents], dtype=torch.float64)
-        radius = torch.tensor(
-            [(scene.robot_radius if a.car_id == ROBOT else scene.human_radius) + cfg.orca.radius_margin for a in agents]
-        )
-        pref = torch.zeros_like(pos)
-        pref[0] = preferred_velocity(pos[0], self.goal)
-        speed = torch.full((len(agents),), scene.human_v_pref)
-        new = orca_velocities(
-            pos.float(),
-            vel.float(),
-            radius.float(),
-            pref.float(),
-            speed.float(),
-            time_step=cfg.time_step,
-            time_horizon=cfg.orca.time_horizon,
-            neighbor_dist=cfg.orca.neighbor_dist,
-            max_neighbors=cfg.orca.max_neighbors,
-        )
-        return float(new[0, 0]), float(new[0, 1])
+        return orca_command([own, *seen], self.goal, self.env)
+
+
+def orca_command(agents: list[CarState], goal: torch.Tensor, env: CrowdNavConfig) -> tuple[float, float]:
+    """The ORCA velocity (m/s, world frame) of ``agents[0]``, a CrowdNav human heading for ``goal`` [2] (m),
+    among the other ``agents`` (the robot among them has the robot's radius)."""
+    scene, orca = env.scene, env.orca
+    pos = torch.tensor([[a.x, a.y] for a in agents], dtype=torch.float64)
+    vel = torch.tensor([[a.vx, a.vy] for a in agents], dtype=torch.float64)
+    radius = torch.tensor(
+        [(scene.robot_radius if a.car_id == ROBOT else scene.human_radius) + orca.radius_margin for a in agents]
+    )
+    pref = torch.zeros_like(pos)
+    pref[0] = preferred_velocity(pos[0], goal)
+    speed = torch.full((len(agents),), scene.human_v_pref)
+    new = orca_velocities(
+        pos.float(),
+        vel.float(),
+        radius.float(),
+        pref.float(),
+        speed.float(),
+        time_step=env.time_step,
+        time_horizon=orca.time_horizon,
+        neighbor_dist=orca.neighbor_dist,
+        max_neighbors=orca.max_neighbors,
+    )
+    return float(new[0, 0]), float(new[0, 1])
+
+
+def compile_orca(env: CrowdNavConfig) -> None:
+    """Compile the ORCA cars' kernel in this process, into numba's on-disk cache, so that cars started
+    afterwards load it instead of each compiling it at the same time (from a cold cache, three cars
+    compiling side by side on a loaded 2-core machine outlasted the world's 60 s start timeout)."""
+    agents = [CarState("car_0", 0.0, 0.0, 0.0, 0.0, 0.0), CarState(ROBOT, 0.0, 1.0, 0.0, 0.0, 0.0)]
+    orca_command(agents, torch.zeros(2, dtype=torch.float64), env)

@@ -21,6 +21,8 @@ from omegaconf import DictConfig
 from sgnav.bridge.access import fleet_identities
 from sgnav.bridge.certs import ensure
 from sgnav.bridge.node import fleet
+from sgnav.bridge.orca_car import compile_orca
+from sgnav.sim.config import crowdnav_config
 
 log = logging.getLogger("sgnav.bridge")
 
@@ -118,8 +120,11 @@ def start_fleet(
     nodes = [("router", ["role=router"]), ("world", world)]
     if cfg.sil.recorder:
         nodes.append(("recorder", ["role=recorder"]))
-    nodes += [(car, ["role=orca", f"car_id={car}"]) for car in fleet(int(cfg.env.num_humans))[1:]]
+    cars = [car for car in fleet(int(cfg.env.num_humans))[1:] if car not in skip]
+    nodes += [(car, ["role=orca", f"car_id={car}"]) for car in cars]
     nodes += [*driver, ("robot", ["role=robot", "car_id=robot"])]
+    if cars:
+        compile_orca(crowdnav_config(cfg.env))
     try:
         for name, args in nodes:
             if name not in skip:
