@@ -28,6 +28,8 @@ def test_eval_writes_metrics_and_episodes(tmp_path):
         "episodes",
         "success_rate",
         "collision_rate",
+        "collision_human_rate",
+        "collision_obstacle_rate",
         "timeout_rate",
         "time_to_goal_mean",
         "time_to_goal_p75",
@@ -43,6 +45,7 @@ def test_eval_writes_metrics_and_episodes(tmp_path):
     assert metrics["success_rate"] + metrics["collision_rate"] + metrics["timeout_rate"] == pytest.approx(1.0)
     rows = list(csv.DictReader((out / "episodes.csv").open()))
     assert [int(r["seed"]) for r in rows] == list(range(1000, 1008))
+    assert all(r["collided_with"] == ("human" if r["outcome"] == "collision" else "") for r in rows)
     assert (out / "config.yaml").exists()
 
     other, _ = run_eval(tmp_path / "b", "policy=orca", "eval.episodes=8", "eval.num_envs=8", "eval.seed=1000")
@@ -53,3 +56,12 @@ def test_eval_names_an_unknown_policy(tmp_path):
     _, proc = run_eval(tmp_path, "policy=orca", "policy.name=nope", "eval.episodes=2", check=False)
     assert proc.returncode == 2 and not any(tmp_path.iterdir())
     assert "policy.name = 'nope': must be one of linear, lm_sarl, orca, sarl, sg_hdrl, sg_hdrl_l" in proc.stderr
+
+
+def test_eval_names_the_obstacle_a_robot_ran_into(tmp_path):
+    wall = "env.obstacles=[[[-1.0,-2.0],[1.0,-2.0]]]"
+    out, _ = run_eval(tmp_path, "policy=linear", "env.num_humans=0", wall, "eval.episodes=3", "eval.seed=1000")
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["collision_obstacle_rate"] == metrics["collision_rate"] == 1.0
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert [(r["outcome"], r["time"], r["collided_with"]) for r in rows] == [("collision", "1.75", "obstacle")] * 3

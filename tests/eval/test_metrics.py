@@ -9,7 +9,9 @@ from tensordict.nn import TensorDictModule
 from sgnav.envs import CrowdNavEnv
 from sgnav.eval import EpisodeRecords, compute_metrics, run_episodes
 from sgnav.policies.orca_robot import LinearRobot
+from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.rewards import Outcome
+from sgnav.sim.scenarios import ScenarioConfig
 
 
 def records():
@@ -24,12 +26,14 @@ def records():
         danger_dmin_sum=np.array([0.2, 0.0, 0.4, 0.05]),
         min_dmin=np.array([0.05, -0.1, 0.02, 0.05]),
         path_length=np.array([8.0, 2.0, 10.0, 9.0]),
+        collision_obstacle=np.array([False, True, False, False]),
     )
 
 
 def test_metrics_follow_crowdnav_definitions():
     m = compute_metrics(records(), time_step=0.25, time_limit=25.0)
     assert (m["success_rate"], m["collision_rate"], m["timeout_rate"]) == (0.5, 0.25, 0.25)
+    assert (m["collision_human_rate"], m["collision_obstacle_rate"]) == (0.0, 0.25)
     assert m["time_to_goal_mean"] == pytest.approx((2.5 + 5.0) / 2)
     assert m["time_to_goal_p90"] == pytest.approx(np.percentile([2.5, 5.0], 90))
     # Time-outs count as the full 25 s: (2.5 + 1.25 + 25 + 5) s / 0.25 s = 135 steps.
@@ -65,3 +69,14 @@ def test_straight_run_has_the_hand_computed_return_and_path():
     np.testing.assert_allclose(rec.ret, 10 * 0.9 ** (30 * 0.25), rtol=1e-6)
     np.testing.assert_allclose(rec.ret_undiscounted, 10.0)
     np.testing.assert_allclose(rec.path_length, 31 * 0.25, rtol=1e-6)
+
+
+def test_collisions_with_an_obstacle_are_counted_apart():
+    # A wall across the straight path at y = -2: every episode ends on it at step 7 (see tests/sim).
+    wall = CrowdNavConfig(scene=ScenarioConfig(obstacles=(((-1.0, -2.0), (1.0, -2.0)),)))
+    env = CrowdNavEnv(3, 0, seed=1000, action_type="velocity", config=wall)
+    policy = TensorDictModule(LinearRobot(), in_keys=["robot_state"], out_keys=["action"])
+    rec = run_episodes(env, policy, 4)
+    assert (rec.outcome == Outcome.COLLISION).all() and rec.collision_obstacle.all() and (rec.steps == 7).all()
+    m = compute_metrics(rec, 0.25, 25.0)
+    assert (m["collision_rate"], m["collision_obstacle_rate"], m["collision_human_rate"]) == (1.0, 1.0, 0.0)

@@ -12,9 +12,11 @@ from sgnav.envs import CrowdNavEnv
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
 from sgnav.sim.obstacles import clearance
+from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import ScenarioConfig
 
 KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
+UP = 1 + 4 * 5 + 4  # CrowdNav's action at heading pi/2 (rotation 4 of 16), fastest of 5 speeds
 
 
 @pytest.mark.parametrize(
@@ -130,3 +132,64 @@ def test_humans_avoid_the_scene_obstacles_alike_in_both_steps(visible):
     assert (runs["numba"] - runs["open"]).abs().amax() > 0.5  # the pillar changed the humans' paths
     # No human's disc ever overlaps the pillar (its centre stays a radius outside every edge).
     assert clearance(runs["numba"][..., :2].reshape(-1, 2).numpy(), [pillar]).min() >= 0.3 - 1e-3
+
+
+def _walled(*polygons) -> CrowdNavConfig:
+    return CrowdNavConfig(scene=ScenarioConfig(obstacles=polygons))
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_the_robot_collides_with_a_wall_across_its_path(backend):
+    # Straight up from (0, -4) at 1 m/s: step k ends at y = -4 + 0.25 k, and the wall y = -2 is
+    # 2 - 0.25 k m from that end, so d_min = 2 - 0.25 k - 0.3 until step 7 dips below zero.
+    wall, aside = ((-1.0, -2.0), (1.0, -2.0)), ((2.5, -3.0), (2.5, 3.0))
+    env = CrowdNavEnv(2, 0, config=_walled(wall, aside), action_type="velocity", backend=backend)
+    td, d_min, outcome, hit = env.reset(), [], [], []
+    for _ in range(7):
+        td["action"] = torch.tensor([[0.0, 1.0]] * 2)
+        td = env.step(td)["next"]
+        d_min.append(td["d_min"][0, 0].item())
+        outcome.append(td["outcome"][0, 0].item())
+        hit.append(td["collision_obstacle"][0, 0].item())
+    assert d_min == pytest.approx([1.7 - 0.25 * k for k in range(1, 8)], abs=1e-6)
+    assert outcome == [Outcome.RUNNING] * 6 + [Outcome.COLLISION] and hit == [False] * 6 + [True]
+    assert td["reward"][0, 0].item() == pytest.approx(env.cfg.reward.collision_penalty)
+    assert env.reset()["collision_obstacle"].sum() == 0  # cleared with the episode
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_a_wall_beside_the_path_counts_in_d_min_only(backend):
+    env = CrowdNavEnv(1, 0, config=_walled(((1.0, -5.0), (1.0, 5.0))), action_type="velocity", backend=backend)
+    td, outcome = env.reset(), []
+    for _ in range(31):
+        td["action"] = torch.tensor([[0.0, 1.0]])
+        td = env.step(td)["next"]
+        assert td["d_min"].item() == pytest.approx(0.7)  # 1 m from the wall, less the robot's radius
+        outcome.append(td["outcome"].item())
+    assert outcome == [Outcome.RUNNING] * 30 + [Outcome.SUCCESS]
+
+
+def test_both_steps_agree_on_collisions_with_humans_and_obstacles():
+    pillar = ((-0.6, -0.6), (0.6, -0.6), (0.6, 0.6), (-0.6, 0.6))
+    cfg = _walled(pillar, ((-3.0, -2.5), (-1.5, -2.0)), ((1.5, 2.0), (3.0, 2.5)))
+    envs = [CrowdNavEnv(16, 5, seed=1000, config=cfg, backend=b) for b in ("numba", "torch")]
+    tds = [env.reset() for env in envs]
+    gen = torch.Generator().manual_seed(1)
+    hits = {True: 0, False: 0}
+    for _ in range(120):
+        # Half the time full speed towards the goal (+y), through the pillar's place; else at random.
+        action = torch.randint(0, 81, (16,), generator=gen)
+        action = torch.where(torch.rand(16, generator=gen) < 0.5, UP, action)
+        outs = []
+        for i, env in enumerate(envs):
+            tds[i]["action"] = action
+            out, tds[i] = env.step_and_maybe_reset(tds[i])
+            outs.append(out["next"])
+        for key in (*KEYS, "collision_obstacle"):
+            torch.testing.assert_close(outs[0][key], outs[1][key], atol=0, rtol=0, msg=key)
+        collided = outs[0]["outcome"] == Outcome.COLLISION
+        wall = outs[0]["collision_obstacle"]
+        assert not (wall & ~collided).any()
+        hits[True] += int(wall.sum())
+        hits[False] += int((collided & ~wall).sum())
+    assert hits[True] >= 5 and hits[False] >= 5, hits  # both kinds of collision were compared

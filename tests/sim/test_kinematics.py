@@ -1,4 +1,4 @@
-"""CrowdNav's action set and the continuous closest approach."""
+"""CrowdNav's action set, the continuous closest approach and the segment distance."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ import itertools
 import math
 
 import numpy as np
+import pytest
 import torch
 
-from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity
+from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity, segment_distance
 
 
 def test_actions_follow_crowdnavs_order_and_speeds():
@@ -38,3 +39,37 @@ def test_preferred_velocity_is_unit_far_and_raw_near():
     pos = torch.tensor([[0.0, 0.0], [0.0, 0.0]])
     goal = torch.tensor([[3.0, 4.0], [0.3, 0.4]])
     torch.testing.assert_close(preferred_velocity(pos, goal), torch.tensor([[0.6, 0.8], [0.3, 0.4]]))
+
+
+def _dist(p0, p1, q0, q1):
+    return float(segment_distance(*(torch.tensor(p, dtype=torch.float64) for p in (p0, p1, q0, q1))))
+
+
+@pytest.mark.parametrize(
+    "p0, p1, q0, q1, expected",
+    [
+        ((0, 0), (2, 2), (0, 2), (2, 0), 0.0),  # crossing
+        ((0, 0), (2, 0), (0, 1), (2, 1), 1.0),  # parallel, 1 m apart
+        ((0, 0), (1, 0), (3, -1), (3, 1), 2.0),  # an endpoint to the other's interior
+        ((0, 0), (0, 0), (-1, 2), (1, 2), 2.0),  # a robot standing still
+        ((0, 0), (1, 1), (1, 1), (2, 0), 0.0),  # sharing an endpoint
+        ((0, 0), (2, 0), (1, 0), (3, 0), 0.0),  # collinear, overlapping
+        ((0, 0), (1, 0), (2.5, 0), (3, 0), 1.5),  # collinear, apart
+        ((0, 0), (3, 4), (6, 0), (6, 8), 3.0),  # skew: the end (3, 4) to the line x = 6
+    ],
+)
+def test_segment_distance_hand_cases(p0, p1, q0, q1, expected):
+    assert _dist(p0, p1, q0, q1) == pytest.approx(expected, abs=1e-12)
+    assert _dist(q1, q0, p1, p0) == pytest.approx(expected, abs=1e-12)  # symmetric, direction-free
+
+
+def test_segment_distance_is_the_smallest_over_both_segments():
+    rng = np.random.default_rng(0)
+    u = np.linspace(0.0, 1.0, 801)[:, None]
+    for _ in range(40):
+        p0, p1, q0, q1 = rng.uniform(-2, 2, (4, 2))
+        p, q = p0 + u * (p1 - p0), q0 + u * (q1 - q0)
+        sampled = np.linalg.norm(p[:, None] - q[None], axis=-1).min()
+        exact = _dist(p0, p1, q0, q1)
+        step = (np.linalg.norm(p1 - p0) + np.linalg.norm(q1 - q0)) / 800
+        assert exact <= sampled + 1e-12 and sampled - exact <= step

@@ -34,8 +34,10 @@ class CrowdNavEnv(EnvBase):
         robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s).
         human_states [B, N, 5]: position (2), velocity (2), radius.
         scenario_seed [B]: the scenario seed of the running episode.
-        d_min [B, 1]: smallest surface distance robot-human during the last step (m; inf before one).
+        d_min [B, 1]: smallest surface distance of the robot to a human or an obstacle during the last
+            step (m; inf before one).
         outcome [B, 1]: 0 running, 1 success, 2 collision, 3 time-out (``sgnav.sim.rewards.Outcome``).
+        collision_obstacle [B, 1]: the last step's collision touched a static obstacle (bool).
         action [B]: index into CrowdNav's 81 velocities, or with ``action_type="velocity"``
             a holonomic velocity [B, 2] (m/s), scaled down to ``robot_v_pref`` if faster.
         reward [B, 1], done / terminated (success, collision) / truncated (time-out) [B, 1].
@@ -76,6 +78,7 @@ class CrowdNavEnv(EnvBase):
         self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
         self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
         self._outcome = torch.zeros(b, 1, dtype=torch.long, **kw)
+        self._hit_wall = torch.zeros(b, 1, dtype=torch.bool, **kw)
         self._make_specs()
         self._set_seed(seed)
 
@@ -87,6 +90,7 @@ class CrowdNavEnv(EnvBase):
             scenario_seed=Unbounded(shape=b, dtype=torch.long, **kw),
             d_min=Unbounded(shape=(*b, 1), dtype=self.dtype, **kw),
             outcome=Categorical(len(Outcome), shape=(*b, 1), dtype=torch.long, **kw),
+            collision_obstacle=Categorical(2, shape=(*b, 1), dtype=torch.bool, **kw),
             shape=b,
         )
         if self.action_type == "discrete":
@@ -115,7 +119,8 @@ class CrowdNavEnv(EnvBase):
         return self._seed_offset + self._episodes_started
 
     def _output(self, robot_state: torch.Tensor, human_states: torch.Tensor, **rest: torch.Tensor) -> TensorDict:
-        """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, done flags, reward."""
+        """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, collision_obstacle,
+        done flags, reward."""
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
         # and validating each one would cost more than the whole simulator step at batch 1.
         return TensorDict._new_unsafe(
@@ -132,9 +137,8 @@ class CrowdNavEnv(EnvBase):
     def _observation(self, **flags: torch.Tensor) -> TensorDict:
         """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
         robot_state, human_states = self.sim.observation(self.dtype)
-        return self._output(
-            robot_state, human_states, d_min=self._d_min.clone(), outcome=self._outcome.clone(), **flags
-        )
+        last = {"d_min": self._d_min, "outcome": self._outcome, "collision_obstacle": self._hit_wall}
+        return self._output(robot_state, human_states, **{k: v.clone() for k, v in last.items()}, **flags)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         if tensordict is not None and "_reset" in tensordict.keys():
@@ -151,6 +155,7 @@ class CrowdNavEnv(EnvBase):
             # New tensors, not in-place writes: the last step's output holds the old ones.
             self._d_min = torch.where(mask.unsqueeze(-1), torch.inf, self._d_min)
             self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
+            self._hit_wall = self._hit_wall & ~mask.unsqueeze(-1)
         # The done flags are built here rather than by full_done_spec.zero(), which costs more than a reset.
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return self._observation(done=flags, terminated=flags.clone(), truncated=flags.clone())
@@ -188,12 +193,13 @@ class CrowdNavEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
-        self._d_min, self._outcome = res.d_min, res.outcome
+        self._d_min, self._outcome, self._hit_wall = res.d_min, res.outcome, res.collision_obstacle
         return self._output(
             res.robot_state,
             res.human_states,
             d_min=res.d_min,
             outcome=res.outcome,
+            collision_obstacle=res.collision_obstacle,
             reward=res.reward,
             terminated=res.terminated,
             truncated=res.truncated,

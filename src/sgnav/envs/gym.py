@@ -24,7 +24,7 @@ class CrowdNavGymEnv(gymnasium.Env):
     ``reset(seed=s)`` starts scenario seed s (CrowdNav's test case k is s = 1000 + k); later resets
     without a seed continue with s + 1, s + 2, ... (from 0 if no seed was ever given). Observations are a
     dict of float32 arrays ``robot_state`` (8,) and ``human_states`` (N, 5); ``info`` carries
-    ``outcome``, ``d_min`` (m) and ``scenario_seed``.
+    ``outcome``, ``d_min`` (m), ``collision_obstacle`` and ``scenario_seed``.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -70,7 +70,8 @@ class CrowdNavGymEnv(gymnasium.Env):
         # numpy reads: indexing a tensor element costs more than the simulator step here.
         outcome = Outcome(int(res.outcome.numpy()[0, 0]))
         d_min, reward = float(res.d_min.numpy()[0, 0]), float(res.reward.numpy()[0, 0])
-        info = {"outcome": outcome.name.lower(), "d_min": d_min, "scenario_seed": self._scenario_seed}
+        info = {"outcome": outcome.name.lower(), "d_min": d_min, "scenario_seed": self._scenario_seed,
+                "collision_obstacle": bool(res.collision_obstacle.numpy()[0, 0])}  # fmt: skip
         terminated = outcome in (Outcome.SUCCESS, Outcome.COLLISION)
         return self._obs(res.robot_state, res.human_states), reward, terminated, outcome == Outcome.TIMEOUT, info
 

@@ -59,6 +59,7 @@ def run_episodes(
     out = {k: np.zeros(episodes) for k in keys}
     out_steps, out_danger = np.zeros(episodes, np.int64), np.zeros(episodes, np.int64)
     out_outcome, out_min = np.zeros(episodes, np.int64), np.zeros(episodes)
+    out_wall = np.zeros(episodes, bool)
     recorded = np.zeros(episodes, bool)
 
     td = env.reset()
@@ -90,6 +91,7 @@ def run_episodes(
                 out[k][ep] = acc[k][rows].cpu().numpy()
             out_steps[ep], out_danger[ep] = steps[rows].cpu().numpy(), danger_steps[rows].cpu().numpy()
             out_outcome[ep], out_min[ep] = outcome[rows].cpu().numpy(), min_dmin[rows].cpu().numpy()
+            out_wall[ep] = nxt["collision_obstacle"].squeeze(-1)[rows].cpu().numpy()
             bar.update(int((~recorded[ep]).sum()))
             recorded[ep] = True
         for k in keys:
@@ -109,6 +111,7 @@ def run_episodes(
         danger_dmin_sum=out["danger_dmin_sum"],
         min_dmin=out_min,
         path_length=out["path_length"],
+        collision_obstacle=out_wall,
     )
 
 

@@ -14,7 +14,8 @@ class EpisodeRecords:
     """Per-episode results, one entry per episode in scenario-seed order (arrays of length E).
 
     ``danger_dmin_sum`` is the sum of d_min (m) over the episode's danger steps, so the mean over all
-    danger steps of all episodes can be formed without keeping every step.
+    danger steps of all episodes can be formed without keeping every step. ``collision_obstacle`` (bool)
+    marks the collisions whose last step touched a static obstacle.
     """
 
     seed: np.ndarray
@@ -26,6 +27,7 @@ class EpisodeRecords:
     danger_dmin_sum: np.ndarray
     min_dmin: np.ndarray
     path_length: np.ndarray
+    collision_obstacle: np.ndarray
 
 
 def _mean_or_none(x: np.ndarray) -> float | None:
@@ -36,7 +38,8 @@ def compute_metrics(rec: EpisodeRecords, time_step: float, time_limit: float) ->
     """CrowdNav's ``run_k_episodes`` metrics, plus path length.
 
     Times to goal are over successful episodes only (None when there is none, where CrowdNav
-    would print the time limit); danger frequency divides danger steps by the episodes' durations in
+    would print the time limit); collisions are split into those that touched an obstacle and those
+    with humans only; danger frequency divides danger steps by the episodes' durations in
     steps with time-outs counted as ``time_limit`` (CrowdNav since commit 503173b); min_dist_mean is
     the mean d_min over all danger steps (None when there is none).
     """
@@ -46,6 +49,7 @@ def compute_metrics(rec: EpisodeRecords, time_step: float, time_limit: float) ->
     success = rec.outcome == Outcome.SUCCESS
     collision = rec.outcome == Outcome.COLLISION
     timeout = rec.outcome == Outcome.TIMEOUT
+    obstacle = rec.collision_obstacle.astype(bool)
     if not (success | collision | timeout).all():
         raise ValueError("every episode must have ended (success, collision or time-out)")
     times = rec.steps * time_step
@@ -56,6 +60,8 @@ def compute_metrics(rec: EpisodeRecords, time_step: float, time_limit: float) ->
         "episodes": n,
         "success_rate": float(success.mean()),
         "collision_rate": float(collision.mean()),
+        "collision_human_rate": float((collision & ~obstacle).mean()),
+        "collision_obstacle_rate": float((collision & obstacle).mean()),
         "timeout_rate": float(timeout.mean()),
         "time_to_goal_mean": _mean_or_none(ttg),
         "time_to_goal_p75": float(np.percentile(ttg, 75)) if ttg.size else None,

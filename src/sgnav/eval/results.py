@@ -20,7 +20,16 @@ EPISODE_COLUMNS = (
     "danger_steps",
     "min_dmin",
     "path_length",
+    "collided_with",
 )
+"""``collided_with``: ``obstacle`` for a collision that touched a static obstacle, ``human`` for one with
+humans only, empty for the other outcomes."""
+
+
+def _collided_with(outcome: int, obstacle: bool) -> str:
+    if outcome != Outcome.COLLISION:
+        return ""
+    return "obstacle" if obstacle else "human"
 
 
 def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step: float, cfg: DictConfig) -> Path:
@@ -42,6 +51,7 @@ def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step
                     int(rec.danger_steps[i]),
                     f"{rec.min_dmin[i]:.6f}",
                     f"{rec.path_length[i]:.6f}",
+                    _collided_with(int(rec.outcome[i]), bool(rec.collision_obstacle[i])),
                 ]
             )
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))

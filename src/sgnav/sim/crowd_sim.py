@@ -3,8 +3,10 @@
 Faithful to CrowdNav's CrowdSim: each human runs ORCA (RVO2 semantics, float32 as RVO2; the scene's
 static obstacles, ``config.scene.obstacles``, avoided as RVO2 does) towards the antipode of its start,
 seeing the other humans and the robot only when ``robot_visible``; humans stay at their goal and keep
-taking part in ORCA. The robot does not collide with obstacles yet. Collisions and ``d_min`` use the continuous closest
-approach over the step with the humans' velocities before the step. Checks: time-out (a step that
+taking part in ORCA. Collisions and ``d_min`` use the continuous closest approach over the step: to each
+human with the humans' velocities before the step, to each obstacle edge from the robot's path (a
+collision with an obstacle is flagged ``collision_obstacle``; the discomfort penalty counts obstacles
+as it counts humans, through ``d_min``). Checks: time-out (a step that
 starts at ``time_limit - 1`` s or later, CrowdNav's rule), collision, goal, discomfort. The state is
 float64, as CrowdSim's Python floats.
 
@@ -23,7 +25,7 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity
+from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity, segment_distance
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
@@ -46,9 +48,10 @@ _SCENE_BLOCK = 64
 @dataclass
 class StepResult:
     """What one step returns, fresh tensors of shape [B, 1] except the observations: outcome codes
-    (``Outcome``, int64), reward and d_min (m, smallest robot-human surface distance during the step) in
-    the observation dtype, terminated (success or collision), truncated (time-out) and done (bool);
-    robot_state [B, 8] and human_states [B, N, 5]."""
+    (``Outcome``, int64), reward and d_min (m, smallest surface distance of the robot to a human or an
+    obstacle during the step) in the observation dtype, terminated (success or collision), truncated
+    (time-out) and done (bool); robot_state [B, 8] and human_states [B, N, 5]; collision_obstacle [B, 1]
+    (bool: the step's collision touches an obstacle, whether or not also a human)."""
 
     outcome: Tensor
     reward: Tensor
@@ -58,6 +61,7 @@ class StepResult:
     done: Tensor
     robot_state: Tensor
     human_states: Tensor
+    collision_obstacle: Tensor
 
 
 class CrowdSim:
@@ -134,9 +138,11 @@ class CrowdSim:
         )
         # The scene's static polygons, avoided by the humans' ORCA as RVO2 does (None: no obstacles).
         self.obstacles = ObstacleSet(scene.obstacles) if scene.obstacles else None
+        self._edges = None
         if self.obstacles is not None:
-            log.warning("%d obstacles: the humans avoid them; the robot neither collides with nor sees them yet",
-                        len(self.obstacles))  # fmt: skip
+            self._edges = tuple(torch.from_numpy(e).to(self.device) for e in self.obstacles.edges())
+            log.warning("%d obstacles: the humans avoid them and the robot collides with them, but no observation "
+                        "shows them to a policy yet", len(self.obstacles))  # fmt: skip
         self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
         self._state_np, self._scratch = None, {}
         if backend == "numba":
@@ -270,12 +276,13 @@ class CrowdSim:
         threads = torch.get_num_threads()
         if threads not in self._scratch:
             n = self.num_humans
-            geometry = None
+            geometry = edges = None
             if self.obstacles is not None:
                 o = self.obstacles.arrays(np.float32)
                 geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
+                edges = np.concatenate(self.obstacles.edges(), axis=1)
             self._scratch[threads] = step_scratch(
-                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry
+                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges
             )
         return self._scratch[threads]
 
@@ -287,7 +294,7 @@ class CrowdSim:
         obs_dtype = NUMPY_DTYPES[dtype]
         outcome = np.empty((b, 1), dtype=np.int64)
         reward, d_min = np.empty((b, 1), obs_dtype), np.empty((b, 1), obs_dtype)
-        flags = [np.empty((b, 1), dtype=np.bool_) for _ in range(3)]
+        flags = [np.empty((b, 1), dtype=np.bool_) for _ in range(4)]
         robot_state, human_states = np.empty((b, 8), obs_dtype), np.empty((b, n, 5), obs_dtype)
         step_scenes(
             self._state_np,
@@ -298,7 +305,7 @@ class CrowdSim:
             (robot_state, human_states),
             self._work(),
         )
-        arrays = (outcome, reward, d_min, *flags, robot_state, human_states)
+        arrays = (outcome, reward, d_min, *flags[:3], robot_state, human_states, flags[3])
         return StepResult(*(torch.from_numpy(a) for a in arrays))
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
@@ -308,8 +315,13 @@ class CrowdSim:
         rel_vel = self.human_vel - robot_vel.unsqueeze(1)
         surface = closest_approach(rel_pos, rel_vel, dt) - self.human_radius - cfg.scene.robot_radius
         d_min = surface.amin(-1) if self.num_humans else surface.new_full((self.num_envs,), torch.inf)
-        collision = d_min < 0
         end = self.robot_pos + robot_vel * dt
+        wall = torch.full_like(d_min, torch.inf)
+        if self._edges is not None:
+            path = segment_distance(self.robot_pos.unsqueeze(1), end.unsqueeze(1), *self._edges)
+            wall = path.amin(-1) - cfg.scene.robot_radius
+        d_min = torch.minimum(d_min, wall)
+        collision = d_min < 0
         reached = torch.linalg.vector_norm(end - self.robot_goal, dim=-1) < cfg.scene.robot_radius
         timeout = self.steps.to(STATE_DTYPE) * dt >= cfg.time_limit - 1
         outcome, reward = outcome_and_reward(timeout, collision, reached, d_min, dt, cfg.reward)
@@ -322,4 +334,6 @@ class CrowdSim:
         terminated = (outcome == Outcome.SUCCESS) | (outcome == Outcome.COLLISION)
         truncated = outcome == Outcome.TIMEOUT
         col = (reward.unsqueeze(-1).to(dtype), d_min.unsqueeze(-1).to(dtype))
-        return StepResult(outcome, *col, terminated, truncated, terminated | truncated, *self.observation(dtype))
+        hit_wall = (outcome == Outcome.COLLISION) & (wall < 0).unsqueeze(-1)
+        obs = self.observation(dtype)
+        return StepResult(outcome, *col, terminated, truncated, terminated | truncated, *obs, hit_wall)

@@ -1,4 +1,4 @@
-"""Robot action set and CrowdNav's continuous closest-approach distance."""
+"""Robot action set, CrowdNav's continuous closest-approach distance and the segment distance for obstacles."""
 
 from __future__ import annotations
 
@@ -38,6 +38,39 @@ def closest_approach(rel_pos: Tensor, rel_vel: Tensor, dt: float) -> Tensor:
     u = torch.where(seg_sq > 0, u.clamp(0.0, 1.0), torch.zeros_like(u))
     closest = rel_pos + u.unsqueeze(-1) * seg
     return torch.linalg.vector_norm(closest, dim=-1)
+
+
+def _point_segment(px: Tensor, py: Tensor, ax: Tensor, ay: Tensor, bx: Tensor, by: Tensor) -> Tensor:
+    """Distance (m) from the point (px, py) to the segment a -> b (a point where a = b); components [...]."""
+    abx, aby = bx - ax, by - ay
+    seg_sq = abx * abx + aby * aby
+    t = ((px - ax) * abx + (py - ay) * aby) / torch.where(seg_sq > 0, seg_sq, torch.ones_like(seg_sq))
+    t = torch.where(seg_sq > 0, t.clamp(0.0, 1.0), torch.zeros_like(t))
+    dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+    return torch.sqrt(dx * dx + dy * dy)
+
+
+def _orient(ax: Tensor, ay: Tensor, bx: Tensor, by: Tensor, cx: Tensor, cy: Tensor) -> Tensor:
+    """> 0 when c lies left of the line a -> b."""
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def segment_distance(p0: Tensor, p1: Tensor, q0: Tensor, q1: Tensor) -> Tensor:
+    """Smallest distance (m) between the segments p0 -> p1 and q0 -> q1; [..., 2] each, broadcast -> [...].
+
+    Zero where they cross; otherwise the nearest of the four endpoint-to-segment distances (which covers
+    touching and overlapping segments). With p the robot's path over a step and q an obstacle edge, this
+    is the continuous clearance to a static edge, as ``closest_approach`` is to a moving human.
+    """
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = (t.unbind(-1) for t in (p0, p1, q0, q1))
+    crossing = (_orient(cx, cy, dx, dy, ax, ay) * _orient(cx, cy, dx, dy, bx, by) < 0) & (
+        _orient(ax, ay, bx, by, cx, cy) * _orient(ax, ay, bx, by, dx, dy) < 0
+    )
+    nearest = torch.minimum(
+        torch.minimum(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy)),
+        torch.minimum(_point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by)),
+    )
+    return torch.where(crossing, torch.zeros_like(nearest), nearest)
 
 
 def preferred_velocity(pos: Tensor, goal: Tensor) -> Tensor:

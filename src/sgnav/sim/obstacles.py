@@ -136,6 +136,16 @@ class ObstacleSet:
     def __repr__(self) -> str:
         return f"ObstacleSet({len(self.polygons)} polygons)"
 
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The polygons' edges as start and end points [E, 2] each (m, float64): a polygon of n >= 3
+        vertices has n (the last closes it), a segment one. What the robot collides with."""
+        starts, ends = [], []
+        for polygon in self.polygons:
+            closing = len(polygon) if len(polygon) > 2 else 1
+            starts += [polygon[i] for i in range(closing)]
+            ends += [polygon[(i + 1) % len(polygon)] for i in range(closing)]
+        return np.array(starts, np.float64).reshape(-1, 2), np.array(ends, np.float64).reshape(-1, 2)
+
     def arrays(self, dtype: np.dtype | type = np.float32) -> ObstacleArrays:
         """RVO2's ``addObstacle`` for each polygon, then ``processObstacles``, in ``dtype`` (float32: RVO2's own)."""
         return _process(self.polygons, np.dtype(dtype).type)

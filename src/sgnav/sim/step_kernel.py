@@ -1,5 +1,5 @@
-"""One whole CrowdSim step per scene, compiled with numba: the humans' ORCA, the robot's collision and
-goal checks, the reward, the Euler update and the next observation, scenes in parallel.
+"""One whole CrowdSim step per scene, compiled with numba: the humans' ORCA, the robot's collision (with
+humans and obstacles) and goal checks, the reward, the Euler update and the next observation, scenes in parallel.
 
 It does in one pass what ``sgnav.sim.crowd_sim.CrowdSim`` does with tensor operations on other devices,
 with the same operations in the same order (float64 state, float32 ORCA as RVO2), so both give the
@@ -45,7 +45,7 @@ def _scene_steps(
     one = f32(1.0)
     no_mask = work[15]
     ob_d, ob_v, stack, obst = work[16][c], work[17][c], work[18][c], work[19]
-    inv_tho, obst_range_sq = work[20], work[21]
+    inv_tho, obst_range_sq, edges = work[20], work[21], work[22]
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
@@ -82,6 +82,7 @@ def _scene_steps(
 
         cvx, cvy = r_cmd[s, 0], r_cmd[s, 1]
         px, py = r_pos[s, 0], r_pos[s, 1]
+        ex, ey = px + cvx * dt, py + cvy * dt
         closest = np.inf
         for i in range(n):
             rel_px, rel_py = h_pos[s, i, 0] - px, h_pos[s, i, 1] - py
@@ -94,7 +95,12 @@ def _scene_steps(
             cx, cy = rel_px + u * sx, rel_py + u * sy
             surface = np.sqrt(cx * cx + cy * cy) - h_radius[s, i] - r_radius
             closest = min(closest, surface)
-        ex, ey = px + cvx * dt, py + cvy * dt
+        # The static edges, from the robot's path over the step (the humans' distance is relative motion).
+        wall = np.inf
+        for e in range(edges.shape[0]):
+            wall = min(wall, _segment_distance(px, py, ex, ey, edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]))
+        wall = wall - r_radius
+        closest = min(closest, wall)
         gdx, gdy = ex - gx, ey - gy
         reached = np.sqrt(gdx * gdx + gdy * gdy) < r_radius
         if steps[s] * dt >= time_limit - 1:
@@ -119,7 +125,39 @@ def _scene_steps(
         d_min[s, 0], outcome[s, 0], reward[s, 0] = obs_t(closest), code, obs_t(rew)
         ended = code == SUCCESS or code == COLLISION
         flags[0][s, 0], flags[1][s, 0], flags[2][s, 0] = ended, code == TIMEOUT, ended or code == TIMEOUT
+        flags[3][s, 0] = code == COLLISION and wall < 0
         _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _point_segment(px, py, ax, ay, bx, by):
+    """Distance (m) from (px, py) to the segment a -> b, as ``sgnav.sim.kinematics`` computes it."""
+    abx, aby = bx - ax, by - ay
+    seg_sq = abx * abx + aby * aby
+    t = 0.0
+    if seg_sq > 0:
+        t = ((px - ax) * abx + (py - ay) * aby) / seg_sq
+        t = min(max(t, 0.0), 1.0)
+    dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _orient(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
+    """``sgnav.sim.kinematics.segment_distance`` of the segments a -> b and c -> d, operation for operation."""
+    if (_orient(cx, cy, dx, dy, ax, ay) * _orient(cx, cy, dx, dy, bx, by) < 0) and (
+        _orient(ax, ay, bx, by, cx, cy) * _orient(ax, ay, bx, by, dx, dy) < 0
+    ):
+        return 0.0
+    return min(
+        min(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy)),
+        min(_point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by)),
+    )
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -156,10 +194,12 @@ def step_scratch(
     robot_visible: bool,
     threads: int,
     obstacles: tuple[np.ndarray, ...] | None = None,
+    edges: np.ndarray | None = None,
 ) -> tuple[np.ndarray, ...]:
     """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step.
 
-    ``obstacles``: the scene's processed obstacles in float32, as ``orca_kernel`` takes them."""
+    ``obstacles``: the scene's processed obstacles in float32, as ``orca_kernel`` takes them; ``edges``:
+    their edges [E, 4] (start x, y, end x, y; m, float64) that the robot collides with."""
     agents = num_humans + int(robot_visible)
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     k = max(min(max_neighbors, agents - 1), 0)
@@ -175,6 +215,7 @@ def step_scratch(
         *obstacle_scratch(chunks, vertices, np.dtype(f32)),
         geometry,
         *(np.empty((chunks, agents + PAD), f32) for _ in range(2)),
+        np.zeros((0, 4)) if edges is None else np.ascontiguousarray(edges, np.float64),
     )
 
 
@@ -197,7 +238,8 @@ def step_scenes(
             success, collision, discomfort_dist, discomfort_factor, time_horizon_obst).
         ints: int64 (max_neighbors, robot_visible).
         results: (d_min [B, 1] and reward [B, 1] in the observation dtype, outcome [B, 1] int64, and the
-            bool [B, 1] flags (terminated: success or collision, truncated: time-out, done)), written.
+            bool [B, 1] flags (terminated: success or collision, truncated: time-out, done, and
+            collision_obstacle: a collision that touches an obstacle)), written.
         obs: (robot_state [B, 8], human_states [B, N, 5]) in the observation dtype, written.
         work: the working arrays.
     """
