@@ -12,7 +12,8 @@ human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)
 square_width: 10.0         # m, the side of square crossing's square
 discomfort_dist: 0.2       # m: a step with d_min below this is a danger step, with the discomfort penalty
-obstacles: []               # static polygons the humans' ORCA avoids: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
+obstacles: []               # static polygons the humans' ORCA avoids and the robot collides with: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
+obstacle_points: 0          # the robot observes the closest point of its K nearest obstacle edges (key obstacle_points [B, K, 3]); 0: no such key
 reward:
   success: 10.0            # for reaching the goal
   collision: -2.5          # for a collision (it ends the episode)

@@ -12,7 +12,8 @@ human_v_pref: 1.0
 circle_radius: 4.0
 square_width: 10.0
 discomfort_dist: 0.2
-obstacles: []
+obstacles: []               # static polygons the humans' ORCA avoids and the robot collides with: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
+obstacle_points: 0          # the robot observes the closest point of its K nearest obstacle edges (key obstacle_points [B, K, 3]); 0: no such key
 reward:
   success: 10.0
   collision: -2.5

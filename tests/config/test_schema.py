@@ -136,8 +136,10 @@ def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
         "a human of the first 16 scenarios starts or ends in an obstacle",
     ]
     pillar = "env.obstacles=[[[-0.5,-0.5],[0.5,-0.5],[0.5,0.5],[-0.5,0.5]],[[2,2],[2,3]]]"
-    typed = validate_as(composed("eval", "policy=orca", pillar), "eval")
-    assert len(typed.env.obstacles) == 2
+    typed = validate_as(composed("eval", "policy=orca", pillar, "env.obstacle_points=4"), "eval")
+    assert len(typed.env.obstacles) == 2 and typed.env.obstacle_points == 4
+    (found,) = problems("eval", "eval", "policy=orca", "env.obstacle_points=-1")
+    assert found.startswith("env.obstacle_points = -1: must be >= 0")
     (found,) = problems("bridge", "bridge", "policy=orca", pillar)
     assert found.endswith("the bridge's world and ORCA cars have none yet: leave it []")
 

@@ -60,7 +60,8 @@ def test_eval_names_an_unknown_policy(tmp_path):
 
 def test_eval_names_the_obstacle_a_robot_ran_into(tmp_path):
     wall = "env.obstacles=[[[-1.0,-2.0],[1.0,-2.0]]]"
-    out, _ = run_eval(tmp_path, "policy=linear", "env.num_humans=0", wall, "eval.episodes=3", "eval.seed=1000")
+    out, proc = run_eval(tmp_path, "policy=linear", "env.num_humans=0", wall, "eval.episodes=3", "eval.seed=1000")
+    assert "linear does not observe the scene's 1 obstacles" in proc.stdout + proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["collision_obstacle_rate"] == metrics["collision_rate"] == 1.0
     rows = list(csv.DictReader((out / "episodes.csv").open()))

@@ -10,7 +10,10 @@ import pytest
 from PIL import Image
 
 from sgnav.eval.plots import action_value_figure, read_log, training_curves, trajectory_figure
+from sgnav.eval.trace import trace_policy
 from sgnav.sim.kinematics import action_velocities
+
+from .conftest import eval_cfg
 
 
 def by_gid(ax, gid):
@@ -70,4 +73,17 @@ def test_training_curves_overlay_runs_and_say_what_is_missing(tmp_path):
     assert [t.get_text() for t in fig.axes[1].texts] == ["not logged"]  # no train_collision column
     with pytest.raises(ValueError, match="x must be"):
         training_curves({"a": path}, x="episodes")
+    plt.close(fig)
+
+
+def test_trajectories_draw_the_obstacles_and_name_an_obstacle_collision():
+    pillar, wall = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]], [[-1.0, -2.0], [1.0, -2.0]]
+    cfg = eval_cfg("policy=linear", "env.num_humans=0", f"env.obstacles=[{pillar},{wall}]")
+    trace = trace_policy(cfg.env, cfg.policy, None, 1000, 1)[0]
+    assert trace.collision_obstacle and trace.steps == 7  # the straight line runs into the wall
+    fig = trajectory_figure([trace])
+    ax = fig.axes[0]
+    np.testing.assert_array_equal(by_gid(ax, "obstacle_0")[0].get_xy()[:4], pillar)
+    np.testing.assert_array_equal(by_gid(ax, "obstacle_1")[0].get_xydata(), wall)
+    assert "collision (obstacle)" in {t.get_text() for t in ax.get_legend().get_texts()}
     plt.close(fig)

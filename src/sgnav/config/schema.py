@@ -98,6 +98,7 @@ class EnvSchema:
     square_width: float = spec(gt=0, unit="m")
     discomfort_dist: float = spec(ge=0, unit="m")
     obstacles: list[list[list[float]]] = spec(unit="m")
+    obstacle_points: int = spec(ge=0, le=1000)
     reward: RewardSchema = spec()
     orca: HumanOrcaSchema = spec()
     diversity: DiversitySchema = spec()

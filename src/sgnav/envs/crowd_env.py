@@ -10,6 +10,7 @@ from torchrl.envs import EnvBase
 
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import NUMPY_DTYPES, STATE_DTYPE, CrowdSim
+from sgnav.sim.obstacle_points import nearest_edge_points
 from sgnav.sim.rewards import Outcome
 
 ACTION_TYPES = ("discrete", "velocity")
@@ -38,6 +39,9 @@ class CrowdNavEnv(EnvBase):
             step (m; inf before one).
         outcome [B, 1]: 0 running, 1 success, 2 collision, 3 time-out (``sgnav.sim.rewards.Outcome``).
         collision_obstacle [B, 1]: the last step's collision touched a static obstacle (bool).
+        obstacle_points [B, K, 3], only with ``config.obstacle_points`` K > 0: the closest point of each
+            of the robot's K nearest obstacle edges, nearest first: x, y (m, world frame), 1 (0 in the
+            rows beyond the scene's edges, which are all zero).
         action [B]: index into CrowdNav's 81 velocities, or with ``action_type="velocity"``
             a holonomic velocity [B, 2] (m/s), scaled down to ``robot_v_pref`` if faster.
         reward [B, 1], done / terminated (success, collision) / truncated (time-out) [B, 1].
@@ -79,6 +83,8 @@ class CrowdNavEnv(EnvBase):
         self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
         self._outcome = torch.zeros(b, 1, dtype=torch.long, **kw)
         self._hit_wall = torch.zeros(b, 1, dtype=torch.bool, **kw)
+        none = torch.zeros(0, 2, dtype=STATE_DTYPE, **kw)
+        self._edges = sim.edges if sim.edges is not None else (none, none)
         self._make_specs()
         self._set_seed(seed)
 
@@ -93,6 +99,9 @@ class CrowdNavEnv(EnvBase):
             collision_obstacle=Categorical(2, shape=(*b, 1), dtype=torch.bool, **kw),
             shape=b,
         )
+        if self.cfg.obstacle_points:
+            k = self.cfg.obstacle_points
+            self.observation_spec["obstacle_points"] = Unbounded(shape=(*b, k, 3), dtype=self.dtype, **kw)
         if self.action_type == "discrete":
             self.action_spec = Categorical(self.actions.shape[0], shape=b, dtype=torch.long, **kw)
         else:
@@ -121,6 +130,9 @@ class CrowdNavEnv(EnvBase):
     def _output(self, robot_state: torch.Tensor, human_states: torch.Tensor, **rest: torch.Tensor) -> TensorDict:
         """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, collision_obstacle,
         done flags, reward."""
+        if self.cfg.obstacle_points:
+            points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
+            rest["obstacle_points"] = points.to(self.dtype)
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
         # and validating each one would cost more than the whole simulator step at batch 1.
         return TensorDict._new_unsafe(

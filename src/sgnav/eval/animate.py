@@ -12,7 +12,7 @@ from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from sgnav.eval.plots import ROBOT_COLOR, episode_title, human_colors
+from sgnav.eval.plots import ROBOT_COLOR, draw_obstacles, episode_title, human_colors, obstacle_points
 from sgnav.eval.trace import EpisodeTrace
 
 WRITERS = (".gif", ".mp4")
@@ -28,7 +28,9 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
     n = trace.human_pos.shape[1]
     colors = human_colors(n)
     fig, ax = plt.subplots(figsize=(6, 6))
-    pts = np.concatenate((trace.robot_pos, trace.human_pos.reshape(-1, 2), trace.goal[None]))
+    pts = np.concatenate(
+        (trace.robot_pos, trace.human_pos.reshape(-1, 2), trace.goal[None], obstacle_points(trace.obstacles))
+    )
     lo, hi = pts.min(0) - 0.8, pts.max(0) + 0.8
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
@@ -36,6 +38,7 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(episode_title(trace), fontsize=9)
+    draw_obstacles(ax, trace.obstacles)
     ax.scatter(*trace.goal, marker="*", s=160, color="red", zorder=5, label="goal")
     (path,) = ax.plot([], [], color=ROBOT_COLOR, lw=1.5)
     robot = ax.add_patch(Circle(trace.robot_pos[0], trace.robot_radius, color=ROBOT_COLOR, zorder=3))

@@ -159,6 +159,9 @@ def evaluate(cfg: DictConfig) -> dict:
     )
     base = base_env(env)
     policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
+    if cfg.env.obstacles and not entry.sees_obstacles:
+        log.warning("%s does not observe the scene's %d obstacles (it may drive into them)", entry.name,
+                    len(cfg.env.obstacles))  # fmt: skip
     start = time.perf_counter()
     rec = run_episodes(env, policy, episodes, gamma=float(cfg.eval.gamma), progress=bool(cfg.eval.progress))
     wall = time.perf_counter() - start

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Polygon
 
 from sgnav.eval.trace import EpisodeTrace, outcome_name
 from sgnav.policies.lm_sarl import VALUE_POLICIES
@@ -28,13 +28,35 @@ def human_colors(n: int) -> list:
     return [cmap(j % 10) for j in range(n)]
 
 
+OBSTACLE_COLOR = "dimgray"
+
+
+def draw_obstacles(ax, obstacles) -> None:
+    """The scene's static polygons, filled (gid ``obstacle_i``); a two-vertex one is a thick segment."""
+    for i, polygon in enumerate(obstacles):
+        pts = np.asarray(polygon, dtype=np.float64)
+        if len(pts) == 2:
+            ax.plot(
+                pts[:, 0], pts[:, 1], color=OBSTACLE_COLOR, lw=3, solid_capstyle="butt", zorder=2, gid=f"obstacle_{i}"
+            )
+        else:
+            ax.add_patch(Polygon(pts, closed=True, color=OBSTACLE_COLOR, alpha=0.7, zorder=2, gid=f"obstacle_{i}"))
+
+
+def obstacle_points(obstacles) -> np.ndarray:
+    """All the polygons' vertices [V, 2] (m), for axes limits; [0, 2] without obstacles."""
+    return np.array([v for polygon in obstacles for v in polygon], dtype=np.float64).reshape(-1, 2)
+
+
 def episode_title(trace: EpisodeTrace) -> str:
     return f"{trace.policy}, seed {trace.seed}: {outcome_name(trace.outcome)} at {trace.steps * trace.time_step:.2f} s"
 
 
 def draw_trajectories(ax, trace: EpisodeTrace, *, every: int = 8) -> None:
     """Paths of the robot (gid ``robot_path``) and humans (``human_path_j``), discs every ``every`` steps
-    labelled with their time (s), start and goal markers, SG-HDRL's subgoals as stars, a collision as a cross."""
+    labelled with their time (s), start and goal markers, SG-HDRL's subgoals as stars, a collision as a cross,
+    the scene's obstacles in grey."""
+    draw_obstacles(ax, trace.obstacles)
     colors = human_colors(trace.human_pos.shape[1])
     marks = list(range(0, trace.steps + 1, every))
     if marks[-1] != trace.steps:
@@ -55,7 +77,8 @@ def draw_trajectories(ax, trace: EpisodeTrace, *, every: int = 8) -> None:
     ax.scatter(*robot[0], marker="^", s=80, color="black", zorder=5, label="start")
     ax.scatter(*trace.goal, marker="*", s=160, color="red", zorder=5, label="goal")
     if trace.outcome == Outcome.COLLISION:
-        ax.scatter(*robot[-1], marker="X", s=140, color="red", edgecolor="black", zorder=6, label="collision")
+        label = "collision (obstacle)" if trace.collision_obstacle else "collision"
+        ax.scatter(*robot[-1], marker="X", s=140, color="red", edgecolor="black", zorder=6, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -68,7 +91,9 @@ def trajectory_figure(traces: list[EpisodeTrace], *, every: int = 8) -> Figure:
     if not traces:
         raise ValueError("trajectory_figure needs at least one trace")
     fig, axes = plt.subplots(1, len(traces), figsize=(5 * len(traces), 5), squeeze=False)
-    pts = np.concatenate([np.concatenate((t.robot_pos, t.human_pos.reshape(-1, 2))) for t in traces])
+    pts = np.concatenate(
+        [np.concatenate((t.robot_pos, t.human_pos.reshape(-1, 2), obstacle_points(t.obstacles))) for t in traces]
+    )
     lo, hi = pts.min(0) - 0.6, pts.max(0) + 0.6
     for ax, trace in zip(axes[0], traces, strict=True):
         draw_trajectories(ax, trace, every=every)

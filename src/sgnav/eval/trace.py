@@ -48,6 +48,10 @@ class EpisodeTrace:
     subgoal_value: np.ndarray | None = None
     decision: np.ndarray | None = None
     attention: np.ndarray | None = None
+    obstacles: tuple = ()
+    """The scene's static polygons (``sgnav.sim.scenarios.ScenarioConfig.obstacles``; m)."""
+    collision_obstacle: bool = False
+    """Whether the episode's collision touched an obstacle."""
 
     @property
     def steps(self) -> int:
@@ -90,6 +94,7 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
         step["reward"] = nxt["reward"].squeeze(-1)
         step["d_min"] = nxt["d_min"].squeeze(-1)
         step["outcome"] = nxt["outcome"].squeeze(-1)
+        step["collision_obstacle"] = nxt["collision_obstacle"].squeeze(-1)
         for key, value in step.items():
             per_step.setdefault(key, []).append(value.detach().cpu().clone())
         states.append(nxt.select("robot_state", "human_states").clone())
@@ -107,7 +112,8 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     traces = []
     for i in range(base.num_envs):
         s = end[i] + 1
-        opt = {key: arrays[key][i, :s] for key in arrays if key not in ("reward", "d_min", "outcome")}
+        ends = ("reward", "d_min", "outcome", "collision_obstacle")
+        opt = {key: arrays[key][i, :s] for key in arrays if key not in ends}
         if opt["action"].ndim > 1:  # velocity actions: no index
             opt.pop("action")
         traces.append(
@@ -128,6 +134,8 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
                 v_pref=float(cfg.robot_v_pref),
                 speed_samples=int(cfg.speed_samples),
                 rotation_samples=int(cfg.rotation_samples),
+                obstacles=cfg.scene.obstacles,
+                collision_obstacle=bool(arrays["collision_obstacle"][i, end[i]]),
                 **opt,
             )
         )

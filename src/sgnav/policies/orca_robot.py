@@ -10,6 +10,7 @@ from torch import Tensor, nn
 from sgnav.policies.registry import register_policy
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.kinematics import preferred_velocity
+from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import orca_velocities
 
 
@@ -19,7 +20,8 @@ class OrcaRobot(nn.Module):
     As in CrowdNav, the robot's own RVO2 simulator holds the robot (radius + margin + safety_space,
     speed limit v_pref, preferred velocity towards the goal) and every human (radius + margin +
     safety_space); only the robot's new velocity is used. With an invisible robot the humans do not
-    reciprocate, which is why CrowdNav measures 57% collisions for it.
+    reciprocate, which is why CrowdNav measures 57% collisions for it. The scene's static obstacles are
+    on the robot's map: its ORCA avoids them as RVO2 does (``env.orca.time_horizon_obst``).
     """
 
     def __init__(self, env_cfg: CrowdNavConfig, safety_space: float = 0.0) -> None:
@@ -27,6 +29,7 @@ class OrcaRobot(nn.Module):
         if safety_space < 0:
             raise ValueError(f"safety_space must be >= 0 m, got {safety_space}")
         self.env_cfg, self.safety_space = env_cfg, float(safety_space)
+        self.obstacles = ObstacleSet(env_cfg.scene.obstacles) if env_cfg.scene.obstacles else None
 
     def forward(self, robot_state: Tensor, human_states: Tensor) -> Tensor:
         """robot_state [B, 8], human_states [B, N, 5] -> velocity [B, 2] (m/s)."""
@@ -52,6 +55,8 @@ class OrcaRobot(nn.Module):
             neighbor_dist=orca.neighbor_dist,
             max_neighbors=orca.max_neighbors,
             sees=sees,
+            obstacles=self.obstacles,
+            time_horizon_obst=orca.time_horizon_obst,
         )
         return new_vel[..., 0, :]
 
@@ -67,7 +72,7 @@ class LinearRobot(nn.Module):
         return torch.stack((torch.cos(theta), torch.sin(theta)), -1) * v_pref
 
 
-@register_policy("orca", action_type="velocity")
+@register_policy("orca", action_type="velocity", sees_obstacles=True)
 def build_orca(policy_cfg: DictConfig, env_cfg: CrowdNavConfig, checkpoint: str | None) -> TensorDictModule:
     """ORCA robot; ``policy_cfg.safety_space`` (m) widens every ORCA radius."""
     _no_checkpoint("orca", checkpoint)

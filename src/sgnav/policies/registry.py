@@ -21,7 +21,8 @@ class PolicyEntry:
 
     ``build(policy_cfg, env_cfg, checkpoint)`` returns a module that reads the env's observation keys and
     writes ``action``; ``action_type`` is the CrowdNavEnv action type it emits and ``transforms(policy_cfg)``
-    the env transforms whose keys it reads (e.g. the human history), None for none.
+    the env transforms whose keys it reads (e.g. the human history), None for none. ``sees_obstacles``:
+    whether it takes the scene's static obstacles into account (from the map or an observation key).
     """
 
     name: str
@@ -29,20 +30,26 @@ class PolicyEntry:
     action_type: str
     transforms: Transforms | None = None
     needs_checkpoint: bool = False
+    sees_obstacles: bool = False
 
 
 _REGISTRY: dict[str, PolicyEntry] = {}
 
 
 def register_policy(
-    name: str, *, action_type: str, transforms: Transforms | None = None, needs_checkpoint: bool = False
+    name: str,
+    *,
+    action_type: str,
+    transforms: Transforms | None = None,
+    needs_checkpoint: bool = False,
+    sees_obstacles: bool = False,
 ) -> Callable[[Builder], Builder]:
     """Decorator registering a policy builder under ``name``."""
 
     def deco(build: Builder) -> Builder:
         if name in _REGISTRY:
             raise ValueError(f"policy {name!r} is already registered")
-        _REGISTRY[name] = PolicyEntry(name, build, action_type, transforms, needs_checkpoint)
+        _REGISTRY[name] = PolicyEntry(name, build, action_type, transforms, needs_checkpoint, sees_obstacles)
         return build
 
     return deco

@@ -22,6 +22,8 @@ class CrowdNavConfig:
     robot_v_pref: float = 1.0
     speed_samples: int = 5
     rotation_samples: int = 16
+    obstacle_points: int = 0
+    """How many obstacle points the robot observes (``sgnav.sim.obstacle_points``; 0: none)."""
     scene: ScenarioConfig = field(default_factory=ScenarioConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     orca: OrcaConfig = field(default_factory=OrcaConfig)
@@ -72,6 +74,7 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         time_step=float(env_cfg.time_step),
         time_limit=float(env_cfg.time_limit),
         robot_v_pref=float(env_cfg.robot_v_pref),
+        obstacle_points=int(getattr(env_cfg, "obstacle_points", 0) or 0),
         scene=scene,
         reward=reward,
         orca=orca,

@@ -17,7 +17,6 @@ with ``backend="torch"``, the same arithmetic runs as tensor operations. Both gi
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +29,6 @@ from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
-
-log = logging.getLogger(__name__)
 
 STATE_DTYPE = torch.float64
 """Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
@@ -138,11 +135,10 @@ class CrowdSim:
         )
         # The scene's static polygons, avoided by the humans' ORCA as RVO2 does (None: no obstacles).
         self.obstacles = ObstacleSet(scene.obstacles) if scene.obstacles else None
-        self._edges = None
+        # Their edges' start and end points [E, 2] (m), which the robot collides with (None: no obstacles).
+        self.edges: tuple[Tensor, Tensor] | None = None
         if self.obstacles is not None:
-            self._edges = tuple(torch.from_numpy(e).to(self.device) for e in self.obstacles.edges())
-            log.warning("%d obstacles: the humans avoid them and the robot collides with them, but no observation "
-                        "shows them to a policy yet", len(self.obstacles))  # fmt: skip
+            self.edges = tuple(torch.from_numpy(e).to(self.device) for e in self.obstacles.edges())
         self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
         self._state_np, self._scratch = None, {}
         if backend == "numba":
@@ -317,8 +313,8 @@ class CrowdSim:
         d_min = surface.amin(-1) if self.num_humans else surface.new_full((self.num_envs,), torch.inf)
         end = self.robot_pos + robot_vel * dt
         wall = torch.full_like(d_min, torch.inf)
-        if self._edges is not None:
-            path = segment_distance(self.robot_pos.unsqueeze(1), end.unsqueeze(1), *self._edges)
+        if self.edges is not None:
+            path = segment_distance(self.robot_pos.unsqueeze(1), end.unsqueeze(1), *self.edges)
             wall = path.amin(-1) - cfg.scene.robot_radius
         d_min = torch.minimum(d_min, wall)
         collision = d_min < 0
