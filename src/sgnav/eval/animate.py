@@ -12,7 +12,7 @@ from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from sgnav.eval.plots import ROBOT_COLOR, draw_obstacles, episode_title, human_colors, obstacle_points
+from sgnav.eval.plots import ROBOT_COLOR, draw_obstacles, episode_title, human_colors, obstacle_vertices
 from sgnav.eval.trace import EpisodeTrace
 
 WRITERS = (".gif", ".mp4")
@@ -29,7 +29,7 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
     colors = human_colors(n)
     fig, ax = plt.subplots(figsize=(6, 6))
     pts = np.concatenate(
-        (trace.robot_pos, trace.human_pos.reshape(-1, 2), trace.goal[None], obstacle_points(trace.obstacles))
+        (trace.robot_pos, trace.human_pos.reshape(-1, 2), trace.goal[None], obstacle_vertices(trace.obstacles))
     )
     lo, hi = pts.min(0) - 0.8, pts.max(0) + 0.8
     ax.set_xlim(lo[0], hi[0])

@@ -43,7 +43,7 @@ def draw_obstacles(ax, obstacles) -> None:
             ax.add_patch(Polygon(pts, closed=True, color=OBSTACLE_COLOR, alpha=0.7, zorder=2, gid=f"obstacle_{i}"))
 
 
-def obstacle_points(obstacles) -> np.ndarray:
+def obstacle_vertices(obstacles) -> np.ndarray:
     """All the polygons' vertices [V, 2] (m), for axes limits; [0, 2] without obstacles."""
     return np.array([v for polygon in obstacles for v in polygon], dtype=np.float64).reshape(-1, 2)
 
@@ -92,7 +92,7 @@ def trajectory_figure(traces: list[EpisodeTrace], *, every: int = 8) -> Figure:
         raise ValueError("trajectory_figure needs at least one trace")
     fig, axes = plt.subplots(1, len(traces), figsize=(5 * len(traces), 5), squeeze=False)
     pts = np.concatenate(
-        [np.concatenate((t.robot_pos, t.human_pos.reshape(-1, 2), obstacle_points(t.obstacles))) for t in traces]
+        [np.concatenate((t.robot_pos, t.human_pos.reshape(-1, 2), obstacle_vertices(t.obstacles))) for t in traces]
     )
     lo, hi = pts.min(0) - 0.6, pts.max(0) + 0.6
     for ax, trace in zip(axes[0], traces, strict=True):
