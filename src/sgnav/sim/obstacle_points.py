@@ -11,7 +11,8 @@ def nearest_edge_points(pos: Tensor, starts: Tensor, ends: Tensor, k: int) -> Te
 
     Args:
         pos: robot positions [B, 2] (m, world frame).
-        starts, ends: the edges' end points [E, 2] (m; ``sgnav.sim.obstacles.ObstacleSet.edges``).
+        starts: the edges' first end points [E, 2] (m; ``sgnav.sim.obstacles.ObstacleSet.edges``).
+        ends: the edges' second end points [E, 2] (m).
         k: how many points each robot gets (>= 0).
 
     Returns:
