@@ -1,5 +1,5 @@
 # CrowdNav's CrowdSim (circle_crossing); lengths m, speeds m/s, times s. Reward: paper Eq. 8 (CrowdNav's / 10).
-scenario: circle_crossing  # circle_crossing | square_crossing: how the humans, their goals and the robot are placed
+scenario: circle_crossing  # circle_crossing | square_crossing (CrowdNav) | parallel_traffic | perpendicular_traffic | corridor | doorway (sgnav.sim.scenes): how the humans and their goals are placed, and the walls
 condition: circle   # this condition's name in run names (<policy>_circle5) and result tables
 num_humans: 5              # humans per episode
 robot_visible: false       # whether the humans' ORCA takes the robot into account (CrowdNav: invisible)
@@ -11,6 +11,7 @@ human_radius: 0.3          # m
 human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)
 square_width: 10.0         # m, the side of square crossing's square
+passage_width: 3.0         # m: a lane's or a corridor's width, a doorway's gap (the scenario modules; CrowdNav's two ignore it)
 discomfort_dist: 0.2       # m: a step with d_min below this is a danger step, with the discomfort penalty
 obstacles: []               # static polygons the humans' ORCA avoids and the robot collides with: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
 obstacle_points: 0          # the robot observes the closest point of its K nearest obstacle edges (key obstacle_points [B, K, 3]); 0: no such key

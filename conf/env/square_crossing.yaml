@@ -11,6 +11,7 @@ human_radius: 0.3
 human_v_pref: 1.0
 circle_radius: 4.0
 square_width: 10.0
+passage_width: 3.0         # m: a lane's or a corridor's width, a doorway's gap (the scenario modules; CrowdNav's two ignore it)
 discomfort_dist: 0.2
 obstacles: []               # static polygons the humans' ORCA avoids and the robot collides with: [[[x, y], ...], ...] (m), counter-clockwise; 2 vertices = a segment
 obstacle_points: 0          # the robot observes the closest point of its K nearest obstacle edges (key obstacle_points [B, K, 3]); 0: no such key

@@ -91,7 +91,11 @@ def test_the_table1_sweep_configs_validate(name):
         ("env.time_limit=0.2", "env.time_limit = 0.2: must be > env.time_step (0.25 s)"),
         ("env.num_humans=-2", "env.num_humans = -2: must be >= 0 and <= 1000"),
         ("env.num_humans=2.5", "env.num_humans = 2.5: must be an integer"),
-        ("env.scenario=circle", "env.scenario = 'circle': must be one of circle_crossing, square_crossing"),
+        (
+            "env.scenario=circle",
+            "env.scenario = 'circle': must be one of circle_crossing, square_crossing, parallel_traffic, "
+            "perpendicular_traffic, corridor, doorway",
+        ),
         ("env.reward.collision=2.5", "env.reward.collision = 2.5: must be <= 0"),
         ("env.orca.max_neighbors=0", "env.orca.max_neighbors = 0: must be >= 1"),
         (
@@ -132,7 +136,7 @@ def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
     on_the_start = "env.obstacles=[[[-0.5,-4.5],[0.5,-4.5],[0.5,-3.5],[-0.5,-3.5]]]"
     found = problems("eval", "eval", "policy=orca", on_the_start)
     assert [p.split(": ", 1)[1] for p in found] == [
-        "the robot's start or goal is within robot_radius of an obstacle",
+        "the robot's start or goal is within robot_radius of an obstacle (the scenario's walls included)",
         "a human of the first 16 scenarios starts or ends in an obstacle",
     ]
     pillar = "env.obstacles=[[[-0.5,-0.5],[0.5,-0.5],[0.5,0.5],[-0.5,0.5]],[[2,2],[2,3]]]"

@@ -25,6 +25,8 @@ PLACEMENT_SEEDS = 16
 """Scenes generated before any work to check that the crowd fits the scene (CrowdNav's rejection sampler)."""
 CONDITION = r"[a-z][a-z0-9]*"
 """An env condition's name (``env.condition``): lower-case letters and digits, as run names embed it."""
+WALLED_SCENARIOS = ("corridor", "doorway")
+"""The scenarios whose module adds walls (``sgnav.sim.scenes``)."""
 VAL_SEEDS = 1000
 """Validation scenarios are seeds 0 .. VAL_SEEDS - 1; CrowdNav's test episodes start at seed 1000."""
 
@@ -84,7 +86,9 @@ class DiversitySchema:
 
 @dataclass(frozen=True)
 class EnvSchema:
-    scenario: Literal["circle_crossing", "square_crossing"] = spec()
+    scenario: Literal[
+        "circle_crossing", "square_crossing", "parallel_traffic", "perpendicular_traffic", "corridor", "doorway"
+    ] = spec()
     condition: str = spec(pattern=CONDITION)
     num_humans: int = spec(ge=0, le=1000)
     robot_visible: bool = spec()
@@ -96,6 +100,7 @@ class EnvSchema:
     human_v_pref: float = spec(gt=0, unit="m/s")
     circle_radius: float = spec(gt=0, unit="m")
     square_width: float = spec(gt=0, unit="m")
+    passage_width: float = spec(gt=0, unit="m")
     discomfort_dist: float = spec(ge=0, unit="m")
     obstacles: list[list[list[float]]] = spec(unit="m")
     obstacle_points: int = spec(ge=0, le=1000)
@@ -115,8 +120,27 @@ class EnvSchema:
             except ValueError as err:
                 bad_geometry = True
                 yield f"obstacles.{i}", polygon, str(err).removeprefix(f"obstacle {i}: ")
+        for key, value, problem in self._passage():
+            bad_geometry = True
+            yield key, value, problem
         if not bad_geometry:
             yield from crowd_fits(self, "num_humans")
+
+    def _passage(self) -> Iterator[Problem]:
+        """The scenario modules' geometry: a passage the robot fits through, inside the square."""
+        if self.scenario in WALLED_SCENARIOS and self.passage_width <= 2 * self.robot_radius:
+            yield "passage_width", self.passage_width, f"must be > 2 * robot_radius ({2 * self.robot_radius:g} m)"
+        if self.scenario in ("parallel_traffic", "corridor", "doorway") and self.passage_width >= self.square_width:
+            yield "passage_width", self.passage_width, f"must be < square_width ({self.square_width:g} m)"
+        if self.scenario == "doorway" and self.passage_width >= 2 * self.circle_radius:
+            yield (
+                "passage_width",
+                self.passage_width,
+                (
+                    f"must be < 2 * circle_radius ({2 * self.circle_radius:g} m): the humans start between the "
+                    "gap's half-width and circle_radius from the wall"
+                ),
+            )
 
 
 def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
@@ -133,10 +157,13 @@ def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
             env.scenario, range(PLACEMENT_SEEDS), env.num_humans, sim.scene, sim.diversity, sim.orca
         )
     except ValueError as err:
-        size = (
-            f"circle_radius {env.circle_radius:g} m"
-            if env.scenario == "circle_crossing"
-            else f"square_width {env.square_width:g} m"
+        size = {
+            "circle_crossing": f"circle_radius {env.circle_radius:g} m",
+            "square_crossing": f"square_width {env.square_width:g} m",
+        }.get(
+            env.scenario,
+            f"circle_radius {env.circle_radius:g} m, square_width {env.square_width:g} m, "
+            f"passage_width {env.passage_width:g} m",
         )
         yield key, env.num_humans, f"does not fit the {env.scenario} scene ({size}; {err})"
         return
@@ -144,7 +171,11 @@ def crowd_fits(env: EnvSchema, key: str) -> Iterator[Problem]:
         return
     robot = clearance(np.array([sim.scene.robot_start, sim.scene.robot_goal]), sim.scene.obstacles)
     if (robot < env.robot_radius).any():
-        yield "obstacles", env.obstacles, "the robot's start or goal is within robot_radius of an obstacle"
+        yield (
+            "obstacles",
+            env.obstacles,
+            "the robot's start or goal is within robot_radius of an obstacle (the scenario's walls included)",
+        )
     radius = scenes.attributes.radius[..., None].repeat(2, -1).reshape(-1)
     points = np.stack([scenes.human_pos, scenes.human_goal], -2).reshape(-1, 2)
     if (clearance(points, sim.scene.obstacles) < radius).any():
@@ -634,6 +665,8 @@ class BridgeConfig:
             )
         if self.env.obstacles:
             yield "env.obstacles", self.env.obstacles, "the bridge's world and ORCA cars have none yet: leave it []"
+        if self.env.scenario in WALLED_SCENARIOS:
+            yield "env.scenario", self.env.scenario, "has walls, which the bridge's world and ORCA cars do not have yet"
         if self.role in ("robot", "sil"):
             yield from checkpoint_problems(self.policy.name, self.checkpoint)
         yield from writable("out", self.out)

@@ -8,7 +8,7 @@ from typing import Any
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
-from sgnav.sim.scenarios import ScenarioConfig
+from sgnav.sim.scenarios import ScenarioConfig, with_walls
 
 __all__ = ["CrowdNavConfig", "crowdnav_config", "DiversityConfig", "OrcaConfig", "RewardConfig", "ScenarioConfig"]
 
@@ -32,11 +32,14 @@ class CrowdNavConfig:
 
 def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
     """The simulator configuration named by an ``env`` config group: its ``DictConfig`` (``conf/env/*.yaml``)
-    or the validated ``sgnav.config.schema.EnvSchema``; read by attribute, so ``sim`` needs neither."""
+    or the validated ``sgnav.config.schema.EnvSchema``; read by attribute, so ``sim`` needs neither.
+    The scene's obstacles are the scenario's walls, then ``env.obstacles``."""
     radius = float(env_cfg.circle_radius)
     scene = ScenarioConfig(
         circle_radius=radius,
         square_width=float(env_cfg.square_width),
+        # Configs saved before the scenario modules existed have no passage.
+        passage_width=float(getattr(env_cfg, "passage_width", ScenarioConfig.passage_width)),
         human_radius=float(env_cfg.human_radius),
         human_v_pref=float(env_cfg.human_v_pref),
         robot_radius=float(env_cfg.robot_radius),
@@ -49,6 +52,7 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
             tuple((float(x), float(y)) for x, y in polygon) for polygon in getattr(env_cfg, "obstacles", None) or ()
         ),
     )
+    scene = with_walls(str(env_cfg.scenario), scene)
     reward = RewardConfig(
         success_reward=float(env_cfg.reward.success),
         collision_penalty=float(env_cfg.reward.collision),

@@ -28,7 +28,7 @@ from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
-from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, generate_scenes
+from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, check_walls, generate_scenes
 
 STATE_DTYPE = torch.float64
 """Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
@@ -96,6 +96,7 @@ class CrowdSim:
         if backend == "numba" and self.device.type != "cpu":
             raise ValueError(f"the numba backend runs on the CPU, not on {self.device}")
         self.cfg = config or CrowdNavConfig()
+        check_walls(scenario, self.cfg.scene)
         self.num_envs, self.num_humans, self.scenario = int(num_envs), int(num_humans), scenario
         self.robot_visible, self.backend = bool(robot_visible), backend
         b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}

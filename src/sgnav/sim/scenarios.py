@@ -1,25 +1,31 @@
-"""CrowdNav's episode generators (circle and square crossing), seeded per episode.
+"""The episode generators: CrowdNav's (circle and square crossing), seeded per episode, and the
+scenario modules' (``sgnav.sim.scenes``: parallel and perpendicular traffic, a corridor, a doorway).
 
 CrowdSim re-seeds numpy's global Mersenne Twister with ``offset + case_index`` at every reset
 and then rejection-samples the humans one after another. Here every episode runs that loop on its
 own stream, equal to ``numpy.random.RandomState(seed)``'s (``sgnav.sim.scene_kernel``, compiled,
 episodes in parallel), so episode ``seed`` is the scene CrowdNav builds for that seed (test case k of
 CrowdNav = seed 1000 + k) whatever the batch size, the other episodes or the order in which
-environments finish.
+environments finish. The scenario modules' crowds come from their own per-episode generator
+(``sgnav.sim.scenes.placement``) and their walls are part of the scene's obstacles (``with_walls``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans
+from sgnav.sim.scenes import MODULES
+from sgnav.sim.scenes.layout import Geometry
+from sgnav.sim.scenes.placement import place_crowd
 
-SCENARIOS = ("circle_crossing", "square_crossing")
+CROWDNAV_SCENARIOS = ("circle_crossing", "square_crossing")
+SCENARIOS = (*CROWDNAV_SCENARIOS, *MODULES)
 
 
 @dataclass(frozen=True)
@@ -28,6 +34,8 @@ class ScenarioConfig:
 
     circle_radius: float = 4.0
     square_width: float = 10.0
+    passage_width: float = 3.0
+    """A lane's or a corridor's width, a doorway's gap (m; ``sgnav.sim.scenes.layout.Geometry``)."""
     human_radius: float = 0.3
     human_v_pref: float = 1.0
     robot_radius: float = 0.3
@@ -36,7 +44,12 @@ class ScenarioConfig:
     discomfort_dist: float = 0.2
     max_tries_per_human: int = 20_000
     obstacles: tuple[tuple[tuple[float, float], ...], ...] = ()
-    """Static polygons of the scene (m), as RVO2's ``addObstacle`` takes them (``sgnav.sim.obstacles``)."""
+    """Static polygons of the scene (m), as RVO2's ``addObstacle`` takes them (``sgnav.sim.obstacles``):
+    the scenario's walls first (``with_walls``), then any others."""
+
+    def geometry(self) -> Geometry:
+        """The lengths the scenario modules read."""
+        return Geometry(self.circle_radius, self.square_width, self.passage_width)
 
 
 @dataclass(frozen=True)
@@ -62,8 +75,12 @@ def generate_scenes(
 ) -> Scenes:
     """Sample the humans of one episode per seed exactly as CrowdNav's CrowdSim does.
 
+    A scenario module's crowd (``sgnav.sim.scenes``) is drawn from its own per-episode generator, clear
+    of the scene's obstacles; CrowdNav's two keep CrowdNav's draws and do not look at obstacles (the
+    config schema refuses obstacles on their starts and goals).
+
     Args:
-        scenario: ``"circle_crossing"`` or ``"square_crossing"``.
+        scenario: one of ``SCENARIOS``; a scenario with walls needs them in ``cfg`` (``with_walls``).
         seeds: one scenario seed per episode (CrowdNav: val 0 + i, test 1000 + i, train 2000 + i).
         num_humans: humans per episode (>= 0).
         cfg: geometry of the scene.
@@ -78,15 +95,38 @@ def generate_scenes(
         human start and goal positions [E, num_humans, 2] (m) and the humans' attributes [E, num_humans].
     """
     check_num_humans(num_humans)
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    check_walls(scenario, cfg)
     seeds = np.asarray(list(seeds), dtype=np.int64).reshape(-1)
     if seeds.size and (seeds.min() < 0 or seeds.max() > 2**32 - 1):
         raise ValueError("scenario seeds must be in [0, 2**32 - 1], as numpy's RandomState requires")
-    e = seeds.size
     attrs = human_attributes(
         seeds, num_humans, diversity, cfg.human_v_pref, cfg.human_radius, orca.time_horizon, orca.neighbor_dist
     )
+    if scenario in MODULES:
+        crowd = place_crowd(
+            MODULES[scenario], seeds.tolist(), num_humans, cfg.geometry(), cfg.obstacles,
+            (cfg.robot_start, cfg.robot_goal, cfg.robot_radius), attrs.v_pref, attrs.radius,
+            (UNIFORM_V_PREF, UNIFORM_RADIUS) if diversity.mode == "uniform" else None,
+            cfg.discomfort_dist, cfg.max_tries_per_human,
+        )  # fmt: skip
+        pos, goal, failed = crowd.pos, crowd.goal, crowd.failed
+    else:
+        pos, goal, failed = _crowdnav_scenes(scenario, seeds, num_humans, cfg, diversity, attrs)
+    if failed.any():
+        h = int(failed[failed > 0][0])
+        raise ValueError(
+            f"could not place human {h} of num_humans={num_humans} in {scenario} after "
+            f"{cfg.max_tries_per_human} tries: too many humans for the scene"
+        )
+    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs)
+
+
+def _crowdnav_scenes(
+    scenario: str, seeds: np.ndarray, num_humans: int, cfg: ScenarioConfig, diversity: DiversityConfig,
+    attrs: HumanAttributes,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """CrowdNav's circle or square crossing, compiled (``sgnav.sim.scene_kernel``): pos, goal, failed."""
+    e = seeds.size
     pos, goal = np.zeros((e, num_humans, 2)), np.zeros((e, num_humans, 2))
     failed = np.zeros(e, dtype=np.int64)
     robot = np.array([*cfg.robot_start, *cfg.robot_goal, cfg.robot_radius], dtype=np.float64)
@@ -99,13 +139,34 @@ def generate_scenes(
             seeds, num_humans, code, diversity.mode == "uniform", attrs.v_pref, attrs.radius, robot, geometry,
             cfg.max_tries_per_human, pos, goal, failed,
         )  # fmt: skip
-    if failed.any():
-        h = int(failed[failed > 0][0])
+    return pos, goal, failed
+
+
+def scenario_walls(scenario: str, cfg: ScenarioConfig) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The walls of ``scenario`` for ``cfg``'s geometry (m; none for CrowdNav's scenarios)."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    if scenario not in MODULES:
+        return ()
+    return tuple(tuple((float(x), float(y)) for x, y in wall) for wall in MODULES[scenario].walls(cfg.geometry()))
+
+
+def with_walls(scenario: str, cfg: ScenarioConfig) -> ScenarioConfig:
+    """``cfg`` with ``scenario``'s walls first among its obstacles (``cfg`` itself if they are there)."""
+    walls = scenario_walls(scenario, cfg)
+    if cfg.obstacles[: len(walls)] == walls:
+        return cfg
+    return replace(cfg, obstacles=walls + tuple(cfg.obstacles))
+
+
+def check_walls(scenario: str, cfg: ScenarioConfig) -> None:
+    """Refuse a scene config without its scenario's walls: the humans, the robot and every policy that
+    reads ``cfg.obstacles`` must see the same scene (``sgnav.sim.config.crowdnav_config`` adds them)."""
+    if with_walls(scenario, cfg) is not cfg:
         raise ValueError(
-            f"could not place human {h} of num_humans={num_humans} in {scenario} after "
-            f"{cfg.max_tries_per_human} tries: too many humans for the scene"
+            f"the scene config lacks the {scenario} walls: build it with sgnav.sim.scenarios.with_walls"
+            f"({scenario!r}, cfg) (sgnav.sim.config.crowdnav_config does)"
         )
-    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs)
 
 
 def check_num_humans(num_humans: object) -> int:
