@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross scenarios sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -81,6 +81,10 @@ cross: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle
 	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle $(MORE_SEEDS))
 	$(PY) -m sgnav.report cross
+
+# The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
+scenarios: $(STAMP)
+	$(PY) -m sgnav.report scenarios
 
 # A single-node SLURM cluster on this machine (root; installs slurm-wlm and munge with apt when missing).
 slurm-up:

@@ -185,6 +185,28 @@ def test_table2_cli_evaluates_each_policy_on_each_column_under_the_given_env(tmp
         main(["table2", "--policy", "orca", "--policy", "orca", "--out", str(tmp_path)])
 
 
+def test_scenarios_cli_evaluates_each_policy_on_each_scene(tmp_path):
+    sg_hdrl = "sg_hdrl=experiments/checkpoints/sg_hdrl_circle5.pt"
+    scenes = ["--scene", "doorway", "--scene", "circle_pillars"]
+    main(["scenarios", "--policy", "orca", "--policy", sg_hdrl, *scenes, "--episodes", "3", "--out", str(tmp_path)])
+    md = (tmp_path / "scenarios.md").read_text()
+    assert md.index("## doorway (bottleneck) (`env=doorway`, 5 humans)") < md.index("## circle crossing with pillars")
+    assert md.count("| ORCA | yes |") == 2 and md.count("| SG-HDRL | no |") == 2
+    rows = list(csv.DictReader((tmp_path / "scenarios.csv").open()))
+    assert [(r["scene"], r["method"]) for r in rows] == [
+        ("doorway", "orca"), ("doorway", "sg_hdrl"), ("circle_pillars", "orca"), ("circle_pillars", "sg_hdrl")
+    ]  # fmt: skip
+    for r in rows:
+        rates = ("success_rate", "collision_human_rate", "collision_obstacle_rate", "timeout_rate")
+        assert sum(float(r[k]) for k in rates) == pytest.approx(1.0)
+        m = json.loads((tmp_path / "scenarios" / r["scene"] / r["method"] / "metrics.json").read_text())
+        assert m["episodes"] == 3 and m["condition"] == {"doorway": "doorway", "circle_pillars": "pillars"}[r["scene"]]
+    walls = (tmp_path / "scenarios" / "doorway" / "orca" / "config.yaml").read_text()
+    assert "scenario: doorway" in walls and "passage_width: 2.0" in walls
+    with pytest.raises(SystemExit, match="--policy orca given twice"):
+        main(["scenarios", "--policy", "orca", "--policy", "orca", "--out", str(tmp_path)])
+
+
 @pytest.mark.parametrize(
     "args, expected",
     [

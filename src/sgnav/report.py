@@ -13,6 +13,8 @@
     python -m sgnav.report table2 [--policy sg_hdrl=CKPT ...] [--humans 2 4 5 6 8] [--large 10 15 --large-radius 5]
         [--episodes 500] [--out experiments/results] [env=paper]
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
+    python -m sgnav.report scenarios [--policy NAME=CKPT ...] [--scene corridor ...] [--episodes 500]
+        [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
     python -m sgnav.report pick RUN_OR_CURVE [...] --margin 0.005 --out DIR
     python -m sgnav.report subgoals --policy sg_hdrl=CKPT [--policy sg_hdrl=CKPT2 --label A --label B] --out DIR
@@ -176,6 +178,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("scenarios", "shipped policies, zero-shot, on every new scene (the generalisation table)")
+    p.add_argument(
+        "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
+    )
+    p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every new scene)")
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -245,6 +255,40 @@ def table2_configs(args: argparse.Namespace) -> dict[str, dict]:
         if args.square:
             columns[f"square {args.square}"] = ["env.scenario=square_crossing", f"env.num_humans={args.square}"]
         cfgs[name] = {column: eval_config([*common, *extra]) for column, extra in columns.items()}
+    return cfgs
+
+
+def scenario_configs(args: argparse.Namespace) -> dict[str, dict]:
+    """The eval configs of the generalisation table, ``{scene: {policy: cfg}}``: each ``--policy`` (default:
+    the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene`` (default: every new one)."""
+    from sgnav.eval.generalisation import SCENES
+    from sgnav.eval.tables import TABLE1_METHODS
+
+    policies = args.policy or [
+        (name, None if name == "orca" else str(SHIPPED / f"{name}_circle5.pt"))
+        for name, _ in TABLE1_METHODS
+        if name != "sg_hdrl_paper_hp"
+    ]
+    names = [name for name, _ in policies]
+    for name in names:
+        if names.count(name) > 1:
+            raise SystemExit(f"--policy {name} given twice")
+    cfgs: dict[str, dict] = {}
+    for scene in args.scene or [option for option, _ in SCENES]:
+        cfgs[scene] = {
+            name: eval_config(
+                [
+                    f"env={scene}",
+                    f"policy={name}",
+                    f"checkpoint={checkpoint}" if checkpoint else "checkpoint=null",
+                    f"eval.episodes={args.episodes}",
+                    f"eval.seed={args.seed}",
+                    "eval.progress=false",
+                    *args.overrides,
+                ]
+            )
+            for name, checkpoint in policies
+        }
     return cfgs
 
 
@@ -337,6 +381,10 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.tables import table2
 
         written += [table2(table2_configs(args), args.out), args.out / "table2.csv"]
+    elif args.command == "scenarios":
+        from sgnav.eval.generalisation import generalisation_table
+
+        written += [generalisation_table(scenario_configs(args), args.out), args.out / "scenarios.csv"]
     elif args.command == "cross":
         from sgnav.eval.tables import cross_table
 

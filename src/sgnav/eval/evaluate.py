@@ -159,9 +159,10 @@ def evaluate(cfg: DictConfig) -> dict:
     )
     base = base_env(env)
     policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
-    if cfg.env.obstacles and not entry.sees_obstacles:
+    obstacles = base.cfg.scene.obstacles  # the scenario's walls and env.obstacles
+    if obstacles and not entry.sees_obstacles:
         log.warning("%s does not observe the scene's %d obstacles (it may drive into them)", entry.name,
-                    len(cfg.env.obstacles))  # fmt: skip
+                    len(obstacles))  # fmt: skip
     start = time.perf_counter()
     rec = run_episodes(env, policy, episodes, gamma=float(cfg.eval.gamma), progress=bool(cfg.eval.progress))
     wall = time.perf_counter() - start

@@ -1,0 +1,99 @@
+"""The generalisation table: shipped policies, zero-shot, on scenes they were not trained on.
+
+Each (scene, method) cell is one evaluation (``sgnav.eval.evaluate``) under
+``out/scenarios/<scene>/<method>/``; the markdown has one table per scene with the outcome rates (a
+collision split into humans and obstacles), their 95% bootstrap intervals for success, and the time to goal.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from sgnav.eval.evaluate import evaluate
+from sgnav.eval.tables import BOOTSTRAP_SAMPLES, TABLE1_METHODS, outcome_intervals
+from sgnav.policies.registry import get_policy
+
+SCENES = (
+    ("parallel_traffic", "parallel traffic"),
+    ("perpendicular_traffic", "perpendicular traffic"),
+    ("corridor", "corridor (two-way flow between walls)"),
+    ("doorway", "doorway (bottleneck)"),
+    ("circle_pillars", "circle crossing with pillars"),
+)
+"""The scenes of the table: ``conf/env/<option>.yaml`` and how the table names it."""
+
+CSV_KEYS = (
+    "success_rate",
+    "collision_human_rate",
+    "collision_obstacle_rate",
+    "timeout_rate",
+    "time_to_goal_mean",
+    "path_length_mean",
+    "danger_frequency",
+)
+
+
+def _row(method: str, metrics: dict, ci: dict) -> str:
+    def pct(x: float) -> str:
+        return f"{100 * x:.1f}"
+
+    time = "n/a" if metrics["time_to_goal_mean"] is None else f"{metrics['time_to_goal_mean']:.2f}"
+    sees = "yes" if get_policy(metrics["policy"]).sees_obstacles else "no"
+    lo, hi = ci["success"]
+    return (
+        f"| {dict(TABLE1_METHODS).get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"
+        f" | {pct(metrics['collision_human_rate'])} | {pct(metrics['collision_obstacle_rate'])}"
+        f" | {pct(metrics['timeout_rate'])} | {time} |"
+    )
+
+
+def generalisation_markdown(scenes: dict[str, dict[str, tuple[dict, dict]]], checkpoints: dict[str, str | None]) -> str:
+    """The markdown for ``{scene option: {method: (metrics.json dict, outcome_intervals)}}``."""
+    labels = dict(SCENES)
+    blocks = []
+    for scene, methods in scenes.items():
+        first = next(iter(methods.values()))[0]
+        head = (
+            f"## {labels.get(scene, scene)} (`env={scene}`, {first['num_humans']} humans)\n\n"
+            "| method | sees obstacles | success % | collision: humans % | collision: obstacles % | time-out % "
+            "| time to goal (s) |\n|---|---|---|---|---|---|---|"
+        )
+        blocks.append("\n".join([head, *(_row(m, metrics, ci) for m, (metrics, ci) in methods.items())]))
+    first = next(iter(next(iter(scenes.values())).values()))[0]
+    trained = "; ".join(f"{dict(TABLE1_METHODS).get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
+    notes = (
+        f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
+        f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
+        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans "
+        "ORCA as in CrowdNav (invisible robot). A collision with a wall or a pillar counts under obstacles "
+        f"(also when a human is touched in the same step). Brackets: 95% percentile bootstrap over episodes "
+        f"({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over successful episodes.\n"
+    )
+    return "# Generalisation to other scenes\n\n" + "\n\n".join(blocks) + "\n" + notes
+
+
+def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path) -> Path:
+    """Evaluate ``{scene option: {method: eval cfg}}`` (results under ``out/scenarios/<scene>/<method>/``),
+    then write ``out/scenarios.md`` and ``out/scenarios.csv``; returns the markdown path."""
+    out = Path(out)
+    scenes: dict[str, dict[str, tuple[dict, dict]]] = {}
+    checkpoints: dict[str, str | None] = {}
+    for scene, methods in cfgs.items():
+        scenes[scene] = {}
+        for method, cfg in methods.items():
+            cfg.eval.out = str(out / "scenarios" / scene / method)
+            metrics = evaluate(cfg)
+            scenes[scene][method] = (metrics, outcome_intervals(Path(cfg.eval.out) / "episodes.csv"))
+            checkpoints[method] = cfg.checkpoint
+    md = out / "scenarios.md"
+    md.write_text(generalisation_markdown(scenes, checkpoints))
+    with (out / "scenarios.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["scene", "method", *CSV_KEYS, "success_ci_lo", "success_ci_hi"])
+        for scene, methods in scenes.items():
+            for method, (m, ci) in methods.items():
+                w.writerow([scene, method, *[m[k] for k in CSV_KEYS], *ci["success"]])
+    return md
