@@ -27,6 +27,7 @@ nav:
       - Across conditions: results/cross.md
       - Table 2 (generalisation): results/table2.md
       - Table 2 under the paper's conditions: results/table2-paper.md
+      - Other scenes (zero-shot): results/scenarios.md
       - The training runs: results/runs.md
   - Benchmarks: benchmarks.md
   - Real cars:
