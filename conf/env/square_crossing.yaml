@@ -34,3 +34,22 @@ diversity:
   radius: {mean: 0.3, std: 0.0, low: 0.3, high: 0.3}
   time_horizon: {mean: 5.0, std: 0.0, low: 5.0, high: 5.0}
   neighbor_dist: {mean: 10.0, std: 0.0, low: 10.0, high: 10.0}
+# How the humans move (sgnav.sim.human_models): every human one model, or a mixture drawn per human and
+# episode from the scenario seed; which humans see the robot when robot_visible is on.
+humans:
+  model: orca              # orca (CrowdNav's) | sfm (social force, as pysocialforce) | linear (straight to the goal at v_pref) | static | mixture
+  mixture: {orca: 1.0, sfm: 0.0, linear: 0.0, static: 0.0}  # read in mixture mode: each human's odds of each model (sum 1)
+  reactivity: 1.0          # probability that a human sees the robot when robot_visible is true (1: all, CrowdNav's)
+  sfm:                     # pysocialforce 1.1.2's defaults (its default.toml); s, m, per unit mass
+    relaxation_time: 0.5   # s: the desired force relaxes the velocity towards v_pref at the goal over this time
+    goal_threshold: 0.2    # m: closer to the goal the desired force only brakes
+    social_factor: 5.1     # the social force's weight
+    lambda_importance: 2.0 # weight of the relative velocity in the interaction direction (Moussaid et al. 2009)
+    gamma: 0.35            # B = gamma * |interaction|
+    n: 2.0                 # angular interaction width
+    n_prime: 3.0           # velocity interaction width
+    obstacle_factor: 10.0  # the obstacle force's weight
+    obstacle_sigma: 0.2    # m: decay length of the obstacle force
+    obstacle_threshold: 3.0  # m: obstacle points farther than this + the radius exert nothing
+    resolution: 10.0       # obstacle points per m of edge
+    stop_distance: 0.5     # m: a human this close to its goal stops

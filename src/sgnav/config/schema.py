@@ -6,6 +6,7 @@ the top-level config of each CLI. The YAML files hold the values; these dataclas
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -85,6 +86,43 @@ class DiversitySchema:
 
 
 @dataclass(frozen=True)
+class MixtureSchema:
+    orca: float = spec(ge=0, le=1)
+    sfm: float = spec(ge=0, le=1)
+    linear: float = spec(ge=0, le=1)
+    static: float = spec(ge=0, le=1)
+
+
+@dataclass(frozen=True)
+class SfmSchema:
+    relaxation_time: float = spec(gt=0, unit="s")
+    goal_threshold: float = spec(ge=0, unit="m")
+    social_factor: float = spec(ge=0)
+    lambda_importance: float = spec(ge=0)
+    gamma: float = spec(gt=0)
+    n: float = spec(ge=0)
+    n_prime: float = spec(ge=0)
+    obstacle_factor: float = spec(ge=0)
+    obstacle_sigma: float = spec(gt=0, unit="m")
+    obstacle_threshold: float = spec(ge=0, unit="m")
+    resolution: float = spec(gt=0, le=1000)
+    stop_distance: float = spec(ge=0, unit="m")
+
+
+@dataclass(frozen=True)
+class HumansSchema:
+    model: Literal["orca", "sfm", "linear", "static", "mixture"] = spec()
+    mixture: MixtureSchema = spec()
+    reactivity: float = spec(ge=0, le=1)
+    sfm: SfmSchema = spec()
+
+    def rules(self, root: Any) -> Iterator[Problem]:
+        shares = dataclasses.astuple(self.mixture)
+        if self.model == "mixture" and not math.isclose(sum(shares), 1.0, abs_tol=1e-9):
+            yield "mixture", dataclasses.asdict(self.mixture), f"must sum to 1 (got {sum(shares):g})"
+
+
+@dataclass(frozen=True)
 class EnvSchema:
     scenario: Literal[
         "circle_crossing", "square_crossing", "parallel_traffic", "perpendicular_traffic", "corridor", "doorway"
@@ -107,6 +145,7 @@ class EnvSchema:
     reward: RewardSchema = spec()
     orca: HumanOrcaSchema = spec()
     diversity: DiversitySchema = spec()
+    humans: HumansSchema = spec()
 
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.time_limit <= self.time_step:
@@ -665,6 +704,14 @@ class BridgeConfig:
             )
         if self.env.obstacles:
             yield "env.obstacles", self.env.obstacles, "the bridge's world and ORCA cars have none yet: leave it []"
+        if self.env.humans.model != "orca":
+            yield "env.humans.model", self.env.humans.model, "the bridge's simulated cars run ORCA only: leave it orca"
+        if self.env.humans.reactivity != 1:
+            yield (
+                "env.humans.reactivity",
+                self.env.humans.reactivity,
+                "the bridge's cars all see the robot or none does: 1",
+            )
         if self.env.scenario in WALLED_SCENARIOS:
             yield "env.scenario", self.env.scenario, "has walls, which the bridge's world and ORCA cars do not have yet"
         if self.role in ("robot", "sil"):

@@ -5,12 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from sgnav.sim.human_models import MODELS, HumanModelConfig, SfmConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig, with_walls
 
-__all__ = ["CrowdNavConfig", "crowdnav_config", "DiversityConfig", "OrcaConfig", "RewardConfig", "ScenarioConfig"]
+__all__ = [
+    "CrowdNavConfig", "crowdnav_config", "DiversityConfig", "HumanModelConfig", "OrcaConfig", "RewardConfig",
+    "ScenarioConfig", "SfmConfig",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -28,6 +32,7 @@ class CrowdNavConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
     orca: OrcaConfig = field(default_factory=OrcaConfig)
     diversity: DiversityConfig = field(default_factory=DiversityConfig)
+    humans: HumanModelConfig = field(default_factory=HumanModelConfig)
 
 
 def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
@@ -74,6 +79,16 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
             for name in ATTRIBUTES
         },
     )
+    # Configs saved before the human models existed (older checkpoints) have ORCA humans only.
+    h = getattr(env_cfg, "humans", None)
+    humans = HumanModelConfig()
+    if h is not None:
+        humans = HumanModelConfig(
+            model=str(h.model),
+            mixture=tuple(float(getattr(h.mixture, m)) for m in MODELS),
+            reactivity=float(h.reactivity),
+            sfm=SfmConfig(**{name: float(getattr(h.sfm, name)) for name in SfmConfig.__dataclass_fields__}),
+        )
     return CrowdNavConfig(
         time_step=float(env_cfg.time_step),
         time_limit=float(env_cfg.time_limit),
@@ -83,4 +98,5 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         reward=reward,
         orca=orca,
         diversity=diversity,
+        humans=humans,
     )

@@ -24,11 +24,13 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.human_models import LINEAR, ORCA, SFM
 from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity, segment_distance
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, check_walls, generate_scenes
+from sgnav.sim.sfm import sample_edges, sfm_velocities
 
 STATE_DTYPE = torch.float64
 """Precision of the simulated state: CrowdSim keeps it in Python floats (float64)."""
@@ -67,7 +69,9 @@ class CrowdSim:
     ``actions`` [81, 2]: CrowdNav's discrete robot velocities (m/s, ``sgnav.sim.kinematics.action_velocities``).
     State (float64, [B, ...], on ``device``): ``human_pos``, ``human_vel``, ``human_goal`` [B, N, 2];
     per-human ``human_radius``, ``human_v_pref``, ``human_time_horizon``, ``human_neighbor_dist`` [B, N];
-    ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64). The tensors are updated in place.
+    ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64); each human's model ``human_model`` [B, N]
+    (int64, ``sgnav.sim.human_models.MODELS``) and ``human_sees_robot`` [B, N] (bool; read when
+    ``robot_visible``). The tensors are updated in place.
 
     Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius;
     ``human_states`` [B, N, 5] = position (2), velocity (2), radius (m, m/s).
@@ -116,6 +120,8 @@ class CrowdSim:
         self.robot_pos = self.robot_start.expand(b, 2).clone()
         self.robot_vel = torch.zeros(b, 2, **kw)
         self.steps = torch.zeros(b, dtype=torch.long, device=self.device)
+        self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
+        self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
         self._block_start, self._block = 0, None
         rw = cfg.reward
         self._params = np.array(
@@ -140,7 +146,14 @@ class CrowdSim:
         self.edges: tuple[Tensor, Tensor] | None = None
         if self.obstacles is not None:
             self.edges = tuple(torch.from_numpy(e).to(self.device) for e in self.obstacles.edges())
-        self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible)], dtype=np.int64)
+        # The obstacles as the social force model feels them: their edges' sampled points [P, 2] (m).
+        self.sfm_points = torch.from_numpy(
+            sample_edges(*self.obstacles.edges(), cfg.humans.sfm.resolution)
+            if self.obstacles is not None
+            else np.zeros((0, 2))
+        ).to(self.device)
+        partial = self.robot_visible and cfg.humans.reactivity < 1
+        self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible), int(partial)], dtype=np.int64)
         self._state_np, self._scratch = None, {}
         if backend == "numba":
             self._state_np = tuple(t.numpy() for t in self._state())
@@ -157,6 +170,8 @@ class CrowdSim:
             self.robot_pos,
             self.robot_vel,
             self.steps,
+            self.human_model,
+            self.human_sees_robot,
         )
 
     def scenes(self, seeds: np.ndarray) -> Scenes:
@@ -167,7 +182,7 @@ class CrowdSim:
             self._block_start = lo
             cfg = self.cfg
             self._block = generate_scenes(
-                self.scenario, range(lo, lo + count), self.num_humans, cfg.scene, cfg.diversity, cfg.orca
+                self.scenario, range(lo, lo + count), self.num_humans, cfg.scene, cfg.diversity, cfg.orca, cfg.humans
             )
         return self._block.take(seeds - self._block_start)
 
@@ -178,10 +193,11 @@ class CrowdSim:
         new = (sc.human_pos, sc.human_goal, attrs.radius, attrs.v_pref, attrs.time_horizon, attrs.neighbor_dist)
         if self._state_np is not None:
             # On the CPU the state's numpy views take the rows directly (a few us, not tens).
-            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps = self._state_np
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees = self._state_np
             idx = rows.numpy()
             for dst, src in zip((h_pos, h_goal, h_radius, h_v_pref, h_th, h_nd), new, strict=True):
                 dst[idx] = src
+            h_model[idx], h_sees[idx] = sc.model, sc.sees_robot
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
             return
         kw = {"device": self.device, "dtype": STATE_DTYPE}
@@ -195,6 +211,8 @@ class CrowdSim:
         )
         for dst, src in zip(targets, new, strict=True):
             dst[rows] = torch.as_tensor(src, **kw)
+        self.human_model[rows] = torch.as_tensor(sc.model, device=self.device)
+        self.human_sees_robot[rows] = torch.as_tensor(sc.sees_robot, device=self.device)
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
         self.robot_vel[rows] = 0
@@ -228,9 +246,33 @@ class CrowdSim:
         return robot_state.to(dtype), human_states.to(dtype)
 
     def human_velocities(self) -> Tensor:
-        """The humans' ORCA velocities [B, N, 2] (m/s) for the current state."""
+        """The humans' velocities [B, N, 2] (m/s) for the current state, each by its model."""
+        cfg, n = self.cfg, self.num_humans
+        new_vel = torch.zeros_like(self.human_vel)
+        uses = cfg.humans.uses
+        if "orca" in uses:
+            new_vel = torch.where((self.human_model == ORCA).unsqueeze(-1), self._orca_velocities(), new_vel)
+        if "sfm" in uses:
+            seen = self.human_sees_robot & self.robot_visible
+            feels = torch.ones(self.num_envs, n, n, dtype=torch.bool, device=self.device)
+            sfm = sfm_velocities(
+                self.human_pos, self.human_vel, self.human_goal, self.human_radius, self.human_v_pref, feels,
+                self.robot_pos, self.robot_vel, seen, self.sfm_points, cfg.humans.sfm, cfg.time_step,
+            )  # fmt: skip
+            new_vel = torch.where((self.human_model == SFM).unsqueeze(-1), sfm, new_vel)
+        if "linear" in uses:
+            to_goal = self.human_goal - self.human_pos
+            dist = torch.linalg.vector_norm(to_goal, dim=-1, keepdim=True)
+            step = self.human_v_pref.unsqueeze(-1) * cfg.time_step
+            linear = torch.where(dist < step, to_goal / cfg.time_step, to_goal / dist * self.human_v_pref.unsqueeze(-1))
+            new_vel = torch.where((self.human_model == LINEAR).unsqueeze(-1), linear, new_vel)
+        return new_vel
+
+    def _orca_velocities(self) -> Tensor:
+        """Every human's ORCA velocity [B, N, 2] (m/s)."""
         cfg, orca = self.cfg, self.cfg.orca
         pos, vel = self.human_pos, self.human_vel
+        sees = None
         radius = self.human_radius + orca.radius_margin
         pref = preferred_velocity(pos, self.human_goal)
         speed, th, nd = self.human_v_pref, self.human_time_horizon, self.human_neighbor_dist
@@ -244,6 +286,11 @@ class CrowdSim:
             speed = torch.cat((speed, speed.new_full((b, 1), cfg.robot_v_pref)), 1)
             th = torch.cat((th, th.new_ones(b, 1)), 1)
             nd = torch.cat((nd, nd.new_ones(b, 1)), 1)
+            if cfg.humans.reactivity < 1:
+                # A human that does not see the robot leaves it out of its ORCA.
+                a = self.num_humans + 1
+                sees = torch.ones(b, a, a, dtype=torch.bool, device=self.device)
+                sees[:, : self.num_humans, self.num_humans] = self.human_sees_robot
         f32 = (t.to(ORCA_DTYPE) for t in (pos, vel, radius, pref, speed))
         new_vel = orca_velocities(
             *f32,
@@ -251,6 +298,7 @@ class CrowdSim:
             time_horizon=th.to(ORCA_DTYPE),
             neighbor_dist=nd.to(ORCA_DTYPE),
             max_neighbors=orca.max_neighbors,
+            sees=sees,
             obstacles=self.obstacles,
             time_horizon_obst=orca.time_horizon_obst,
             backend=self.backend,
@@ -278,8 +326,9 @@ class CrowdSim:
                 o = self.obstacles.arrays(np.float32)
                 geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
                 edges = np.concatenate(self.obstacles.edges(), axis=1)
+            sfm = (self.cfg.humans.sfm.params(), self.sfm_points.cpu().numpy())
             self._scratch[threads] = step_scratch(
-                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges
+                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges, sfm
             )
         return self._scratch[threads]
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sgnav.sim.human_models import HumanModelConfig, draw_models
 from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans
@@ -54,15 +55,21 @@ class ScenarioConfig:
 
 @dataclass(frozen=True)
 class Scenes:
-    """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64, and their attributes."""
+    """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64, their attributes,
+    each human's model code [E, N] (``sgnav.sim.human_models.MODELS``) and whether it sees the robot [E, N]."""
 
     human_pos: np.ndarray
     human_goal: np.ndarray
     attributes: HumanAttributes
+    model: np.ndarray
+    sees_robot: np.ndarray
 
     def take(self, rows: np.ndarray) -> Scenes:
         """The episodes ``rows`` of these scenes."""
-        return Scenes(self.human_pos[rows], self.human_goal[rows], self.attributes.take(rows))
+        return Scenes(
+            self.human_pos[rows], self.human_goal[rows], self.attributes.take(rows), self.model[rows],
+            self.sees_robot[rows],
+        )  # fmt: skip
 
 
 def generate_scenes(
@@ -72,6 +79,7 @@ def generate_scenes(
     cfg: ScenarioConfig = ScenarioConfig(),
     diversity: DiversityConfig = DiversityConfig(),
     orca: OrcaConfig = OrcaConfig(),
+    humans: HumanModelConfig = HumanModelConfig(),
 ) -> Scenes:
     """Sample the humans of one episode per seed exactly as CrowdNav's CrowdSim does.
 
@@ -90,9 +98,11 @@ def generate_scenes(
             radius (spacing) and v_pref (start noise), as CrowdNav does.
         orca: the humans' ORCA parameters; its time_horizon and neighbor_dist are theirs when ``diversity``
             does not draw them.
+        humans: which model each human follows and whether it sees the robot (drawn per episode).
 
     Returns:
-        human start and goal positions [E, num_humans, 2] (m) and the humans' attributes [E, num_humans].
+        human start and goal positions [E, num_humans, 2] (m), the humans' attributes, models and whether
+        they see the robot [E, num_humans].
     """
     check_num_humans(num_humans)
     check_walls(scenario, cfg)
@@ -118,7 +128,8 @@ def generate_scenes(
             f"could not place human {h} of num_humans={num_humans} in {scenario} after "
             f"{cfg.max_tries_per_human} tries: too many humans for the scene"
         )
-    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs)
+    model, sees_robot = draw_models(seeds, num_humans, humans)
+    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs, model=model, sees_robot=sees_robot)
 
 
 def _crowdnav_scenes(

@@ -1,4 +1,5 @@
-"""One whole CrowdSim step per scene, compiled with numba: the humans' ORCA, the robot's collision (with
+"""One whole CrowdSim step per scene, compiled with numba: the humans' models (ORCA, the social force
+model, straight lines, standing), the robot's collision (with
 humans and obstacles) and goal checks, the reward, the Euler update and the next observation, scenes in parallel.
 
 It does in one pass what ``sgnav.sim.crowd_sim.CrowdSim`` does with tensor operations on other devices,
@@ -11,6 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sgnav.sim.human_models import LINEAR, ORCA, SFM
 from sgnav.sim.orca_kernel import (
     PAD,
     agent_velocity,
@@ -20,6 +22,7 @@ from sgnav.sim.orca_kernel import (
     scratch,
     worker_threads,
 )
+from sgnav.sim.sfm_kernel import sfm_velocity
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 """``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
@@ -27,11 +30,11 @@ RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _scene_steps(
-    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, work, c,
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
+    ints, d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, work, c,
 ):  # fmt: skip
     (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor, tho) = params
-    max_neighbors, visible = ints[0], ints[1] != 0
+    max_neighbors, visible, partial = ints[0], ints[1] != 0, ints[2] != 0
     n = h_pos.shape[1]
     a = n + 1 if visible else n
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
@@ -46,6 +49,7 @@ def _scene_steps(
     no_mask = work[15]
     ob_d, ob_v, stack, obst = work[16][c], work[17][c], work[18][c], work[19]
     inv_tho, obst_range_sq, edges = work[20], work[21], work[22]
+    sfm_p, sfm_points, sees, everyone = work[23], work[24], work[25], work[26]
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
@@ -73,12 +77,32 @@ def _scene_steps(
             radius[c, n] = f32(r_radius + margin)
             speed[c, n] = f32(r_v_pref)
             nd_sq[c, n], inv_th[c, n] = one, one
+            if partial:
+                for i in range(n):
+                    sees[c, i, n] = h_sees[s, i]
         for i in range(n):
-            agent_velocity(
-                pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, no_mask, False, k, eps, c, i, a, out, nb_idx,
-                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
-            )  # fmt: skip
-            new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
+            model = h_model[s, i]
+            if model == ORCA:
+                agent_velocity(
+                    pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees if partial else no_mask, partial, k,
+                    eps, c, i, a, out, nb_idx, nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq,
+                    ob_d, ob_v, stack,
+                )  # fmt: skip
+                new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
+            elif model == SFM:
+                new_vel[c, i, 0], new_vel[c, i, 1] = sfm_velocity(
+                    h_pos, h_vel, h_goal, h_radius, h_v_pref, s, i, everyone, r_pos[s, 0], r_pos[s, 1],
+                    r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p, dt,
+                )  # fmt: skip
+            elif model == LINEAR:
+                lx, ly = h_goal[s, i, 0] - h_pos[s, i, 0], h_goal[s, i, 1] - h_pos[s, i, 1]
+                dist = np.sqrt(lx * lx + ly * ly)
+                if dist < h_v_pref[s, i] * dt:
+                    new_vel[c, i, 0], new_vel[c, i, 1] = lx / dt, ly / dt
+                else:
+                    new_vel[c, i, 0], new_vel[c, i, 1] = lx / dist * h_v_pref[s, i], ly / dist * h_v_pref[s, i]
+            else:
+                new_vel[c, i, 0], new_vel[c, i, 1] = 0.0, 0.0
 
         cvx, cvy = r_cmd[s, 0], r_cmd[s, 1]
         px, py = r_pos[s, 0], r_pos[s, 1]
@@ -176,14 +200,15 @@ def _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_ob
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scene_steps_parallel(
-    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-    d_min, outcome, reward, flags, robot_obs, human_obs, work,
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
+    ints, d_min, outcome, reward, flags, robot_obs, human_obs, work,
 ):  # fmt: skip
     m, chunks = h_pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         _scene_steps(
-            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, r_cmd, params, ints,
-            d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks, (c + 1) * m // chunks, work, c,
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd,
+            params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks,
+            (c + 1) * m // chunks, work, c,
         )  # fmt: skip
 
 
@@ -195,11 +220,13 @@ def step_scratch(
     threads: int,
     obstacles: tuple[np.ndarray, ...] | None = None,
     edges: np.ndarray | None = None,
+    sfm: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, ...]:
     """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step.
 
     ``obstacles``: the scene's processed obstacles in float32, as ``orca_kernel`` takes them; ``edges``:
-    their edges [E, 4] (start x, y, end x, y; m, float64) that the robot collides with."""
+    their edges [E, 4] (start x, y, end x, y; m, float64) that the robot collides with; ``sfm``: the
+    social force model's parameters (``SfmConfig.params()``) and the obstacles' points it feels [P, 2]."""
     agents = num_humans + int(robot_visible)
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     k = max(min(max_neighbors, agents - 1), 0)
@@ -216,6 +243,10 @@ def step_scratch(
         geometry,
         *(np.empty((chunks, agents + PAD), f32) for _ in range(2)),
         np.zeros((0, 4)) if edges is None else np.ascontiguousarray(edges, np.float64),
+        *((np.zeros(12), np.zeros((0, 2))) if sfm is None else tuple(np.ascontiguousarray(x, np.float64) for x in sfm)),
+        # ORCA's per-human view of the robot (robot_visible with some humans blind to it).
+        np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
+        np.ones(num_humans + PAD, np.bool_),
     )
 
 
@@ -232,11 +263,12 @@ def step_scenes(
 
     Args:
         state: (h_pos [B, N, 2], h_vel [B, N, 2], h_goal [B, N, 2], h_radius, h_v_pref, h_time_horizon,
-            h_neighbor_dist [B, N], r_pos [B, 2], r_vel [B, 2], steps [B] int64); float64 (m, m/s, s).
+            h_neighbor_dist [B, N], r_pos [B, 2], r_vel [B, 2], steps [B] int64, h_model [B, N] int64 (the
+            human models' codes), h_sees [B, N] bool (sees the robot)); float64 (m, m/s, s).
         r_cmd: the robot's velocity for this step [B, 2] (m/s).
         params: float64 (dt, time_limit, radius_margin, robot_radius, robot_v_pref, goal_x, goal_y,
             success, collision, discomfort_dist, discomfort_factor, time_horizon_obst).
-        ints: int64 (max_neighbors, robot_visible).
+        ints: int64 (max_neighbors, robot_visible, some humans do not see the visible robot).
         results: (d_min [B, 1] and reward [B, 1] in the observation dtype, outcome [B, 1] int64, and the
             bool [B, 1] flags (terminated: success or collision, truncated: time-out, done, and
             collision_obstacle: a collision that touches an obstacle)), written.

@@ -1,0 +1,86 @@
+"""The social force model for one human, compiled with numba, as pysocialforce 1.1.2 computes it.
+
+pysocialforce's operations in its order, on float64, but for ``THETA_NOISE`` (``sgnav.sim.human_models.SfmConfig``
+names the parameters): the desired force, the social force summed over the other agents in index order, the
+obstacle force summed over the obstacles' sampled points, then the explicit Euler velocity update capped
+at the human's top speed, and zero within ``stop_distance`` of the goal. ``sgnav.sim.sfm`` is the same
+model as tensor operations.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+THETA_NOISE = 1e-9
+"""rad: an interaction angle this small is rounding noise (zero in exact arithmetic: equal velocities),
+where pysocialforce would take the sign of a rounding error for a full-size sideways force; it is 0."""
+
+RELAX, GOAL_THR, SOCIAL, LAMBDA, GAMMA, N, N_PRIME, OBST, SIGMA, OBST_THR, RESOLUTION, STOP = range(12)
+"""Indices of ``SfmConfig.params()``."""
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _unit(x, y):
+    """(x, y) / |(x, y)| and the norm; (0, 0) for the zero vector, as pysocialforce's ``normalize``."""
+    d = np.sqrt(x * x + y * y)
+    if d == 0:
+        return 0.0, 0.0, d
+    return x / d, y / d, d
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def social_force(px, py, vx, vy, qx, qy, ux, uy, p):
+    """The force (x, y) on an agent at (px, py) moving (vx, vy) from one at (qx, qy) moving (ux, uy)."""
+    ex, ey, d = _unit(px - qx, py - qy)
+    tx, ty = p[LAMBDA] * (ux - vx) + ex, p[LAMBDA] * (uy - vy) + ey
+    tx, ty, tl = _unit(tx, ty)
+    theta = np.arctan2(ty, tx) - np.arctan2(ey, ex)
+    if abs(theta) < THETA_NOISE:
+        theta = 0.0
+    b = p[GAMMA] * tl
+    f_v = np.exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2)
+    f_a = -np.sign(theta) * np.exp(-1.0 * d / b - (p[N] * b * theta) ** 2)
+    return f_v * tx + f_a * -ty, f_v * ty + f_a * tx
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, rvy, seen, points, p, dt):
+    """Human i of scene s's velocity after one step of ``dt`` (s): (vx, vy) in m/s.
+
+    pos, vel, goal [B, N, 2] and radius, top_speed [B, N] (m, m/s); ``others`` [N] bool: the humans it
+    feels (i itself is skipped); the robot at (rx, ry) moving (rvx, rvy) acts on it as one more agent
+    when ``seen``; ``points`` [P, 2]: the obstacles' sampled points; ``p``: ``SfmConfig.params()``.
+    """
+    px, py, vx, vy = pos[s, i, 0], pos[s, i, 1], vel[s, i, 0], vel[s, i, 1]
+    dx, dy, dist = _unit(goal[s, i, 0] - px, goal[s, i, 1] - py)
+    if dist > p[GOAL_THR]:
+        fx, fy = dx * top_speed[s, i] - vx, dy * top_speed[s, i] - vy
+    else:
+        fx, fy = -1.0 * vx, -1.0 * vy
+    fx, fy = fx / p[RELAX], fy / p[RELAX]
+    sx, sy = 0.0, 0.0
+    for j in range(pos.shape[1]):
+        if j != i and others[j]:
+            ax, ay = social_force(px, py, vx, vy, pos[s, j, 0], pos[s, j, 1], vel[s, j, 0], vel[s, j, 1], p)
+            sx, sy = sx + ax, sy + ay
+    if seen:
+        ax, ay = social_force(px, py, vx, vy, rx, ry, rvx, rvy, p)
+        sx, sy = sx + ax, sy + ay
+    ox, oy = 0.0, 0.0
+    r = radius[s, i]
+    threshold = p[OBST_THR] + r
+    for k in range(points.shape[0]):
+        ux, uy, d = _unit(px - points[k, 0], py - points[k, 1])
+        d = d - r
+        if d < threshold:
+            w = np.exp(-d / p[SIGMA])
+            ox, oy = ox + ux * w, oy + uy * w
+    fx = fx + sx * p[SOCIAL] + ox * p[OBST]
+    fy = fy + sy * p[SOCIAL] + oy * p[OBST]
+    nx, ny = vx + dt * fx, vy + dt * fy
+    speed = np.sqrt(nx * nx + ny * ny)
+    factor = 0.0 if speed == 0 else min(1.0, top_speed[s, i] / speed)
+    if dist < p[STOP]:
+        factor = 0.0
+    return nx * factor, ny * factor

@@ -1,0 +1,180 @@
+"""The human models: the social force model against pysocialforce on random scenes with obstacles, a
+social force by hand, straight-line and standing humans, mixtures and reactivity drawn per episode from
+the scenario seed, and both simulator backends on mixed crowds."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.crowd_sim import CrowdSim
+from sgnav.sim.human_models import LINEAR, MODELS, ORCA, SFM, STATIC, HumanModelConfig, SfmConfig, draw_models
+from sgnav.sim.obstacles import ObstacleSet
+from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
+
+psf = pytest.importorskip("pysocialforce")
+logging.getLogger("pysocialforce").setLevel(logging.WARNING)
+F64 = torch.float64
+
+
+def sim_with(n, obstacles=(), backend="numba", scenario="circle_crossing", envs=1, visible=False, **humans):
+    scene = with_walls(scenario, ScenarioConfig(obstacles=obstacles, square_width=12.0))
+    cfg = CrowdNavConfig(scene=scene, humans=HumanModelConfig(**humans))
+    sim = CrowdSim(envs, n, scenario, robot_visible=visible, config=cfg, backend=backend)
+    sim.reset_rows(torch.arange(envs), np.arange(1000, 1000 + envs))
+    return sim
+
+
+def random_polygons(rng):
+    """A convex pillar, a thin wall (polygon) and a 2-vertex segment, placed at random."""
+    cx, cy = rng.uniform(-2, 2, 2)
+    pillar = [(cx - 0.4, cy - 0.3), (cx + 0.4, cy - 0.3), (cx + 0.2, cy + 0.5), (cx - 0.3, cy + 0.4)]
+    wx = rng.uniform(-4, 4)
+    # Edges of at least 1 / resolution: pysocialforce fails on shorter ones (no points: vstack of an empty line).
+    wall = [(wx, -3.0), (wx + 0.15, -3.0), (wx + 0.15, -1.0), (wx, -1.0)]
+    ax, ay, bx, by = rng.uniform(-5, 5, 4)
+    return (tuple(pillar), tuple(wall), ((ax, ay), (bx, by)))
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+@pytest.mark.parametrize("seed", range(4))
+def test_sfm_matches_pysocialforce_on_random_scenes_with_obstacles(tmp_path, seed, backend):
+    rng = np.random.default_rng(seed)
+    n, dt, steps = int(rng.integers(2, 9)), 0.25, 60
+    polygons = random_polygons(rng)
+    sim = sim_with(n, polygons, backend, model="sfm")
+    pos, goal = rng.uniform(-5, 5, (n, 2)), rng.uniform(-5, 5, (n, 2))
+    top = rng.uniform(0.6, 1.4, n)
+    heading = rng.uniform(0, 2 * np.pi, n)
+    # pysocialforce's top speed is 1.3 x the first state's speed; ours is v_pref.
+    vel = np.stack([np.cos(heading), np.sin(heading)], -1) * (top / 1.3)[:, None]
+    radius = np.full(n, 0.35)  # pysocialforce's agent_radius, one for all
+    sim.set_state(
+        human_pos=torch.tensor(pos[None]), human_vel=torch.tensor(vel[None]), human_goal=torch.tensor(goal[None]),
+        human_v_pref=torch.tensor(top[None]), human_radius=torch.tensor(radius[None]),
+        robot_pos=torch.tensor([[50.0, 50.0]], dtype=F64),
+    )  # fmt: skip
+    # pysocialforce reads step_width from its config's root (its [scene] step_width is ignored).
+    toml = tmp_path / "sfm.toml"
+    toml.write_text(f"step_width = {dt}\n[scene]\nenable_group = false\n")
+    starts, ends = ObstacleSet(polygons).edges()
+    lines = [(a[0], b[0], a[1], b[1]) for a, b in zip(starts, ends, strict=True)]
+    ref = psf.Simulator(np.concatenate([pos, vel, goal], 1), obstacles=lines, config_file=str(toml))
+    worst = 0.0
+    for _ in range(steps):
+        sim.step(torch.zeros(1, 2, dtype=F64))
+        ref.step_once()
+        worst = max(worst, float(np.abs(sim.human_pos[0].numpy() - ref.peds.pos()).max()))
+        worst = max(worst, float(np.abs(sim.human_vel[0].numpy() - ref.peds.vel()).max()))
+    assert worst < 1e-12
+
+
+def test_one_social_force_by_hand():
+    # Two humans at rest 1 m apart on the x axis, goals straight up: e = (-1, 0), t = e, theta = 0.
+    sim = sim_with(2, model="sfm")
+    sim.set_state(
+        human_pos=torch.tensor([[[0.0, 0.0], [1.0, 0.0]]], dtype=F64),
+        human_vel=torch.zeros(1, 2, 2, dtype=F64),
+        human_goal=torch.tensor([[[0.0, 10.0], [1.0, 10.0]]], dtype=F64),
+        robot_pos=torch.tensor([[50.0, 50.0]], dtype=F64),
+    )
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    c, dt = SfmConfig(), 0.25
+    b = c.gamma * 1.0
+    push = c.social_factor * math.exp(-1.0 / b)  # f_v * t with theta = 0, no sideways force
+    desired = 1.0 / c.relaxation_time  # towards (0, 1) at v_pref 1 from rest
+    expected = np.array([[-push * dt, desired * dt], [push * dt, desired * dt]])
+    np.testing.assert_allclose(sim.human_vel[0].numpy(), expected, rtol=1e-14)
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_linear_humans_walk_straight_and_stop_on_their_goal(backend):
+    sim = sim_with(3, backend=backend, model="linear")
+    start, goal = sim.human_pos.clone(), sim.human_goal.clone()
+    for _ in range(40):
+        sim.step(torch.zeros(1, 2, dtype=F64))
+        # Every position lies on the segment from start to goal.
+        along, off = goal - start, sim.human_pos - start
+        cross = along[..., 0] * off[..., 1] - along[..., 1] * off[..., 0]
+        assert float(cross.abs().max()) < 1e-9
+    torch.testing.assert_close(sim.human_pos, goal, rtol=0, atol=1e-12)
+    assert float(sim.human_vel.abs().max()) == 0.0
+
+
+def test_static_humans_never_move_but_count_for_the_others():
+    sim = sim_with(4, model="static", visible=True)
+    start = sim.human_pos.clone()
+    for _ in range(20):
+        sim.step(torch.full((1, 2), 0.5, dtype=F64))
+    torch.testing.assert_close(sim.human_pos, start, rtol=0, atol=0)
+
+
+def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
+    cfg = HumanModelConfig(model="mixture", mixture=(0.4, 0.3, 0.2, 0.1), reactivity=0.25)
+    model, sees = draw_models(np.arange(4000), 10, cfg)
+    shares = np.bincount(model.reshape(-1), minlength=4) / model.size
+    np.testing.assert_allclose(shares, cfg.mixture, atol=0.01)
+    assert abs(sees.mean() - 0.25) < 0.01
+    alone = draw_models(np.array([1234]), 10, cfg)
+    np.testing.assert_array_equal(alone[0][0], model[1234])
+    np.testing.assert_array_equal(alone[1][0], sees[1234])
+    # A model of share 0 is never drawn; the scenes carry the draws.
+    model, _ = draw_models(np.arange(2000), 6, HumanModelConfig(model="mixture", mixture=(0.7, 0.0, 0.3, 0.0)))
+    assert set(np.unique(model)) == {ORCA, LINEAR}
+    scenes = generate_scenes("corridor", [7, 8], 5, with_walls("corridor", ScenarioConfig()), humans=cfg)
+    np.testing.assert_array_equal(scenes.model, draw_models(np.array([7, 8]), 5, cfg)[0])
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"model": "hsfm"}, "unknown human model 'hsfm'"),
+        ({"model": "mixture", "mixture": (0.5, 0.4, 0.0, 0.0)}, "summing to 1"),
+        ({"mixture": (1.0, 0.0, 0.0)}, "one share >= 0 per model"),
+        ({"reactivity": 1.5}, "reactivity must be a probability"),
+    ],
+)
+def test_bad_human_model_configs_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        HumanModelConfig(**kwargs)
+
+
+def test_reactivity_zero_is_an_invisible_robot_and_one_a_visible_one():
+    def run(visible, reactivity):
+        sim = sim_with(5, visible=visible, envs=4, reactivity=reactivity)
+        for _ in range(30):
+            sim.step(torch.tensor([[0.0, 1.0]] * 4, dtype=F64))
+        return sim.human_pos
+
+    torch.testing.assert_close(run(True, 0.0), run(False, 1.0), rtol=0, atol=0)
+    assert not torch.equal(run(True, 1.0), run(False, 1.0))
+    half = run(True, 0.5)
+    assert not torch.equal(half, run(True, 1.0)) and not torch.equal(half, run(False, 1.0))
+
+
+def test_both_backends_agree_on_mixed_crowds_with_obstacles_and_partial_reactivity():
+    pillar = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
+    kw = {"model": "mixture", "mixture": (0.25, 0.25, 0.25, 0.25), "reactivity": 0.5, "visible": True}
+    sims = [sim_with(6, (pillar,), backend, "corridor", envs=8, **kw) for backend in ("numba", "torch")]
+    models = sims[0].human_model
+    assert set(models.unique().tolist()) == set(range(len(MODELS)))
+    start = sims[0].human_pos.clone()
+    for _ in range(60):
+        for sim in sims:
+            sim.step(torch.tensor([[0.0, 0.8]] * 8, dtype=F64))
+    torch.testing.assert_close(sims[0].human_pos, sims[1].human_pos, rtol=0, atol=1e-9)
+    still = models == STATIC
+    torch.testing.assert_close(sims[0].human_pos[still], start[still], rtol=0, atol=0)
+    assert float((sims[0].human_pos[models == SFM] - start[models == SFM]).abs().max()) > 0.5
+
+
+def test_sfm_parameters_are_checked():
+    with pytest.raises(ValueError, match="relaxation_time must be finite and > 0"):
+        SfmConfig(relaxation_time=0.0)
+    assert dataclasses.asdict(SfmConfig())["social_factor"] == 5.1
