@@ -1,4 +1,4 @@
-"""The generalisation table: shipped policies, zero-shot, on scenes they were not trained on.
+"""The generalisation table: shipped policies, zero-shot, on scenes and humans they were not trained on.
 
 Each (scene, method) cell is one evaluation (``sgnav.eval.evaluate``) under
 ``out/scenarios/<scene>/<method>/``; the markdown has one table per scene with the outcome rates (a
@@ -22,6 +22,9 @@ SCENES = (
     ("corridor", "corridor (two-way flow between walls)"),
     ("doorway", "doorway (bottleneck)"),
     ("circle_pillars", "circle crossing with pillars"),
+    ("sfm_humans", "circle crossing, social-force humans"),
+    ("linear_humans", "circle crossing, straight-line humans"),
+    ("mixed_humans", "circle crossing, a mixed crowd (ORCA / SFM / linear, half of it sees the robot)"),
 )
 """The scenes of the table: ``conf/env/<option>.yaml`` and how the table names it."""
 
@@ -67,12 +70,12 @@ def generalisation_markdown(scenes: dict[str, dict[str, tuple[dict, dict]]], che
     notes = (
         f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
         f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
-        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans "
-        "ORCA as in CrowdNav (invisible robot). A collision with a wall or a pillar counts under obstacles "
+        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..); the humans "
+        "ORCA with an invisible robot, as in CrowdNav, but where the scene says otherwise. A collision with a wall or a pillar counts under obstacles "
         f"(also when a human is touched in the same step). Brackets: 95% percentile bootstrap over episodes "
         f"({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over successful episodes.\n"
     )
-    return "# Generalisation to other scenes\n\n" + "\n\n".join(blocks) + "\n" + notes
+    return "# Generalisation to other scenes and humans\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
 def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path) -> Path:
