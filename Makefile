@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge demo table1 table1-paper table1-slurm table2 cross scenarios sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -165,12 +165,19 @@ bench: $(STAMP)
 bench-bridge: $(STAMP)
 	mkdir -p experiments/results/bench
 	$(PY) -m sgnav.bench bench.crowds=[] bench.policies=[] bench.train_minutes=0 bench.rvo2_scenes=0 \
-		bench.overhead_envs=0 bench.reference=false bench.profile=false | tee experiments/results/bench/bridge.jsonl
+		bench.overhead_envs=0 bench.reference=false bench.profile=false 'bench.scenes=[]' | tee experiments/results/bench/bridge.jsonl
+
+# The new scenes and human models alone, beside their per-scene references (pyrvo with obstacles, pysocialforce).
+bench-scenes: $(STAMP)
+	mkdir -p experiments/results/bench
+	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[]' bench.bridge_messages=0 bench.train_minutes=0 \
+		| tee experiments/results/bench/scenes.jsonl
+	$(PY) -m sgnav.report bench
 
 # The training loops alone: frames/s, updates/s and core-seconds of sync and async collection.
 bench-train: $(STAMP)
 	mkdir -p experiments/results/bench
-	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 | tee experiments/results/bench/train.jsonl
+	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 'bench.scenes=[]' | tee experiments/results/bench/train.jsonl
 	$(PY) -m sgnav.report bench
 
 clean:

@@ -29,6 +29,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.latency_repeats=5",
         "bench.train_minutes=0.02",
         "bench.bridge_messages=20",
+        "bench.scenes=[doorway,sfm_humans,mixed_humans]",
+        "bench.scene_num_envs=[1,4]",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
@@ -72,3 +74,15 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     for r in env:
         assert r["unit"] == "env steps/s" and r["value"] > 0 and r["sim_step_us"] > 0
         assert r["ratio"] == round(r["value"] / r["reference"], 2)
+    scene_refs = {r["scene"]: r for r in records if r["name"] == "scene_reference"}
+    assert {s: r["reference_kind"] for s, r in scene_refs.items()} == {
+        "doorway": "pyrvo, one simulator per scene", "sfm_humans": "pysocialforce"
+    }  # fmt: skip
+    scenes = [r for r in records if r["name"] == "scene_env"]
+    assert [(r["scene"], r["num_envs"]) for r in scenes] == [
+        (s, n) for s in ("doorway", "sfm_humans", "mixed_humans") for n in (1, 4)
+    ]
+    for r in scenes:
+        assert r["value"] > 0 and ("ratio" in r) == (r["scene"] in scene_refs)
+        if "ratio" in r:
+            assert r["ratio"] == round(r["value"] / scene_refs[r["scene"]]["value"], 2)

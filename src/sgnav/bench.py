@@ -61,6 +61,54 @@ def env_steps_per_s(env: CrowdNavEnv, action: int, min_seconds: float, warmup_st
             return steps * env.num_envs / elapsed
 
 
+def scene_reference_steps_per_s(env_cfg, seconds: float, warmup_steps: int) -> float:
+    """Scene steps per second of the per-scene reference of a scene (``sgnav.sim.scene_reference``):
+    its library's own loop, episodes of ``time_limit`` run back to back, after ``warmup_steps`` steps
+    (pysocialforce compiles its helpers on the first)."""
+    from sgnav.sim.scene_reference import SceneReference
+
+    cfg = crowdnav_config(env_cfg)
+    ref = SceneReference(env_cfg.scenario, int(env_cfg.num_humans), cfg)
+    episode = int(cfg.time_limit / cfg.time_step)
+    seed, steps = 2000, 0
+    ref.reset(seed)
+    for _ in range(max(1, warmup_steps)):
+        ref.step()
+    ref.reset(seed)
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        ref.step()
+        steps += 1
+        if steps % episode == 0:
+            seed += 1
+            ref.reset(seed)
+    return steps / (time.perf_counter() - start)
+
+
+def bench_scenes(b: DictConfig) -> None:
+    """The new scenes and human models: the compiled step at each of ``bench.scene_num_envs``, beside the
+    scene's per-scene reference where its humans have one (ORCA with obstacles: pyrvo; SFM: pysocialforce)."""
+    for scene in b.scenes:
+        env_cfg = compose(config_name="bench", overrides=[f"env={scene}"]).env
+        n = int(env_cfg.num_humans)
+        where = {"scene": scene, "scenario": env_cfg.scenario, "humans": env_cfg.humans.model, "num_humans": n}
+        reference = None
+        if b.reference and env_cfg.humans.model in ("orca", "sfm"):
+            reference = scene_reference_steps_per_s(env_cfg, float(b.reference_seconds), int(b.warmup_steps))
+            kind = "pyrvo, one simulator per scene" if env_cfg.humans.model == "orca" else "pysocialforce"
+            _emit({"name": "scene_reference", **where, "reference_kind": kind, "value": round(reference, 1),
+                   "unit": "scene steps/s (humans only)"})  # fmt: skip
+        for num_envs in b.scene_num_envs:
+            env = CrowdNavEnv(int(num_envs), n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000,
+                              config=crowdnav_config(env_cfg))  # fmt: skip
+            rate = env_steps_per_s(env, int(b.action), float(b.min_seconds), int(b.warmup_steps))
+            record = {"name": "scene_env", **where, "num_envs": int(num_envs), "value": round(rate, 1),
+                      "unit": "env steps/s", "threads": torch.get_num_threads()}  # fmt: skip
+            if reference is not None:
+                record |= {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
+            _emit(record)
+
+
 def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float) -> float:
     """Steps per second of the CrowdNav-style reference, episodes run back to back."""
     from sgnav.sim.reference import CrowdSimReference
@@ -421,6 +469,7 @@ def main(cfg: DictConfig) -> None:
             _emit({"name": "orca_per_scene", **where, "unit": "us per scene (1 thread)",
                    **{k: round(v, 3) for k, v in costs.items()}})  # fmt: skip
     _emit_summary(per_env)
+    bench_scenes(b)
     if b.bridge_messages:
         from sgnav.bridge.latency import command_latency_ms
 

@@ -128,9 +128,28 @@ def collectors_table(rows: list[Row]) -> list[str]:
     return _table([*header, "updates/s sync / async", "CPU core-s per 1M frames sync / async"], body)
 
 
-def bench_markdown(bench: list[Row], train: list[Row] | None = None, bridge: list[Row] | None = None) -> str:
+def scenes_table(rows: list[Row]) -> list[str]:
+    """Each scene's compiled step at each batch beside its per-scene reference."""
+    body = []
+    for ref_row in _pick(rows, "scene_env"):
+        scene = ref_row["scene"]
+        if any(b[0] == scene for b in body):
+            continue
+        ref = _one(rows, "scene_reference", scene=scene)
+        cells = [f"{_num(r['value'])} ({r['ratio']:.2f}x)" if ref else _num(r["value"])
+                 for r in _pick(rows, "scene_env", scene=scene)]  # fmt: skip
+        reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none (no single library)"
+        body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])
+    batches = [f"{r['num_envs']} envs" for r in _pick(rows, "scene_env", scene=body[0][0])] if body else []
+    return _table(["scene", "humans", "N", "reference, scene steps/s", *batches], body)
+
+
+def bench_markdown(
+    bench: list[Row], train: list[Row] | None = None, bridge: list[Row] | None = None, scenes: list[Row] | None = None
+) -> str:
     """The benchmark page's tables from ``bench.jsonl`` (and ``train.jsonl`` of ``make bench-train``; the
-    bridge's latencies from ``bridge.jsonl`` of ``make bench-bridge`` when given, else from ``bench.jsonl``)."""
+    bridge's latencies from ``bridge.jsonl`` of ``make bench-bridge`` when given, else from ``bench.jsonl``;
+    the scenes from ``scenes.jsonl`` of ``make bench-scenes`` when given, else from ``bench.jsonl``)."""
     if not _pick(bench, "crowdnav_env"):
         raise ValueError("no crowdnav_env rows: not the output of python -m sgnav.bench")
     parts = [
@@ -160,6 +179,17 @@ def bench_markdown(bench: list[Row], train: list[Row] | None = None, bridge: lis
             f" Over mutual TLS with the fleet's access-control list: {tls['value']:.3f} ms (p90 {tls['p90']:.3f},"
             f" p99 {tls['p99']:.3f}, max {tls['max']:.2f} ms), {tls['value'] - latency['value']:+.3f} ms at the median."
         )
+    scene_rows = scenes if scenes and _pick(scenes, "scene_env") else bench
+    if _pick(scene_rows, "scene_env"):
+        source = " (`make bench-scenes`)" if scene_rows is scenes else ""
+        parts += [
+            "",
+            f"New scenes and human models{source}, compiled step, env steps/s summed over the batch, and the ratio "
+            "to a per-scene reference of the same scene measured in the same run (only its humans: no robot, no "
+            "reward):",
+            "",
+            *scenes_table(scene_rows),
+        ]
     if train and _pick(train, "train_frames"):
         parts += ["", "Training on both cores (`make bench-train`: short runs of the default loops):", ""]
         parts += collectors_table(train)
@@ -167,14 +197,15 @@ def bench_markdown(bench: list[Row], train: list[Row] | None = None, bridge: lis
 
 
 def write_bench_tables(results: str | Path) -> Path:
-    """Write ``results/bench.md`` from ``results/bench.jsonl`` (and ``train.jsonl`` and ``bridge.jsonl``
-    when present)."""
+    """Write ``results/bench.md`` from ``results/bench.jsonl`` (and ``train.jsonl``, ``bridge.jsonl`` and
+    ``scenes.jsonl`` when present)."""
     results = Path(results)
-    train, bridge = results / "train.jsonl", results / "bridge.jsonl"
+    train, bridge, scenes = results / "train.jsonl", results / "bridge.jsonl", results / "scenes.jsonl"
     md = bench_markdown(
         read_jsonl(results / "bench.jsonl"),
         read_jsonl(train) if train.is_file() else None,
         read_jsonl(bridge) if bridge.is_file() else None,
+        read_jsonl(scenes) if scenes.is_file() else None,
     )
     out = results / "bench.md"
     out.write_text(md)

@@ -49,17 +49,29 @@ def test_compiled_and_tensor_steps_give_the_same_episodes(num_humans, scenario, 
     assert finished >= 12  # the comparison crossed resets
 
 
-def test_parallel_step_equals_the_serial_one():
+@pytest.mark.parametrize("scene", ["circle", "corridor with mixed humans"])
+def test_parallel_step_equals_the_serial_one(scene):
+    from sgnav.sim.human_models import HumanModelConfig
+    from sgnav.sim.scenarios import with_walls
+
+    scenario, visible, cfg = "circle_crossing", False, CrowdNavConfig()
+    if scene != "circle":
+        # Obstacles (a tuple of arrays among the kernel's arrays), every human model, partial reactivity.
+        humans = HumanModelConfig(model="mixture", mixture=(0.25, 0.25, 0.25, 0.25), reactivity=0.5)
+        scenario, visible = "corridor", True
+        cfg = CrowdNavConfig(scene=with_walls("corridor", ScenarioConfig(square_width=12.0)), humans=humans)
     threads = torch.get_num_threads()
     results = []
     try:
         for t in (1, 2):
             torch.set_num_threads(t)
-            env = CrowdNavEnv(300, 5, seed=1000)  # 1500 agents: two worker threads
+            env = CrowdNavEnv(420, 5, scenario, visible, seed=1000, config=cfg)  # 2100 agents: two worker threads
             td = env.reset()
+            assert torch.get_num_threads() == t  # numba's thread pool left torch's count alone
             for _ in range(30):
-                td["action"] = torch.full((300,), 12)
+                td["action"] = torch.full((420,), 12)
                 td = env.step(td)["next"]
+            assert env.sim._work()[0][0].shape[0] == t  # the kernel ran on t threads
             results.append(td)
     finally:
         torch.set_num_threads(threads)

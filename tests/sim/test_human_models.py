@@ -5,7 +5,7 @@ the scenario seed, and both simulator backends on mixed crowds."""
 from __future__ import annotations
 
 import dataclasses
-import logging
+import importlib.util
 import math
 
 import numpy as np
@@ -17,9 +17,11 @@ from sgnav.sim.crowd_sim import CrowdSim
 from sgnav.sim.human_models import LINEAR, MODELS, ORCA, SFM, STATIC, HumanModelConfig, SfmConfig, draw_models
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
+from sgnav.sim.scene_reference import import_pysocialforce
 
-psf = pytest.importorskip("pysocialforce")
-logging.getLogger("pysocialforce").setLevel(logging.WARNING)
+if importlib.util.find_spec("pysocialforce") is None:
+    pytest.skip("needs pysocialforce (the dev extra)", allow_module_level=True)
+psf = import_pysocialforce()
 F64 = torch.float64
 
 

@@ -423,8 +423,15 @@ class BenchSchema:
     train_collectors: list[Literal["sync", "async"]] = spec()
     train_parallel_levels: list[bool] = spec()
     bridge_messages: int = spec(ge=0)
+    scenes: list[str] = spec()
+    scene_num_envs: list[int] = spec(ge=1)
 
     def rules(self, root: Any) -> Iterator[Problem]:
+        from sgnav._conf import CONF_DIR
+
+        for i, scene in enumerate(self.scenes):
+            if not (Path(CONF_DIR) / "env" / f"{scene}.yaml").is_file():
+                yield f"scenes.{i}", scene, "must name a conf/env option"
         if self.overhead_envs and self.overhead_resets > self.overhead_envs:
             yield "overhead_resets", self.overhead_resets, f"must be <= bench.overhead_envs ({self.overhead_envs})"
 

@@ -71,9 +71,10 @@ def generalisation_markdown(scenes: dict[str, dict[str, tuple[dict, dict]]], che
         f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
         f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
         f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..); the humans "
-        "ORCA with an invisible robot, as in CrowdNav, but where the scene says otherwise. A collision with a wall or a pillar counts under obstacles "
-        f"(also when a human is touched in the same step). Brackets: 95% percentile bootstrap over episodes "
-        f"({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over successful episodes.\n"
+        "ORCA with an invisible robot, as in CrowdNav, but where the scene says otherwise. A collision with a wall "
+        "or a pillar counts under obstacles (also when a human is touched in the same step). Brackets: 95% "
+        f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over "
+        "successful episodes.\n"
     )
     return "# Generalisation to other scenes and humans\n\n" + "\n\n".join(blocks) + "\n" + notes
 

@@ -314,9 +314,10 @@ class CrowdSim:
             return self._step_kernel(robot_vel, dtype)
         return self._step_torch(robot_vel, dtype)
 
-    def _work(self) -> tuple[np.ndarray, ...]:
-        """The step kernel's working arrays for torch's current thread count (made once per count)."""
-        from sgnav.sim.step_kernel import step_scratch
+    def _work(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+        """The step kernel's working arrays and the human models' for torch's current thread count (made once
+        per count)."""
+        from sgnav.sim.step_kernel import model_scratch, step_scratch
 
         threads = torch.get_num_threads()
         if threads not in self._scratch:
@@ -327,8 +328,11 @@ class CrowdSim:
                 geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
                 edges = np.concatenate(self.obstacles.edges(), axis=1)
             sfm = (self.cfg.humans.sfm.params(), self.sfm_points.cpu().numpy())
-            self._scratch[threads] = step_scratch(
-                self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges, sfm
+            self._scratch[threads] = (
+                step_scratch(
+                    self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges
+                ),
+                model_scratch(self.num_envs, n, self.robot_visible, threads, sfm),
             )
         return self._scratch[threads]
 
@@ -349,7 +353,7 @@ class CrowdSim:
             self._ints,
             (d_min, outcome, reward, *flags),
             (robot_state, human_states),
-            self._work(),
+            *self._work(),
         )
         arrays = (outcome, reward, d_min, *flags[:3], robot_state, human_states, flags[3])
         return StepResult(*(torch.from_numpy(a) for a in arrays))

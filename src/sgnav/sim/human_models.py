@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sgnav.sim.scene_kernel import salted_uniforms
+from sgnav.sim.threads import keep_torch_threads
 
 MODELS = ("orca", "sfm", "linear", "static")
 """The human models, in the order of their codes."""
@@ -94,7 +95,7 @@ def draw_models(seeds: np.ndarray, num_humans: int, cfg: HumanModelConfig) -> tu
     e = len(seeds)
     u = np.empty((e, 2 * num_humans))
     if e and num_humans:
-        salted_uniforms(np.asarray(seeds, dtype=np.int64), SALT, u)
+        keep_torch_threads(salted_uniforms, np.asarray(seeds, dtype=np.int64), SALT, u)
     if cfg.model == "mixture":
         edges = np.cumsum(cfg.mixture)[:-1]
         # A share that rounds the cumulative sum below 1 must not hand the rest to a model of share 0.

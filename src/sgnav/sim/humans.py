@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from sgnav.sim.scene_kernel import salted_uniforms
+from sgnav.sim.threads import keep_torch_threads
 
 DIVERSITY_MODES = ("none", "uniform", "gaussian")
 """How the humans' attributes vary: ``none`` (CrowdNav's default), ``uniform`` (CrowdNav's
@@ -118,6 +119,6 @@ def human_attributes(
         return HumanAttributes(*(np.full((e, num_humans), float(c)) for c in consts))
     u = np.empty((e, len(ATTRIBUTES) * num_humans))
     if e:
-        salted_uniforms(np.asarray(seeds, dtype=np.int64), SALT, u)
+        keep_torch_threads(salted_uniforms, np.asarray(seeds, dtype=np.int64), SALT, u)
     u = u.reshape(e, len(ATTRIBUTES), num_humans)
     return HumanAttributes(*(truncated_gaussian(u[:, a], getattr(cfg, name)) for a, name in enumerate(ATTRIBUTES)))

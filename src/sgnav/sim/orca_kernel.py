@@ -19,6 +19,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sgnav.sim.threads import keep_torch_threads
+
 ZERO = np.float32(0.0)
 HALF = np.float32(0.5)
 ONE = np.float32(1.0)
@@ -492,7 +494,7 @@ def run_parallel(kernel, *args) -> None:
     previous = numba.get_num_threads()
     numba.set_num_threads(chunks)
     try:
-        kernel(*args)
+        keep_torch_threads(kernel, *args)
     finally:
         numba.set_num_threads(previous)
 

@@ -24,6 +24,7 @@ from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans
 from sgnav.sim.scenes import MODULES
 from sgnav.sim.scenes.layout import Geometry
 from sgnav.sim.scenes.placement import place_crowd
+from sgnav.sim.threads import keep_torch_threads
 
 CROWDNAV_SCENARIOS = ("circle_crossing", "square_crossing")
 SCENARIOS = (*CROWDNAV_SCENARIOS, *MODULES)
@@ -146,9 +147,9 @@ def _crowdnav_scenes(
     )
     code = CIRCLE if scenario == "circle_crossing" else SQUARE
     if e:
-        place_humans(
-            seeds, num_humans, code, diversity.mode == "uniform", attrs.v_pref, attrs.radius, robot, geometry,
-            cfg.max_tries_per_human, pos, goal, failed,
+        keep_torch_threads(
+            place_humans, seeds, num_humans, code, diversity.mode == "uniform", attrs.v_pref, attrs.radius, robot,
+            geometry, cfg.max_tries_per_human, pos, goal, failed,
         )  # fmt: skip
     return pos, goal, failed
 

@@ -31,7 +31,7 @@ RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _scene_steps(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
-    ints, d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, work, c,
+    ints, d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, models, work, c,
 ):  # fmt: skip
     (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor, tho) = params
     max_neighbors, visible, partial = ints[0], ints[1] != 0, ints[2] != 0
@@ -47,9 +47,10 @@ def _scene_steps(
     eps = f32(1e-5)
     one = f32(1.0)
     no_mask = work[15]
-    ob_d, ob_v, stack, obst = work[16][c], work[17][c], work[18][c], work[19]
-    inv_tho, obst_range_sq, edges = work[20], work[21], work[22]
-    sfm_p, sfm_points, sees, everyone = work[23], work[24], work[25], work[26]
+    ob_d, ob_v, stack = work[16][c], work[17][c], work[18][c]
+    obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26])
+    inv_tho, obst_range_sq, edges = work[27], work[28], work[29]
+    sfm_p, sfm_points, sees, everyone = models
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
@@ -201,14 +202,14 @@ def _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_ob
 @numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scene_steps_parallel(
     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
-    ints, d_min, outcome, reward, flags, robot_obs, human_obs, work,
+    ints, d_min, outcome, reward, flags, robot_obs, human_obs, models, work,
 ):  # fmt: skip
     m, chunks = h_pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         _scene_steps(
             h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd,
             params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks,
-            (c + 1) * m // chunks, work, c,
+            (c + 1) * m // chunks, models, work, c,
         )  # fmt: skip
 
 
@@ -220,13 +221,11 @@ def step_scratch(
     threads: int,
     obstacles: tuple[np.ndarray, ...] | None = None,
     edges: np.ndarray | None = None,
-    sfm: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, ...]:
     """The working arrays of ``step_scenes`` for a batch: allocate once, reuse for every step.
 
     ``obstacles``: the scene's processed obstacles in float32, as ``orca_kernel`` takes them; ``edges``:
-    their edges [E, 4] (start x, y, end x, y; m, float64) that the robot collides with; ``sfm``: the
-    social force model's parameters (``SfmConfig.params()``) and the obstacles' points it feels [P, 2]."""
+    their edges [E, 4] (start x, y, end x, y; m, float64) that the robot collides with."""
     agents = num_humans + int(robot_visible)
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     k = max(min(max_neighbors, agents - 1), 0)
@@ -240,11 +239,25 @@ def step_scratch(
         np.empty((chunks, num_humans + PAD, 2), np.float64),
         np.ones((1, 1, 1), np.bool_),
         *obstacle_scratch(chunks, vertices, np.dtype(f32)),
-        geometry,
+        # Flat, not nested: a parallel kernel's arguments may not hold a tuple inside a tuple.
+        *geometry,
         *(np.empty((chunks, agents + PAD), f32) for _ in range(2)),
         np.zeros((0, 4)) if edges is None else np.ascontiguousarray(edges, np.float64),
-        *((np.zeros(12), np.zeros((0, 2))) if sfm is None else tuple(np.ascontiguousarray(x, np.float64) for x in sfm)),
-        # ORCA's per-human view of the robot (robot_visible with some humans blind to it).
+    )
+
+
+def model_scratch(
+    num_envs: int, num_humans: int, robot_visible: bool, threads: int, sfm: tuple[np.ndarray, np.ndarray] | None
+) -> tuple[np.ndarray, ...]:
+    """The human models' arrays of ``step_scenes``: the social force model's parameters
+    (``SfmConfig.params()``) and obstacle points [P, 2], ORCA's per-chunk view of the robot (for humans
+    blind to the visible robot), and an all-true mask of the humans."""
+    chunks = worker_threads(threads, num_envs * max(num_humans, 1))
+    agents = num_humans + int(robot_visible)
+    p, points = (np.zeros(12), np.zeros((0, 2))) if sfm is None else sfm
+    return (
+        np.ascontiguousarray(p, np.float64),
+        np.ascontiguousarray(points, np.float64),
         np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
         np.ones(num_humans + PAD, np.bool_),
     )
@@ -258,6 +271,7 @@ def step_scenes(
     results: tuple[np.ndarray, ...],
     obs: tuple[np.ndarray, np.ndarray],
     work: tuple[np.ndarray, ...],
+    models: tuple[np.ndarray, ...],
 ) -> None:
     """Step every scene once, in place, on as many threads as ``work`` (``step_scratch``) has chunks.
 
@@ -274,10 +288,11 @@ def step_scenes(
             collision_obstacle: a collision that touches an obstacle)), written.
         obs: (robot_state [B, 8], human_states [B, N, 5]) in the observation dtype, written.
         work: the working arrays.
+        models: the human models' arrays (``model_scratch``, for as many threads).
     """
     d_min, outcome, reward, *flags = results
     args = (*state, r_cmd, params, ints, d_min, outcome, reward, tuple(flags), *obs)
     if work[0].shape[0] == 1:
-        _scene_steps(*args, 0, state[0].shape[0], work, 0)
+        _scene_steps(*args, 0, state[0].shape[0], models, work, 0)
     else:
-        run_parallel(_scene_steps_parallel, *args, work)
+        run_parallel(_scene_steps_parallel, *args, models, work)
