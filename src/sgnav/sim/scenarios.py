@@ -115,7 +115,7 @@ def generate_scenes(
     )
     if scenario in MODULES:
         crowd = place_crowd(
-            MODULES[scenario], seeds.tolist(), num_humans, cfg.geometry(), cfg.obstacles,
+            MODULES[scenario], seeds, num_humans, cfg.geometry(), cfg.obstacles,
             (cfg.robot_start, cfg.robot_goal, cfg.robot_radius), attrs.v_pref, attrs.radius,
             (UNIFORM_V_PREF, UNIFORM_RADIUS) if diversity.mode == "uniform" else None,
             cfg.discomfort_dist, cfg.max_tries_per_human,

@@ -54,6 +54,16 @@ def _seed_by_array(mt: np.ndarray, key: np.ndarray) -> None:
     mt[0] = np.uint32(0x80000000)
 
 
+@numba.njit(cache=True)
+def salted_stream(seed, salt):
+    """The MT19937 state of ``RandomState([seed, salt])`` and its read position, for :func:`uniform`."""
+    mt = np.empty(_N, np.uint32)
+    key = np.empty(2, np.uint32)
+    key[0], key[1] = np.uint32(seed & 0xFFFFFFFF), np.uint32(salt & 0xFFFFFFFF)
+    _seed_by_array(mt, key)
+    return mt, np.full(1, _N, np.int64)
+
+
 @numba.njit(cache=True, parallel=True)
 def salted_uniforms(seeds, salt, out):
     """``out[e]`` = the first ``out.shape[1]`` draws of ``RandomState([seeds[e], salt]).random_sample()``."""
@@ -97,6 +107,10 @@ def _uniform(mt: np.ndarray, pos: np.ndarray) -> float:
     a = _next32(mt, pos) >> np.uint32(5)
     b = _next32(mt, pos) >> np.uint32(6)
     return (a * 67108864.0 + b) / 9007199254740992.0
+
+
+uniform = _uniform
+"""The next draw of a stream (``salted_stream``): a 53-bit double in [0, 1), as ``random_sample``."""
 
 
 @numba.njit(cache=True)

@@ -4,14 +4,15 @@ The walls are segments at x = +-passage_width / 2 along the square (|y| <= squar
 starts anywhere inside (|y| <= circle_radius), picks a way (+y or -y, even odds) and walks to a point
 inside the corridor past the robot's start or goal on that side (circle_radius <= |y| <=
 square_width / 2); a straight line between two points inside stays inside, so only the crowd makes a
-human touch a wall.
+human touch a wall. The placement keeps starts and goals off the walls.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import numba
 
-from sgnav.sim.scenes.layout import Geometry, Polygon, direction
+from sgnav.sim.scene_kernel import uniform
+from sgnav.sim.scenes.layout import CIRCLE_RADIUS, PASSAGE_WIDTH, SQUARE_WIDTH, Geometry, Polygon
 
 NAME = "corridor"
 
@@ -22,11 +23,13 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return (((-x, -y), (-x, y)), ((x, -y), (x, y)))
 
 
-def candidates(rng: np.random.Generator, count: int, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` candidate starts and goals [count, 2] (m); the placement keeps them off the walls."""
-    u = rng.random((count, 5))
-    half, r = g.passage_width / 2, g.circle_radius
-    start = np.stack([(2 * u[:, 0] - 1) * half, (2 * u[:, 1] - 1) * r], -1)
-    end = r + u[:, 4] * (g.square_width / 2 - r)
-    goal = np.stack([(2 * u[:, 2] - 1) * half, direction(u[:, 3]) * end], -1)
-    return start, goal
+@numba.njit(cache=True)
+def candidate(mt, at, g):
+    """One human's candidate (start x, start y, goal x, goal y) (m)."""
+    half, r = g[PASSAGE_WIDTH] / 2, g[CIRCLE_RADIUS]
+    sx = (2 * uniform(mt, at) - 1) * half
+    sy = (2 * uniform(mt, at) - 1) * r
+    gx = (2 * uniform(mt, at) - 1) * half
+    way = 1.0 if uniform(mt, at) < 0.5 else -1.0
+    gy = way * (r + uniform(mt, at) * (g[SQUARE_WIDTH] / 2 - r))
+    return sx, sy, gx, gy

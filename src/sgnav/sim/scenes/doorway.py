@@ -8,9 +8,10 @@ opposite it through the door's centre, (-x, -y), so the humans' straight lines a
 
 from __future__ import annotations
 
-import numpy as np
+import numba
 
-from sgnav.sim.scenes.layout import Geometry, Polygon, direction
+from sgnav.sim.scene_kernel import uniform
+from sgnav.sim.scenes.layout import CIRCLE_RADIUS, PASSAGE_WIDTH, Geometry, Polygon
 
 NAME = "doorway"
 
@@ -21,9 +22,11 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return (((-end, 0.0), (-gap, 0.0)), ((gap, 0.0), (end, 0.0)))
 
 
-def candidates(rng: np.random.Generator, count: int, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` candidate starts and goals [count, 2] (m) of one human."""
-    u = rng.random((count, 3))
-    lo, hi = g.passage_width / 2, g.circle_radius
-    start = np.stack([(2 * u[:, 0] - 1) * hi, direction(u[:, 1]) * (lo + u[:, 2] * (hi - lo))], -1)
-    return start, -start
+@numba.njit(cache=True)
+def candidate(mt, at, g):
+    """One human's candidate (start x, start y, goal x, goal y) (m)."""
+    lo, hi = g[PASSAGE_WIDTH] / 2, g[CIRCLE_RADIUS]
+    sx = (2 * uniform(mt, at) - 1) * hi
+    side = 1.0 if uniform(mt, at) < 0.5 else -1.0
+    sy = side * (lo + uniform(mt, at) * (hi - lo))
+    return sx, sy, -sx, -sy

@@ -1,19 +1,24 @@
 """What a scenario module is: the geometry keys it reads, and the walls and candidate humans it gives.
 
 A scenario module (``sgnav.sim.scenes.<name>``, VMAS-style: one small file each) defines ``NAME``,
-``walls(geometry)`` (its static polygons, as RVO2's ``addObstacle`` takes them) and
-``candidates(rng, count, geometry)``, ``count`` candidate (start, goal) pairs for one human, drawn from
-the episode's generator. ``sgnav.sim.scenes.placement`` turns them into a crowd by rejection, as
-CrowdNav places its humans. In every scenario the robot goes from (0, -circle_radius) to
-(0, circle_radius), as in CrowdNav's.
+``walls(geometry)`` (its static polygons, as RVO2's ``addObstacle`` takes them) and ``candidate(mt, at,
+g)``, one candidate (start x, start y, goal x, goal y) for one human, compiled with numba and drawn with
+``sgnav.sim.scene_kernel.uniform`` from the episode's stream; ``g`` is ``Geometry.array()``.
+``sgnav.sim.scenes.placement`` turns candidates into a crowd by rejection, as CrowdNav places its
+humans. In every scenario the robot goes from (0, -circle_radius) to (0, circle_radius), as in CrowdNav's.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
+
+CIRCLE_RADIUS, SQUARE_WIDTH, PASSAGE_WIDTH = range(3)
+"""Indices of ``Geometry.array()``, what the compiled candidates read."""
 
 
 @dataclass(frozen=True)
@@ -27,7 +32,6 @@ class Geometry:
     passage_width: float
     """The width of a traffic lane or a corridor, or a doorway's gap."""
 
-
-def direction(u: object) -> object:
-    """-1 or +1 from uniforms in [0, 1) (numpy arrays): the way a human walks along an axis."""
-    return 2.0 * (u < 0.5) - 1.0
+    def array(self) -> np.ndarray:
+        """(circle_radius, square_width, passage_width), float64."""
+        return np.array([self.circle_radius, self.square_width, self.passage_width], dtype=np.float64)

@@ -7,9 +7,10 @@ across to the square's far edge (x = -+square_width / 2, the same y). No walls.
 
 from __future__ import annotations
 
-import numpy as np
+import numba
 
-from sgnav.sim.scenes.layout import Geometry, Polygon, direction
+from sgnav.sim.scene_kernel import uniform
+from sgnav.sim.scenes.layout import CIRCLE_RADIUS, SQUARE_WIDTH, Geometry, Polygon
 
 NAME = "perpendicular_traffic"
 
@@ -19,11 +20,11 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return ()
 
 
-def candidates(rng: np.random.Generator, count: int, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` candidate starts and goals [count, 2] (m) of one human."""
-    u = rng.random((count, 3))
-    side, half = direction(u[:, 0]), g.square_width / 2
-    y = (2 * u[:, 2] - 1) * g.circle_radius
-    start = np.stack([side * u[:, 1] * half, y], -1)
-    goal = np.stack([-side * half, y], -1)
-    return start, goal
+@numba.njit(cache=True)
+def candidate(mt, at, g):
+    """One human's candidate (start x, start y, goal x, goal y) (m)."""
+    side = 1.0 if uniform(mt, at) < 0.5 else -1.0
+    half = g[SQUARE_WIDTH] / 2
+    sx = side * uniform(mt, at) * half
+    y = (2 * uniform(mt, at) - 1) * g[CIRCLE_RADIUS]
+    return sx, y, -side * half, y

@@ -1,11 +1,10 @@
-"""Crowds of the scenario modules: rejection sampling as CrowdNav's, on one generator per episode.
+"""Crowds of the scenario modules: rejection sampling as CrowdNav's, compiled, one stream per episode.
 
 Human after human, candidates are drawn from the scenario module and the first that keeps CrowdNav's
 distance (both radii plus the discomfort distance) from every earlier start, resp. goal, the robot's
-included, and at least its radius plus the discomfort distance from every obstacle is taken. Episode
-``seed`` draws from ``numpy.random.default_rng([SALT, seed])`` alone, so its crowd does not depend on
-the batch. Candidates come in blocks (one generator call per block, checked together); a block's
-unused rest is discarded, which is still a pure function of the seed.
+included, and lies outside every polygon and at least its radius plus the discomfort distance from every
+obstacle edge is taken. Episode ``seed`` draws from ``RandomState([seed, SALT])``'s stream alone
+(``sgnav.sim.scene_kernel``), so its crowd does not depend on the batch; episodes run in parallel.
 """
 
 from __future__ import annotations
@@ -14,16 +13,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from types import ModuleType
 
+import numba
 import numpy as np
 
-from sgnav.sim.obstacles import clearance
+from sgnav.sim.scene_kernel import salted_stream, uniform
 from sgnav.sim.scenes.layout import Geometry, Polygon
+from sgnav.sim.threads import keep_torch_threads
 
 SALT = 0x5CE7E
-"""First word of every scenario module's seed: their streams differ from CrowdNav's and the diversity's."""
-
-BLOCK = 32
-"""Candidates drawn and checked at once."""
+"""Second word of every scenario module's seed: their streams differ from CrowdNav's and the diversity's."""
 
 
 @dataclass(frozen=True)
@@ -36,10 +34,88 @@ class Crowd:
     failed: np.ndarray
 
 
-def _clear(points: np.ndarray, others: np.ndarray, radii: np.ndarray, margin: float) -> np.ndarray:
-    """Whether each of ``points`` [C, 2] keeps ``radii + margin`` (m) from every one of ``others`` [K, 2]."""
-    dist = np.linalg.norm(points[:, None] - others[None], axis=-1)
-    return (dist >= radii[None] + margin).all(-1)
+def edge_arrays(polygons: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray, int]:
+    """The polygons' edges [E, 4] (start x, y, end x, y; m), each edge's polygon [E] (-1 for a 2-vertex
+    segment, which has no inside) and how many polygons have an inside."""
+    edges, owner, closed = [], [], 0
+    for polygon in polygons:
+        v = np.asarray(polygon, dtype=np.float64)
+        if len(v) == 2:
+            edges.append(np.concatenate([v[0], v[1]]))
+            owner.append(-1)
+            continue
+        for a, b in zip(v, np.roll(v, -1, 0), strict=True):
+            edges.append(np.concatenate([a, b]))
+            owner.append(closed)
+        closed += 1
+    return np.array(edges).reshape(-1, 4), np.array(owner, dtype=np.int64), closed
+
+
+@numba.njit(cache=True)
+def _near(px, py, ax, ay, radius, k, r, discomfort):
+    """Whether (px, py) is closer than CrowdNav's distance to one of the points a[0..k) of radii ``radius``."""
+    for j in range(k):
+        dx, dy = px - ax[j], py - ay[j]
+        if np.sqrt(dx * dx + dy * dy) < r + radius[j] + discomfort:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def _blocked(px, py, margin, edges, owner, inside):
+    """Whether (px, py) lies inside a polygon or closer than ``margin`` to an obstacle edge."""
+    inside[:] = False
+    for e in range(edges.shape[0]):
+        ax, ay, bx, by = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        abx, aby = bx - ax, by - ay
+        t = min(max(((px - ax) * abx + (py - ay) * aby) / (abx * abx + aby * aby), 0.0), 1.0)
+        dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+        if np.sqrt(dx * dx + dy * dy) < margin:
+            return True
+        # Even-odd rule: a ray to +x crosses a polygon's boundary an odd number of times from inside.
+        if owner[e] >= 0 and (ay > py) != (by > py) and px < ax + (py - ay) * abx / aby:
+            inside[owner[e]] = not inside[owner[e]]
+    for c in range(inside.shape[0]):
+        if inside[c]:
+            return True
+    return False
+
+
+@numba.njit(cache=True, parallel=True)
+def _place(
+    candidate, seeds, num_humans, g, uniform_mode, ranges, v_pref, radius, robot, discomfort, edges, owner, closed,
+    max_tries, salt, pos, goal, failed,
+):  # fmt: skip
+    for e in numba.prange(seeds.shape[0]):
+        mt, at = salted_stream(seeds[e], salt)
+        px_, py_ = np.empty(num_humans + 1), np.empty(num_humans + 1)
+        gx_, gy_ = np.empty(num_humans + 1), np.empty(num_humans + 1)
+        rad = np.empty(num_humans + 1)
+        inside = np.zeros(max(closed, 1), np.bool_)
+        px_[0], py_[0], gx_[0], gy_[0], rad[0] = robot[0], robot[1], robot[2], robot[3], robot[4]
+        failed[e] = 0
+        for h in range(num_humans):
+            k = h + 1
+            if uniform_mode:
+                v_pref[e, h] = ranges[0] + (ranges[1] - ranges[0]) * uniform(mt, at)
+                radius[e, h] = ranges[2] + (ranges[3] - ranges[2]) * uniform(mt, at)
+            r = radius[e, h]
+            placed = False
+            for _ in range(max_tries):
+                sx, sy, tx, ty = candidate(mt, at, g)
+                if _near(sx, sy, px_, py_, rad, k, r, discomfort) or _near(tx, ty, gx_, gy_, rad, k, r, discomfort):
+                    continue
+                if _blocked(sx, sy, r + discomfort, edges, owner, inside):
+                    continue
+                if _blocked(tx, ty, r + discomfort, edges, owner, inside):
+                    continue
+                px_[k], py_[k], gx_[k], gy_[k], rad[k] = sx, sy, tx, ty, r
+                placed = True
+                break
+            if not placed:
+                failed[e] = k
+                break
+            pos[e, h, 0], pos[e, h, 1], goal[e, h, 0], goal[e, h, 1] = px_[k], py_[k], gx_[k], gy_[k]
 
 
 def place_crowd(
@@ -51,7 +127,7 @@ def place_crowd(
     robot: tuple[tuple[float, float], tuple[float, float], float],
     v_pref: np.ndarray,
     radius: np.ndarray,
-    uniform: tuple[tuple[float, float], tuple[float, float]] | None,
+    uniform_ranges: tuple[tuple[float, float], tuple[float, float]] | None,
     discomfort: float,
     max_tries: int,
 ) -> Crowd:
@@ -60,38 +136,21 @@ def place_crowd(
     Args:
         robot: its start and goal (m) and radius (m).
         v_pref, radius: the humans' attributes [E, N] (m/s, m); overwritten with draws from the episode's
-            generator, before each human is placed, when ``uniform`` gives the (low, high) ranges of
+            stream, before each human is placed, when ``uniform_ranges`` gives the (low, high) ranges of
             v_pref and radius (CrowdNav's ``randomize_attributes``).
         discomfort: the extra distance kept between starts, goals and obstacles (m).
         max_tries: candidates per human before the episode is given up (``failed``).
     """
-    e = len(seeds)
+    seeds = np.asarray(seeds, dtype=np.int64).reshape(-1)
+    e = seeds.size
     pos, goal = np.zeros((e, num_humans, 2)), np.zeros((e, num_humans, 2))
     failed = np.zeros(e, dtype=np.int64)
-    start0, goal0 = np.asarray([robot[0]], dtype=np.float64), np.asarray([robot[1]], dtype=np.float64)
-    for row, seed in enumerate(seeds):
-        rng = np.random.default_rng([SALT, int(seed)])
-        starts, goals, radii = start0, goal0, np.array([robot[2]])
-        for h in range(num_humans):
-            if uniform is not None:
-                (v_lo, v_hi), (r_lo, r_hi) = uniform
-                v_pref[row, h] = rng.uniform(v_lo, v_hi)
-                radius[row, h] = rng.uniform(r_lo, r_hi)
-            margin = radius[row, h] + discomfort
-            chosen, tries = None, 0
-            while chosen is None and tries < max_tries:
-                count = min(BLOCK, max_tries - tries)
-                s, g = module.candidates(rng, count, geometry)
-                ok = _clear(s, starts, radii, margin) & _clear(g, goals, radii, margin)
-                if len(obstacles):
-                    ok &= (clearance(s, obstacles) >= margin) & (clearance(g, obstacles) >= margin)
-                hits = np.flatnonzero(ok)
-                chosen = (s[hits[0]], g[hits[0]]) if hits.size else None
-                tries += count
-            if chosen is None:
-                failed[row] = h + 1
-                break
-            pos[row, h], goal[row, h] = chosen
-            starts, goals = np.vstack([starts, chosen[0]]), np.vstack([goals, chosen[1]])
-            radii = np.append(radii, radius[row, h])
+    if e:
+        edges, owner, closed = edge_arrays(obstacles)
+        ranges = np.array([*uniform_ranges[0], *uniform_ranges[1]] if uniform_ranges else [0.0] * 4)
+        keep_torch_threads(
+            _place, module.candidate, seeds, num_humans, geometry.array(), uniform_ranges is not None, ranges,
+            v_pref, radius, np.array([*robot[0], *robot[1], robot[2]], dtype=np.float64), float(discomfort), edges,
+            owner, closed, int(max_tries), SALT, pos, goal, failed,
+        )  # fmt: skip
     return Crowd(pos, goal, failed)
