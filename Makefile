@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -81,6 +81,24 @@ cross: $(STAMP)
 	$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle
 	$(if $(SEEDS),$(PY) -m sgnav.eval -m --config-dir experiments/sweeps --config-name table1_paper5_circle $(MORE_SEEDS))
 	$(PY) -m sgnav.report cross
+
+# What the intrinsic reward buys (issue 29): SG-HDRL with train.alpha 0, the default 0.1 and 0.5, 15-minute
+# runs on both cores, each tested on the 500 test episodes, then compared (hierarchical bootstrap) and the
+# high level's subgoals counted. ALPHA_SEEDS: the training seeds of every alpha.
+ALPHA_SEEDS ?= 0 1
+ALPHA_RUNS ?= outputs/alpha
+alpha: $(STAMP)
+	for a in 0.0 0.1 0.5; do for s in $(ALPHA_SEEDS); do \
+		$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$$s train.alpha=$$a train.collector=async \
+			train.time_budget_min=15 train.out=$(ALPHA_RUNS)/alpha$${a}_seed$$s && \
+		$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$(ALPHA_RUNS)/alpha$${a}_seed$$s/best.pt env.num_humans=5 \
+			eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=experiments/results/alpha/alpha$${a}_seed$$s \
+			|| exit 1; \
+	done; done
+	$(PY) -m sgnav.report compare $(foreach a,0.1 0.0 0.5,--group 'alpha $(a)' $(foreach s,$(ALPHA_SEEDS),experiments/results/alpha/alpha$(a)_seed$(s))) \
+		--out experiments/results/alpha
+	$(PY) -m sgnav.report subgoals $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt --label 'alpha $(a)') \
+		--out experiments/results/alpha
 
 # The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
 scenarios: $(STAMP)
