@@ -33,7 +33,7 @@ bench:
   train_parallel_levels: [false, true]   # train.parallel_levels of each run (true: sg_hdrl only, the one with two levels)
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
   # The new scenes and human models (conf/env options), beside their per-scene reference ([] skips them).
-  scenes: [corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, mixed_humans]
+  scenes: [corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, hsfm_humans, mixed_humans]
   scene_num_envs: [1, 4096]  # batches of the compiled step per scene
 
 hydra:

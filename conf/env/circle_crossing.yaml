@@ -37,8 +37,8 @@ diversity:
 # How the humans move (sgnav.sim.human_models): every human one model, or a mixture drawn per human and
 # episode from the scenario seed; which humans see the robot when robot_visible is on.
 humans:
-  model: orca              # orca (CrowdNav's) | sfm (social force, as pysocialforce) | linear (straight to the goal at v_pref) | static | mixture
-  mixture: {orca: 1.0, sfm: 0.0, linear: 0.0, static: 0.0}  # read in mixture mode: each human's odds of each model (sum 1)
+  model: orca              # orca (CrowdNav's) | sfm (social force, as pysocialforce) | hsfm (headed social force, Farina et al. 2017) | linear (straight to the goal at v_pref) | static | mixture
+  mixture: {orca: 1.0, sfm: 0.0, linear: 0.0, static: 0.0, hsfm: 0.0}  # read in mixture mode: each human's odds of each model (sum 1)
   reactivity: 1.0          # probability that a human sees the robot when robot_visible is true (1: all, CrowdNav's)
   sfm:                     # pysocialforce 1.1.2's defaults (its default.toml); s, m, per unit mass
     relaxation_time: 0.5   # s: the desired force relaxes the velocity towards v_pref at the goal over this time
@@ -53,3 +53,17 @@ humans:
     obstacle_threshold: 3.0  # m: obstacle points farther than this + the radius exert nothing
     resolution: 10.0       # obstacle points per m of edge
     stop_distance: 0.5     # m: a human this close to its goal stops
+  hsfm:                    # Farina et al. 2017's headed social force model, social-jym's default values; kg, N, m, s
+    mass: 75.0             # kg
+    tau: 0.5               # s: relaxation time of the desired force
+    a: 2000.0              # N: repulsion from another human (Helbing et al. 2000's A)
+    b: 0.08                # m: its decay length (B)
+    a_wall: 2000.0         # N: repulsion from an obstacle edge
+    b_wall: 0.08           # m: its decay length
+    k1: 120000.0           # kg/s^2: body contact (when overlapping)
+    k2: 240000.0           # kg/(m s): sliding friction (when overlapping)
+    k_o: 1.0               # weight of the interaction forces across the heading
+    k_d: 500.0             # kg/s: damping of the sideways velocity
+    alpha: 3.0             # the heading controller's damping ratio parameter
+    k_lambda: 0.1          # the heading controller's stiffness per N of force
+    max_substep: 0.01      # s: the model is integrated in sub-steps of at most this

@@ -7,5 +7,5 @@ condition: mixed
 robot_visible: true
 humans:
   model: mixture
-  mixture: {orca: 0.5, sfm: 0.3, linear: 0.2, static: 0.0}
+  mixture: {orca: 0.5, sfm: 0.3, linear: 0.2, static: 0.0, hsfm: 0.0}
   reactivity: 0.5

@@ -57,7 +57,7 @@ def test_parallel_step_equals_the_serial_one(scene):
     scenario, visible, cfg = "circle_crossing", False, CrowdNavConfig()
     if scene != "circle":
         # Obstacles (a tuple of arrays among the kernel's arrays), every human model, partial reactivity.
-        humans = HumanModelConfig(model="mixture", mixture=(0.25, 0.25, 0.25, 0.25), reactivity=0.5)
+        humans = HumanModelConfig(model="mixture", mixture=(0.2, 0.2, 0.2, 0.2, 0.2), reactivity=0.5)
         scenario, visible = "corridor", True
         cfg = CrowdNavConfig(scene=with_walls("corridor", ScenarioConfig(square_width=12.0)), humans=humans)
     threads = torch.get_num_threads()

@@ -14,7 +14,17 @@ import torch
 
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
-from sgnav.sim.human_models import LINEAR, MODELS, ORCA, SFM, STATIC, HumanModelConfig, SfmConfig, draw_models
+from sgnav.sim.human_models import (
+    LINEAR,
+    MODELS,
+    ORCA,
+    SFM,
+    STATIC,
+    HsfmConfig,
+    HumanModelConfig,
+    SfmConfig,
+    draw_models,
+)
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
 from sgnav.sim.scene_reference import import_pysocialforce
@@ -118,7 +128,7 @@ def test_static_humans_never_move_but_count_for_the_others():
 
 
 def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
-    cfg = HumanModelConfig(model="mixture", mixture=(0.4, 0.3, 0.2, 0.1), reactivity=0.25)
+    cfg = HumanModelConfig(model="mixture", mixture=(0.4, 0.3, 0.1, 0.1, 0.1), reactivity=0.25)
     model, sees = draw_models(np.arange(4000), 10, cfg)
     shares = np.bincount(model.reshape(-1), minlength=4) / model.size
     np.testing.assert_allclose(shares, cfg.mixture, atol=0.01)
@@ -127,7 +137,7 @@ def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
     np.testing.assert_array_equal(alone[0][0], model[1234])
     np.testing.assert_array_equal(alone[1][0], sees[1234])
     # A model of share 0 is never drawn; the scenes carry the draws.
-    model, _ = draw_models(np.arange(2000), 6, HumanModelConfig(model="mixture", mixture=(0.7, 0.0, 0.3, 0.0)))
+    model, _ = draw_models(np.arange(2000), 6, HumanModelConfig(model="mixture", mixture=(0.7, 0.0, 0.3, 0.0, 0.0)))
     assert set(np.unique(model)) == {ORCA, LINEAR}
     scenes = generate_scenes("corridor", [7, 8], 5, with_walls("corridor", ScenarioConfig()), humans=cfg)
     np.testing.assert_array_equal(scenes.model, draw_models(np.array([7, 8]), 5, cfg)[0])
@@ -136,8 +146,8 @@ def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"model": "hsfm"}, "unknown human model 'hsfm'"),
-        ({"model": "mixture", "mixture": (0.5, 0.4, 0.0, 0.0)}, "summing to 1"),
+        ({"model": "rvo"}, "unknown human model 'rvo'"),
+        ({"model": "mixture", "mixture": (0.5, 0.4, 0.0, 0.0, 0.0)}, "summing to 1"),
         ({"mixture": (1.0, 0.0, 0.0)}, "one share >= 0 per model"),
         ({"reactivity": 1.5}, "reactivity must be a probability"),
     ],
@@ -162,7 +172,7 @@ def test_reactivity_zero_is_an_invisible_robot_and_one_a_visible_one():
 
 def test_both_backends_agree_on_mixed_crowds_with_obstacles_and_partial_reactivity():
     pillar = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
-    kw = {"model": "mixture", "mixture": (0.25, 0.25, 0.25, 0.25), "reactivity": 0.5, "visible": True}
+    kw = {"model": "mixture", "mixture": (0.2, 0.2, 0.2, 0.2, 0.2), "reactivity": 0.5, "visible": True}
     sims = [sim_with(6, (pillar,), backend, "corridor", envs=8, **kw) for backend in ("numba", "torch")]
     models = sims[0].human_model
     assert set(models.unique().tolist()) == set(range(len(MODELS)))
@@ -180,3 +190,67 @@ def test_sfm_parameters_are_checked():
     with pytest.raises(ValueError, match="relaxation_time must be finite and > 0"):
         SfmConfig(relaxation_time=0.0)
     assert dataclasses.asdict(SfmConfig())["social_factor"] == 5.1
+
+
+def hsfm_sim(positions, goals, headings, backend="numba", **hsfm):
+    """One scene of headed social force humans at rest with the given headings (rad); robot far away."""
+    n = len(positions)
+    cfg = CrowdNavConfig(humans=HumanModelConfig(model="hsfm", hsfm=HsfmConfig(**hsfm)))
+    sim = CrowdSim(1, n, config=cfg, backend=backend)
+    sim.reset_rows(torch.arange(1), np.arange(1000, 1001))
+    state = torch.zeros(1, n, 4, dtype=F64)
+    state[0, :, 0] = torch.tensor(headings, dtype=F64)
+    sim.set_state(
+        human_pos=torch.tensor([positions], dtype=F64), human_goal=torch.tensor([goals], dtype=F64),
+        human_vel=torch.zeros(1, n, 2, dtype=F64), human_hsfm=state, robot_pos=torch.tensor([[50.0, 50.0]], dtype=F64),
+    )  # fmt: skip
+    return sim
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_hsfm_a_lone_human_facing_its_goal_accelerates_as_euler_on_the_desired_force(backend):
+    sim = hsfm_sim([(0.0, 0.0)], [(0.0, 10.0)], [math.pi / 2], backend)
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    c = HsfmConfig()
+    n, h = 25, 0.25 / 25  # 0.25 s in sub-steps of 0.01 s
+    q = 1 - h / c.tau  # v_k = v_pref (1 - q^k) m/s, moving with the velocity before each sub-step
+    travelled = h * (n - (1 - q**n) / (1 - q))
+    np.testing.assert_allclose(sim.human_pos[0, 0].numpy(), [0.0, travelled], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sim.human_hsfm[0, 0, 2].item(), 1 - q**n, rtol=1e-12)  # forward velocity
+    assert abs(sim.human_hsfm[0, 0, 1].item()) < 1e-12  # no turning
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_hsfm_a_human_facing_away_turns_before_it_walks(backend):
+    # Facing +x with the goal straight up: one sub-step of 0.25 s.
+    sim = hsfm_sim([(0.0, 0.0)], [(0.0, 10.0)], [0.0], backend, max_substep=0.25)
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    c = HsfmConfig()
+    force = c.mass * 1.0 / c.tau  # the desired force from rest, |f| (N), along +y
+    omega = 0.25 * c.k_lambda * force * (math.pi / 2)  # -k_theta (theta - theta_0) / I, theta - theta_0 = -pi/2
+    np.testing.assert_allclose(sim.human_hsfm[0, 0, 1].item(), omega, rtol=1e-12)
+    assert float(sim.human_pos.abs().max()) == 0.0  # it had no velocity to move with
+    # The force along the heading is zero (up to cos(pi/2)) and there is nothing to push it sideways.
+    assert abs(sim.human_hsfm[0, 0, 2].item()) < 1e-12 and sim.human_hsfm[0, 0, 3].item() == 0.0
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_hsfm_a_neighbour_pushes_sideways_and_turns_the_heading(backend):
+    # Human 0 faces its goal (+y); human 1 stands 1 m to its right (+x), out of contact (radii 0.3 m).
+    sim = hsfm_sim([(0.0, 0.0), (1.0, 0.0)], [(0.0, 10.0), (1.0, -10.0)], [math.pi / 2, -math.pi / 2], backend,
+                   max_substep=0.25)  # fmt: skip
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    c, h = HsfmConfig(), 0.25
+    push = c.a * math.exp((0.6 - 1.0) / c.b)  # Helbing's repulsion, towards -x
+    desired = c.mass * 1.0 / c.tau  # towards +y
+    inertia = c.mass * 0.3**2 / 2
+    fx, fy = -push, desired
+    turn = math.atan2(fy, fx) - math.pi / 2  # theta_0 - theta
+    k_theta = inertia * c.k_lambda * math.hypot(fx, fy)
+    expected = [
+        math.pi / 2,  # the heading moves with the old angular rate (0)
+        h * k_theta * turn / inertia,  # angular rate
+        h * desired / c.mass,  # forward velocity: the force along the heading
+        h * c.k_o * push / c.mass,  # sideways velocity: the push across the heading, +x to the left of +y is -x
+    ]
+    np.testing.assert_allclose(sim.human_hsfm[0, 0].numpy(), expected, rtol=1e-12)

@@ -91,6 +91,24 @@ class MixtureSchema:
     sfm: float = spec(ge=0, le=1)
     linear: float = spec(ge=0, le=1)
     static: float = spec(ge=0, le=1)
+    hsfm: float = spec(ge=0, le=1)
+
+
+@dataclass(frozen=True)
+class HsfmSchema:
+    mass: float = spec(gt=0, unit="kg")
+    tau: float = spec(gt=0, unit="s")
+    a: float = spec(ge=0, unit="N")
+    b: float = spec(gt=0, unit="m")
+    a_wall: float = spec(ge=0, unit="N")
+    b_wall: float = spec(gt=0, unit="m")
+    k1: float = spec(ge=0)
+    k2: float = spec(ge=0)
+    k_o: float = spec(ge=0)
+    k_d: float = spec(ge=0)
+    alpha: float = spec(gt=0)
+    k_lambda: float = spec(gt=0)
+    max_substep: float = spec(gt=0, le=1, unit="s")
 
 
 @dataclass(frozen=True)
@@ -111,10 +129,11 @@ class SfmSchema:
 
 @dataclass(frozen=True)
 class HumansSchema:
-    model: Literal["orca", "sfm", "linear", "static", "mixture"] = spec()
+    model: Literal["orca", "sfm", "hsfm", "linear", "static", "mixture"] = spec()
     mixture: MixtureSchema = spec()
     reactivity: float = spec(ge=0, le=1)
     sfm: SfmSchema = spec()
+    hsfm: HsfmSchema = spec()
 
     def rules(self, root: Any) -> Iterator[Problem]:
         shares = dataclasses.astuple(self.mixture)

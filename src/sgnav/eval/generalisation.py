@@ -23,6 +23,7 @@ SCENES = (
     ("doorway", "doorway (bottleneck)"),
     ("circle_pillars", "circle crossing with pillars"),
     ("sfm_humans", "circle crossing, social-force humans"),
+    ("hsfm_humans", "circle crossing, headed social-force humans"),
     ("linear_humans", "circle crossing, straight-line humans"),
     ("mixed_humans", "circle crossing, a mixed crowd (ORCA / SFM / linear, half of it sees the robot)"),
 )

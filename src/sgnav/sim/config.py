@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from sgnav.sim.human_models import MODELS, HumanModelConfig, SfmConfig
+from sgnav.sim.human_models import MODELS, HsfmConfig, HumanModelConfig, SfmConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
@@ -83,11 +83,15 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
     h = getattr(env_cfg, "humans", None)
     humans = HumanModelConfig()
     if h is not None:
+        hsfm = getattr(h, "hsfm", None)  # configs saved before the headed model existed have none
         humans = HumanModelConfig(
             model=str(h.model),
-            mixture=tuple(float(getattr(h.mixture, m)) for m in MODELS),
+            mixture=tuple(float(getattr(h.mixture, m, 0.0)) for m in MODELS),
             reactivity=float(h.reactivity),
             sfm=SfmConfig(**{name: float(getattr(h.sfm, name)) for name in SfmConfig.__dataclass_fields__}),
+            hsfm=HsfmConfig()
+            if hsfm is None
+            else HsfmConfig(**{name: float(getattr(hsfm, name)) for name in HsfmConfig.__dataclass_fields__}),
         )
     return CrowdNavConfig(
         time_step=float(env_cfg.time_step),

@@ -24,7 +24,8 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.human_models import LINEAR, ORCA, SFM
+from sgnav.sim.hsfm import hsfm_velocities
+from sgnav.sim.human_models import HSFM, LINEAR, ORCA, SFM
 from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity, segment_distance
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
@@ -63,6 +64,13 @@ class StepResult:
     collision_obstacle: Tensor
 
 
+def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The headed social force model's start state [E, N, 4]: at rest, facing the goal."""
+    state = np.zeros((*pos.shape[:-1], 4))
+    state[..., 0] = np.arctan2(goal[..., 1] - pos[..., 1], goal[..., 0] - pos[..., 0])
+    return state
+
+
 class CrowdSim:
     """``num_envs`` independent CrowdNav episodes of ``num_humans`` humans, stepped together.
 
@@ -70,8 +78,10 @@ class CrowdSim:
     State (float64, [B, ...], on ``device``): ``human_pos``, ``human_vel``, ``human_goal`` [B, N, 2];
     per-human ``human_radius``, ``human_v_pref``, ``human_time_horizon``, ``human_neighbor_dist`` [B, N];
     ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64); each human's model ``human_model`` [B, N]
-    (int64, ``sgnav.sim.human_models.MODELS``) and ``human_sees_robot`` [B, N] (bool; read when
-    ``robot_visible``). The tensors are updated in place.
+    (int64, ``sgnav.sim.human_models.MODELS``), ``human_sees_robot`` [B, N] (bool; read when
+    ``robot_visible``) and ``human_hsfm`` [B, N, 4] (the headed social force model's heading (rad),
+    angular rate (rad/s), forward and sideways velocity (m/s); read for its humans). The tensors are
+    updated in place.
 
     Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius;
     ``human_states`` [B, N, 5] = position (2), velocity (2), radius (m, m/s).
@@ -122,6 +132,7 @@ class CrowdSim:
         self.steps = torch.zeros(b, dtype=torch.long, device=self.device)
         self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
         self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
+        self.human_hsfm = torch.zeros(b, n, 4, **kw)
         self._block_start, self._block = 0, None
         rw = cfg.reward
         self._params = np.array(
@@ -172,6 +183,7 @@ class CrowdSim:
             self.steps,
             self.human_model,
             self.human_sees_robot,
+            self.human_hsfm,
         )
 
     def scenes(self, seeds: np.ndarray) -> Scenes:
@@ -193,11 +205,14 @@ class CrowdSim:
         new = (sc.human_pos, sc.human_goal, attrs.radius, attrs.v_pref, attrs.time_horizon, attrs.neighbor_dist)
         if self._state_np is not None:
             # On the CPU the state's numpy views take the rows directly (a few us, not tens).
-            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees = self._state_np
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, h_hs = (
+                self._state_np
+            )
             idx = rows.numpy()
             for dst, src in zip((h_pos, h_goal, h_radius, h_v_pref, h_th, h_nd), new, strict=True):
                 dst[idx] = src
             h_model[idx], h_sees[idx] = sc.model, sc.sees_robot
+            h_hs[idx] = _facing_the_goal(sc.human_pos, sc.human_goal)
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
             return
         kw = {"device": self.device, "dtype": STATE_DTYPE}
@@ -213,6 +228,7 @@ class CrowdSim:
             dst[rows] = torch.as_tensor(src, **kw)
         self.human_model[rows] = torch.as_tensor(sc.model, device=self.device)
         self.human_sees_robot[rows] = torch.as_tensor(sc.sees_robot, device=self.device)
+        self.human_hsfm[rows] = torch.as_tensor(_facing_the_goal(sc.human_pos, sc.human_goal), **kw)
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
         self.robot_vel[rows] = 0
@@ -247,7 +263,13 @@ class CrowdSim:
 
     def human_velocities(self) -> Tensor:
         """The humans' velocities [B, N, 2] (m/s) for the current state, each by its model."""
+        return self._human_step()[0]
+
+    def _human_step(self) -> tuple[Tensor, Tensor | None]:
+        """The humans' velocities [B, N, 2] (m/s) and the headed social force model's next state (None
+        without such humans), for the current state."""
         cfg, n = self.cfg, self.num_humans
+        hsfm_state = None
         new_vel = torch.zeros_like(self.human_vel)
         uses = cfg.humans.uses
         if "orca" in uses:
@@ -266,7 +288,17 @@ class CrowdSim:
             step = self.human_v_pref.unsqueeze(-1) * cfg.time_step
             linear = torch.where(dist < step, to_goal / cfg.time_step, to_goal / dist * self.human_v_pref.unsqueeze(-1))
             new_vel = torch.where((self.human_model == LINEAR).unsqueeze(-1), linear, new_vel)
-        return new_vel
+        if "hsfm" in uses:
+            seen = self.human_sees_robot & self.robot_visible
+            mean_vel, state = hsfm_velocities(
+                self.human_pos, self.human_vel, self.human_goal, self.human_radius, self.human_v_pref,
+                self.human_hsfm, self.robot_pos, self.robot_vel, cfg.scene.robot_radius, seen, self.edges,
+                cfg.humans.hsfm, cfg.time_step,
+            )  # fmt: skip
+            headed = self.human_model == HSFM
+            new_vel = torch.where(headed.unsqueeze(-1), mean_vel, new_vel)
+            hsfm_state = torch.where(headed.unsqueeze(-1), state, self.human_hsfm)
+        return new_vel, hsfm_state
 
     def _orca_velocities(self) -> Tensor:
         """Every human's ORCA velocity [B, N, 2] (m/s)."""
@@ -327,7 +359,7 @@ class CrowdSim:
                 o = self.obstacles.arrays(np.float32)
                 geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
                 edges = np.concatenate(self.obstacles.edges(), axis=1)
-            sfm = (self.cfg.humans.sfm.params(), self.sfm_points.cpu().numpy())
+            sfm = (self.cfg.humans.sfm.params(), self.sfm_points.cpu().numpy(), self.cfg.humans.hsfm.params())
             self._scratch[threads] = (
                 step_scratch(
                     self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges
@@ -360,7 +392,7 @@ class CrowdSim:
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step
-        human_vel = self.human_velocities()
+        human_vel, hsfm_state = self._human_step()
         rel_pos = self.human_pos - self.robot_pos.unsqueeze(1)
         rel_vel = self.human_vel - robot_vel.unsqueeze(1)
         surface = closest_approach(rel_pos, rel_vel, dt) - self.human_radius - cfg.scene.robot_radius
@@ -379,6 +411,8 @@ class CrowdSim:
         self.robot_vel.copy_(robot_vel)
         self.human_pos.add_(human_vel * dt)
         self.human_vel.copy_(human_vel)
+        if hsfm_state is not None:
+            self.human_hsfm.copy_(hsfm_state)
         self.steps.add_(1)
         outcome = outcome.unsqueeze(-1)
         terminated = (outcome == Outcome.SUCCESS) | (outcome == Outcome.COLLISION)

@@ -1,5 +1,5 @@
-"""How each human moves: ORCA (CrowdNav's), the social force model, straight lines, or standing still,
-one model for the crowd or a mixture; and which humans see the robot.
+"""How each human moves: ORCA (CrowdNav's), the social force model, the headed social force model,
+straight lines, or standing still, one model for the crowd or a mixture; and which humans see the robot.
 
 Each human's model and whether it sees the (visible) robot are drawn per episode from their own stream
 (``numpy.random.RandomState([seed, SALT])``'s, as the diversity's), so scenario k has the same crowd
@@ -16,9 +16,9 @@ import numpy as np
 from sgnav.sim.scene_kernel import salted_uniforms
 from sgnav.sim.threads import keep_torch_threads
 
-MODELS = ("orca", "sfm", "linear", "static")
+MODELS = ("orca", "sfm", "linear", "static", "hsfm")
 """The human models, in the order of their codes."""
-ORCA, SFM, LINEAR, STATIC = range(len(MODELS))
+ORCA, SFM, LINEAR, STATIC, HSFM = range(len(MODELS))
 
 SALT = 0x40DE
 """Second word of the model and reactivity draws' seed array."""
@@ -60,6 +60,46 @@ class SfmConfig:
 
 
 @dataclass(frozen=True)
+class HsfmConfig:
+    """The headed social force model (Farina et al. 2017, "Walking Ahead: The Headed Social Force Model").
+
+    Each human has a heading and an angular rate, and a velocity in its body frame (forward, sideways).
+    The force on it is the desired force ``mass * (v_pref e - v) / tau`` (a brake, ``-mass v / tau``, within its
+    radius of the goal) plus Helbing et al. 2000's physical forces from the other humans
+    (``a``, ``b``, ``k1``, ``k2``) and from the closest point of each obstacle edge (``a_wall``, ``b_wall``).
+    The heading follows the force's direction through the torque ``-k_theta (theta - theta_0) - k_omega
+    omega`` with ``k_theta = I k_lambda |f|``, ``k_omega = I (1 + alpha) sqrt(k_lambda |f| / alpha)``,
+    ``I = mass r^2 / 2``; the forward acceleration is the force along the heading, the sideways one
+    ``k_o`` times the interaction forces across it less ``k_d`` times the sideways velocity (all / mass).
+    Explicit Euler in sub-steps of at most ``max_substep`` s; the speed is capped at v_pref. Values:
+    social-jym's HSFM defaults (after Farina et al.'s Table 1); kg, N, m, s.
+    """
+
+    mass: float = 75.0
+    tau: float = 0.5
+    a: float = 2000.0
+    b: float = 0.08
+    a_wall: float = 2000.0
+    b_wall: float = 0.08
+    k1: float = 120000.0
+    k2: float = 240000.0
+    k_o: float = 1.0
+    k_d: float = 500.0
+    alpha: float = 3.0
+    k_lambda: float = 0.1
+    max_substep: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "tau", "b", "b_wall", "alpha", "k_lambda", "max_substep"):
+            if not getattr(self, name) > 0 or not math.isfinite(getattr(self, name)):
+                raise ValueError(f"hsfm: {name} must be finite and > 0, got {getattr(self, name)!r}")
+
+    def params(self) -> np.ndarray:
+        """The compiled step's parameter vector (float64), in this class's field order."""
+        return np.array([getattr(self, f) for f in self.__dataclass_fields__], dtype=np.float64)
+
+
+@dataclass(frozen=True)
 class HumanModelConfig:
     """Which model each human follows and whether it sees the robot.
 
@@ -69,9 +109,10 @@ class HumanModelConfig:
     """
 
     model: str = "orca"
-    mixture: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0)
+    mixture: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0)
     reactivity: float = 1.0
     sfm: SfmConfig = field(default_factory=SfmConfig)
+    hsfm: HsfmConfig = field(default_factory=HsfmConfig)
 
     def __post_init__(self) -> None:
         if self.model not in (*MODELS, "mixture"):

@@ -1,5 +1,5 @@
 """One whole CrowdSim step per scene, compiled with numba: the humans' models (ORCA, the social force
-model, straight lines, standing), the robot's collision (with
+model and its headed variant, straight lines, standing), the robot's collision (with
 humans and obstacles) and goal checks, the reward, the Euler update and the next observation, scenes in parallel.
 
 It does in one pass what ``sgnav.sim.crowd_sim.CrowdSim`` does with tensor operations on other devices,
@@ -12,7 +12,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sgnav.sim.human_models import LINEAR, ORCA, SFM
+from sgnav.sim.hsfm_kernel import hsfm_velocity
+from sgnav.sim.human_models import HSFM, LINEAR, ORCA, SFM
 from sgnav.sim.orca_kernel import (
     PAD,
     agent_velocity,
@@ -30,8 +31,8 @@ RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _scene_steps(
-    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
-    ints, d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, models, work, c,
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, h_hs, r_cmd,
+    params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, lo, hi, models, work, c,
 ):  # fmt: skip
     (dt, time_limit, margin, r_radius, r_v_pref, gx, gy, success, collision, discomfort, factor, tho) = params
     max_neighbors, visible, partial = ints[0], ints[1] != 0, ints[2] != 0
@@ -50,7 +51,7 @@ def _scene_steps(
     ob_d, ob_v, stack = work[16][c], work[17][c], work[18][c]
     obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26])
     inv_tho, obst_range_sq, edges = work[27], work[28], work[29]
-    sfm_p, sfm_points, sees, everyone = models
+    sfm_p, sfm_points, sees, everyone, hsfm_p = models
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
@@ -94,6 +95,11 @@ def _scene_steps(
                 new_vel[c, i, 0], new_vel[c, i, 1] = sfm_velocity(
                     h_pos, h_vel, h_goal, h_radius, h_v_pref, s, i, everyone, r_pos[s, 0], r_pos[s, 1],
                     r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p, dt,
+                )  # fmt: skip
+            elif model == HSFM:
+                new_vel[c, i, 0], new_vel[c, i, 1] = hsfm_velocity(
+                    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_hs, s, i, r_pos[s, 0], r_pos[s, 1], r_vel[s, 0],
+                    r_vel[s, 1], r_radius, visible and h_sees[s, i], edges, hsfm_p, dt,
                 )  # fmt: skip
             elif model == LINEAR:
                 lx, ly = h_goal[s, i, 0] - h_pos[s, i, 0], h_goal[s, i, 1] - h_pos[s, i, 1]
@@ -201,14 +207,14 @@ def _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_ob
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scene_steps_parallel(
-    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd, params,
-    ints, d_min, outcome, reward, flags, robot_obs, human_obs, models, work,
+    h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, h_hs, r_cmd,
+    params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, models, work,
 ):  # fmt: skip
     m, chunks = h_pos.shape[0], work[0].shape[0]
     for c in numba.prange(chunks):
         _scene_steps(
-            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, r_cmd,
-            params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks,
+            h_pos, h_vel, h_goal, h_radius, h_v_pref, h_th, h_nd, r_pos, r_vel, steps, h_model, h_sees, h_hs,
+            r_cmd, params, ints, d_min, outcome, reward, flags, robot_obs, human_obs, c * m // chunks,
             (c + 1) * m // chunks, models, work, c,
         )  # fmt: skip
 
@@ -247,19 +253,21 @@ def step_scratch(
 
 
 def model_scratch(
-    num_envs: int, num_humans: int, robot_visible: bool, threads: int, sfm: tuple[np.ndarray, np.ndarray] | None
+    num_envs: int, num_humans: int, robot_visible: bool, threads: int, params: tuple[np.ndarray, ...]
 ) -> tuple[np.ndarray, ...]:
     """The human models' arrays of ``step_scenes``: the social force model's parameters
     (``SfmConfig.params()``) and obstacle points [P, 2], ORCA's per-chunk view of the robot (for humans
-    blind to the visible robot), and an all-true mask of the humans."""
+    blind to the visible robot), an all-true mask of the humans, and the headed social force model's
+    parameters (``HsfmConfig.params()``); ``params`` = (sfm params, sfm points, hsfm params)."""
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     agents = num_humans + int(robot_visible)
-    p, points = (np.zeros(12), np.zeros((0, 2))) if sfm is None else sfm
+    sfm_p, points, hsfm_p = params
     return (
-        np.ascontiguousarray(p, np.float64),
+        np.ascontiguousarray(sfm_p, np.float64),
         np.ascontiguousarray(points, np.float64),
         np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
         np.ones(num_humans + PAD, np.bool_),
+        np.ascontiguousarray(hsfm_p, np.float64),
     )
 
 
@@ -278,7 +286,8 @@ def step_scenes(
     Args:
         state: (h_pos [B, N, 2], h_vel [B, N, 2], h_goal [B, N, 2], h_radius, h_v_pref, h_time_horizon,
             h_neighbor_dist [B, N], r_pos [B, 2], r_vel [B, 2], steps [B] int64, h_model [B, N] int64 (the
-            human models' codes), h_sees [B, N] bool (sees the robot)); float64 (m, m/s, s).
+            human models' codes), h_sees [B, N] bool (sees the robot), h_hs [B, N, 4] (the headed social
+            force model's state)); float64 (m, m/s, s).
         r_cmd: the robot's velocity for this step [B, 2] (m/s).
         params: float64 (dt, time_limit, radius_margin, robot_radius, robot_v_pref, goal_x, goal_y,
             success, collision, discomfort_dist, discomfort_factor, time_horizon_obst).
