@@ -138,7 +138,7 @@ def scenes_table(rows: list[Row]) -> list[str]:
         ref = _one(rows, "scene_reference", scene=scene)
         cells = [f"{_num(r['value'])} ({r['ratio']:.2f}x)" if ref else _num(r["value"])
                  for r in _pick(rows, "scene_env", scene=scene)]  # fmt: skip
-        reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none (no single library)"
+        reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none (no reference installed)"
         body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])
     batches = [f"{r['num_envs']} envs" for r in _pick(rows, "scene_env", scene=body[0][0])] if body else []
     return _table(["scene", "humans", "N", "reference, scene steps/s", *batches], body)
