@@ -32,7 +32,7 @@ def test_cells_by_hand():
 
 
 def test_committed_tables_are_what_the_committed_runs_give(tmp_path):
-    for name in ("bench.jsonl", "train.jsonl", "bridge.jsonl"):
+    for name in ("bench.jsonl", "train.jsonl", "bridge.jsonl", "scenes.jsonl"):
         (tmp_path / name).write_text((BENCH / name).read_text())
     assert write_bench_tables(tmp_path).read_text() == (BENCH / "bench.md").read_text()
 
