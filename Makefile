@@ -99,6 +99,8 @@ alpha: $(STAMP)
 		--out experiments/results/alpha
 	$(PY) -m sgnav.report subgoals $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt --label 'alpha $(a)') \
 		--out experiments/results/alpha
+	$(PY) -m sgnav.report trajectories $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt) \
+		--seed 1001 --out experiments/results/alpha/trajectories_seed1001.png
 
 # The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
 scenarios: $(STAMP)
