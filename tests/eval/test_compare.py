@@ -31,8 +31,8 @@ def write_eval(folder, outcomes, times, paths, *, first_seed=1000, checkpoint=No
         "success_rate": len(ok) / n,
         "collision_rate": outcomes.count("collision") / n,
         "timeout_rate": outcomes.count("timeout") / n,
-        "time_to_goal_mean": sum(times[i] for i in ok) / len(ok),
-        "path_length_mean": sum(paths[i] for i in ok) / len(ok),
+        "time_to_goal_mean": sum(times[i] for i in ok) / len(ok) if ok else None,
+        "path_length_mean": sum(paths[i] for i in ok) / len(ok) if ok else None,
     }
     (folder / "metrics.json").write_text(json.dumps(metrics))
     (folder / "config.yaml").write_text(f"checkpoint: {checkpoint}\n" if checkpoint else "checkpoint: null\n")
@@ -78,6 +78,15 @@ def test_a_slower_recipe_is_worse(tmp_path):
     md = compare({"b": base, "n": new}, tmp_path / "o").read_text()
     assert "time to goal (lower is better): difference +3.00 s" in md
     assert md.count("**worse**") == 1
+
+
+def test_a_recipe_that_never_reaches_the_goal_has_no_time_to_compare(tmp_path):
+    base = [write_eval(tmp_path / "b", ["success"] * 30, [10.0] * 30, [10.0] * 30)]
+    stuck = [write_eval(tmp_path / "stuck", ["timeout"] * 30, [25.0] * 30, [3.0] * 30)]
+    md = compare({"b": base, "stuck": stuck}, tmp_path / "o").read_text()
+    assert "| stuck | stuck | - | - | 0.0 | 0.0 | 100.0 | n/a | n/a |" in md
+    assert "- stuck against b, time to goal: stuck has no episode to measure it in: **not measurable**" in md
+    assert "- stuck against b, success rate (higher is better): difference -100.00 %" in md
 
 
 def test_evaluations_on_other_episodes_are_refused(tmp_path):

@@ -104,20 +104,46 @@ def _value(e: Evaluation, key: str) -> float:
     return math.nan if v is None else float(v)
 
 
-def verdicts(groups: dict[str, list[Evaluation]], samples: int | None = None) -> list[Verdict]:
+@dataclass(frozen=True)
+class Unmeasured:
+    """A comparison that cannot be made: evaluation ``run`` has no episode that the metric counts (a time
+    to goal without a successful episode)."""
+
+    a: str
+    b: str
+    metric: Metric
+    run: str
+
+
+def _empty_run(evals: Sequence[Evaluation], metric: Metric) -> str | None:
+    for e in evals:
+        if all(metric.value(row) is None for row in e.episodes):
+            return e.name
+    return None
+
+
+def verdicts(groups: dict[str, list[Evaluation]], samples: int | None = None) -> list[Verdict | Unmeasured]:
     """Every group after the first against the first, in every metric of :data:`COMPARED` (the
-    difference is later group minus first)."""
+    difference is later group minus first); ``Unmeasured`` where an evaluation has nothing to measure."""
     names = list(groups)
     extra = {} if samples is None else {"samples": samples}
     base = [e.episodes for e in groups[names[0]]]
-    return [
-        verdict(other, names[0], [e.episodes for e in groups[other]], base, m, **extra)
-        for other in names[1:]
-        for m in COMPARED
-    ]
+    out: list[Verdict | Unmeasured] = []
+    for other in names[1:]:
+        for m in COMPARED:
+            empty = _empty_run([*groups[other], *groups[names[0]]], m)
+            if empty is not None:
+                out.append(Unmeasured(other, names[0], m, empty))
+                continue
+            out.append(verdict(other, names[0], [e.episodes for e in groups[other]], base, m, **extra))
+    return out
 
 
-def compare_markdown(groups: dict[str, list[Evaluation]], verdict_list: list[Verdict]) -> str:
+def _number(x: float, digits: int) -> str:
+    return "n/a" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def compare_markdown(groups: dict[str, list[Evaluation]], verdict_list: list[Verdict | Unmeasured]) -> str:
     """The table (one row per evaluation, then each group's mean +- sample std over its seeds) and the
     verdicts."""
     header = ["recipe", "run", "frames trained", "minutes", *(label for label, *_ in ROW_KEYS)]
@@ -126,15 +152,19 @@ def compare_markdown(groups: dict[str, list[Evaluation]], verdict_list: list[Ver
         for e in evals:
             frames = f"{e.frames / 1e6:.2f}M" if e.frames is not None else "-"
             wall = f"{e.wall_min:.0f}" if e.wall_min is not None else "-"
-            cells = [f"{scale * _value(e, key):.{d}f}" for _, key, scale, d in ROW_KEYS]
+            cells = [_number(scale * _value(e, key), d) for _, key, scale, d in ROW_KEYS]
             lines.append(f"| {group} | {e.name} | {frames} | {wall} | " + " | ".join(cells) + " |")
         cells = []
         for _, key, scale, d in ROW_KEYS:
             m, s = _mean_std([scale * _value(e, key) for e in evals])
-            cells.append(f"**{m:.{d}f} +- {s:.{d}f}**")
+            cells.append(f"**{_number(m, d)} +- {_number(s, d)}**")
         lines.append(f"| {group} | mean +- std of {len(evals)} | | | " + " | ".join(cells) + " |")
     lines.append("")
     for v in verdict_list:
+        if isinstance(v, Unmeasured):
+            lines.append(f"- {v.a} against {v.b}, {v.metric.label}: {v.run} has no episode to measure it in: "
+                         "**not measurable**")  # fmt: skip
+            continue
         better, interval = v.interval_text()
         verdict = "better" if v.held else _worse_or_open(v)
         lines.append(f"- {v.a} against {v.b}, {v.metric.label} {better}: {interval}: **{verdict}**")
