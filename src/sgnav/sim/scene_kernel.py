@@ -114,7 +114,7 @@ uniform = _uniform
 
 
 @numba.njit(cache=True)
-def _clear(px, py, ax, ay, radius, k, r, discomfort) -> bool:
+def clear_of(px, py, ax, ay, radius, k, r, discomfort) -> bool:
     """Whether (px, py) keeps CrowdNav's distance from the points a[0..k) of radii ``radius``."""
     for j in range(k):
         dx, dy = px - ax[j], py - ay[j]
@@ -157,7 +157,7 @@ def place_humans(
                     angle = _uniform(mt, at) * np.pi * 2
                     px = circle_radius * np.cos(angle) + (_uniform(mt, at) - 0.5) * v
                     py = circle_radius * np.sin(angle) + (_uniform(mt, at) - 0.5) * v
-                    if _clear(px, py, px_, py_, rad, k, r, discomfort) and _clear(
+                    if clear_of(px, py, px_, py_, rad, k, r, discomfort) and clear_of(
                         px, py, gx_, gy_, rad, k, r, discomfort
                     ):
                         px_[k], py_[k], gx_[k], gy_[k] = px, py, -px, -py
@@ -168,7 +168,7 @@ def place_humans(
                 for _ in range(max_tries):
                     px = _uniform(mt, at) * width * 0.5 * side
                     py = (_uniform(mt, at) - 0.5) * width
-                    if _clear(px, py, px_, py_, rad, k, r, discomfort):
+                    if clear_of(px, py, px_, py_, rad, k, r, discomfort):
                         px_[k], py_[k] = px, py
                         placed = True
                         break
@@ -177,7 +177,7 @@ def place_humans(
                     for _ in range(max_tries):
                         gx = _uniform(mt, at) * width * 0.5 * -side
                         gy = (_uniform(mt, at) - 0.5) * width
-                        if _clear(gx, gy, gx_, gy_, rad, k, r, discomfort):
+                        if clear_of(gx, gy, gx_, gy_, rad, k, r, discomfort):
                             gx_[k], gy_[k] = gx, gy
                             placed = True
                             break

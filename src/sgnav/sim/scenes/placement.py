@@ -16,7 +16,7 @@ from types import ModuleType
 import numba
 import numpy as np
 
-from sgnav.sim.scene_kernel import salted_stream, uniform
+from sgnav.sim.scene_kernel import clear_of, salted_stream, uniform
 from sgnav.sim.scenes.layout import Geometry, Polygon
 from sgnav.sim.threads import keep_torch_threads
 
@@ -49,16 +49,6 @@ def edge_arrays(polygons: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray, in
             owner.append(closed)
         closed += 1
     return np.array(edges).reshape(-1, 4), np.array(owner, dtype=np.int64), closed
-
-
-@numba.njit(cache=True)
-def _near(px, py, ax, ay, radius, k, r, discomfort):
-    """Whether (px, py) is closer than CrowdNav's distance to one of the points a[0..k) of radii ``radius``."""
-    for j in range(k):
-        dx, dy = px - ax[j], py - ay[j]
-        if np.sqrt(dx * dx + dy * dy) < r + radius[j] + discomfort:
-            return True
-    return False
 
 
 @numba.njit(cache=True)
@@ -103,7 +93,10 @@ def _place(
             placed = False
             for _ in range(max_tries):
                 sx, sy, tx, ty = candidate(mt, at, g)
-                if _near(sx, sy, px_, py_, rad, k, r, discomfort) or _near(tx, ty, gx_, gy_, rad, k, r, discomfort):
+                if not (
+                    clear_of(sx, sy, px_, py_, rad, k, r, discomfort)
+                    and clear_of(tx, ty, gx_, gy_, rad, k, r, discomfort)
+                ):
                     continue
                 if _blocked(sx, sy, r + discomfort, edges, owner, inside):
                     continue
