@@ -84,11 +84,13 @@ cross: $(STAMP)
 
 # What the intrinsic reward buys (issue 29): SG-HDRL with train.alpha 0, the default 0.1 and 0.5, 15-minute
 # runs on both cores, each tested on the 500 test episodes, then compared (hierarchical bootstrap) and the
-# high level's subgoals counted. ALPHA_SEEDS: the training seeds of every alpha.
+# high level's subgoals counted. ALPHA_SEEDS: the training seeds of every alpha; a run already evaluated is kept.
 ALPHA_SEEDS ?= 0 1
 ALPHA_RUNS ?= outputs/alpha
 alpha: $(STAMP)
 	for a in 0.0 0.1 0.5; do for s in $(ALPHA_SEEDS); do \
+		if [ -f experiments/results/alpha/alpha$${a}_seed$$s/metrics.json ]; then \
+			echo "alpha $$a seed $$s: evaluated already, kept"; continue; fi; \
 		$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$$s train.alpha=$$a train.collector=async \
 			train.time_budget_min=15 train.out=$(ALPHA_RUNS)/alpha$${a}_seed$$s && \
 		$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$(ALPHA_RUNS)/alpha$${a}_seed$$s/best.pt env.num_humans=5 \

@@ -19,6 +19,7 @@ nav:
   - Getting started: getting-started.md
   - The environment: environment.md
   - Training: training.md
+  - Evaluation metrics: metrics.md
   - Reproduction report:
       - Overview: results/index.md
       - Table 1: results/table1.md

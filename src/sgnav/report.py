@@ -375,7 +375,8 @@ def run(args: argparse.Namespace) -> list[Path]:
             raise SystemExit(f"table1 reads finished evaluations and takes no Hydra overrides, got {args.overrides}")
 
         notes = args.notes.read_text() if args.notes.is_file() else ""
-        written += [table1(args.results, args.out, notes, args.condition), args.out / "table1_headline.md"]
+        written += [table1(args.results, args.out, notes, args.condition), args.out / "table1_headline.md",
+                    args.out / "table1_social.md"]  # fmt: skip
         written.append(args.out / "table1.csv")
     elif args.command == "table2":
         from sgnav.eval.tables import table2

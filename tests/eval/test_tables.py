@@ -261,3 +261,22 @@ def test_cross_table_shows_missing_cells_and_refuses_no_evaluations(tmp_path):
     write_run(tmp_path / "paper" / "sg_hdrl_circle5", "sg_hdrl", ["success"], [10], [10], condition="circle")
     with pytest.raises(ValueError, match="evaluated under condition 'circle', this table is 'paper'"):
         cross_summaries(tmp_path)
+
+
+def test_table1_social_columns_in_the_csv_and_their_own_table(tmp_path):
+    results = tmp_path / "table1"
+    for seed, (spl, ttc) in enumerate(((0.8, 1.5), (0.9, 2.5))):
+        social = {"spl_mean": spl, "min_ttc_median": ttc, "intimate_share_mean": 0.1, "jerk_mean": 2.0}
+        write_run(results / f"sg_hdrl_circle5_seed{seed}", "sg_hdrl", ["success"] * 2, [10, 11], [10, 10], **social)
+    write_run(results / "orca_circle5", "orca", ["success", "collision"], [9, 2], [10, -2.5])  # written before
+    out = tmp_path / "out"
+    table1(results, out)
+    rows = {(r["method"], r["source"]): r for r in csv.DictReader((out / "table1.csv").open())}
+    sg = rows[("sg_hdrl", "sgnav")]
+    assert float(sg["spl"]) == pytest.approx(0.85)
+    assert float(sg["spl_spread"]) == pytest.approx(np.std([0.8, 0.9], ddof=1))
+    assert float(sg["intimate"]) == pytest.approx(10.0) and float(sg["min_ttc"]) == pytest.approx(2.0)
+    assert rows[("orca", "sgnav")]["spl"] == "" and rows[("sg_hdrl", "paper")]["spl"] == ""
+    social = (out / "table1_social.md").read_text()
+    assert "| SG-HDRL | 0.850 ± 0.071 | n/a | 2.00 ± 0.00 | n/a | 2.00 ± 0.71 | 10.0 ± 0.0 |" in social
+    assert "| ORCA | n/a | n/a |" in social  # its metrics.json has no social metrics: not zeros

@@ -20,6 +20,7 @@ from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.eval.metrics import EpisodeRecords, compute_metrics
 from sgnav.eval.results import write_results
+from sgnav.eval.social_metrics import SocialAccumulator, SocialRecords
 from sgnav.policies import get_policy
 from sgnav.sim.rewards import Outcome
 
@@ -34,7 +35,8 @@ def run_episodes(
 
     The env hands out seeds in reset order; rows that start a seed beyond the set keep stepping until
     every wanted episode has finished, and their results are discarded. Returns are CrowdNav's
-    ``sum_t gamma^(t * dt * v_pref) r_t`` and the plain sum.
+    ``sum_t gamma^(t * dt * v_pref) r_t`` and the plain sum; the social metrics are
+    :mod:`sgnav.eval.social_metrics`'.
 
     Args:
         env: a CrowdNavEnv, possibly transformed; it is reset here.
@@ -60,6 +62,7 @@ def run_episodes(
     out_steps, out_danger = np.zeros(episodes, np.int64), np.zeros(episodes, np.int64)
     out_outcome, out_min = np.zeros(episodes, np.int64), np.zeros(episodes)
     out_wall = np.zeros(episodes, bool)
+    social, out_social = SocialAccumulator(b, dt, dev), SocialRecords.empty(episodes)
     recorded = np.zeros(episodes, bool)
 
     td = env.reset()
@@ -79,11 +82,18 @@ def run_episodes(
         min_dmin = torch.minimum(min_dmin, d_min)
         moved = nxt["robot_state"][:, 3:5] - td["robot_state"][:, 3:5]
         acc["path_length"] += torch.linalg.vector_norm(moved.double(), dim=-1)
+        social.step(td["robot_state"], nxt["robot_state"], nxt["human_states"])
         steps += 1
 
         done = nxt["done"].squeeze(-1)
         idx = (td["scenario_seed"] - first_seed).cpu().numpy()
-        wanted = done.cpu().numpy() & (idx >= 0) & (idx < episodes)
+        ended = done.cpu().numpy()
+        if ended.any():
+            rows = torch.as_tensor(np.nonzero(ended)[0], device=dev)
+            values = social.finish(rows, outcome[rows] == Outcome.SUCCESS)
+            keep = (idx[ended] >= 0) & (idx[ended] < episodes)
+            out_social.write(idx[ended][keep], {k: v[keep] for k, v in values.items()})
+        wanted = ended & (idx >= 0) & (idx < episodes)
         if wanted.any():
             ep = idx[wanted]
             rows = torch.as_tensor(np.nonzero(wanted)[0], device=dev)
@@ -112,6 +122,7 @@ def run_episodes(
         min_dmin=out_min,
         path_length=out["path_length"],
         collision_obstacle=out_wall,
+        social=out_social,
     )
 
 

@@ -6,9 +6,11 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from sgnav.eval.metrics import EpisodeRecords
+from sgnav.eval.social_metrics import FIELDS
 from sgnav.sim.rewards import Outcome
 
 EPISODE_COLUMNS = (
@@ -23,7 +25,12 @@ EPISODE_COLUMNS = (
     "collided_with",
 )
 """``collided_with``: ``obstacle`` for a collision that touched a static obstacle, ``human`` for one with
-humans only, empty for the other outcomes."""
+humans only, empty for the other outcomes. The social metrics (:data:`sgnav.eval.social_metrics.FIELDS`)
+follow where they were recorded: empty where undefined, ``inf`` for a ``min_ttc`` that never formed."""
+
+
+def _social_cell(x: float) -> str:
+    return "" if np.isnan(x) else ("inf" if np.isinf(x) else f"{x:.6f}")
 
 
 def _collided_with(outcome: int, obstacle: bool) -> str:
@@ -39,8 +46,10 @@ def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     with (out / "episodes.csv").open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(EPISODE_COLUMNS)
+        social = rec.social
+        w.writerow(EPISODE_COLUMNS + (FIELDS if social is not None else ()))
         for i in range(rec.seed.size):
+            extra = [_social_cell(getattr(social, k)[i]) for k in FIELDS] if social is not None else []
             w.writerow(
                 [
                     int(rec.seed[i]),
@@ -52,6 +61,7 @@ def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step
                     f"{rec.min_dmin[i]:.6f}",
                     f"{rec.path_length[i]:.6f}",
                     _collided_with(int(rec.outcome[i]), bool(rec.collision_obstacle[i])),
+                    *extra,
                 ]
             )
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))

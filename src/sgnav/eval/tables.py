@@ -209,6 +209,27 @@ TABLE1_KEYS = {
     "min_dist": lambda m: m["min_dist_mean"],
     "path_length": lambda m: m["path_length_mean"],
 }
+SOCIAL_COLUMNS = (
+    ("spl", "spl_mean", "SPL", 1.0, 3),
+    ("path_irregularity", "path_irregularity_mean", "path irregularity (rad/m)", 1.0, 3),
+    ("jerk", "jerk_mean", "jerk mean (m/s³)", 1.0, 2),
+    ("jerk_max", "jerk_max_mean", "jerk max (m/s³)", 1.0, 2),
+    ("min_ttc", "min_ttc_median", "min. time to collision, median (s)", 1.0, 2),
+    ("intimate", "intimate_share_mean", "intimate %", 100.0, 1),
+    ("personal", "personal_share_mean", "personal %", 100.0, 1),
+    ("social", "social_share_mean", "social %", 100.0, 1),
+    ("space_compliance", "space_compliance_mean", "space compliance %", 100.0, 1),
+)
+"""The social metrics in Table 1's CSV and its social table: (key, metrics.json key, header, scale,
+digits); see :mod:`sgnav.eval.social_metrics` for their definitions. None for an evaluation written
+before they were recorded."""
+
+
+def _social_key(name: str, scale: float):
+    return lambda m: None if m.get(name) is None else scale * m[name]
+
+
+TABLE1_KEYS.update({k: _social_key(name, scale) for k, name, _, scale, _ in SOCIAL_COLUMNS})
 
 
 def _episode_bootstrap(episodes_csv: Path) -> dict[str, tuple[float, float]]:
@@ -337,6 +358,30 @@ def table1_markdown(
     return text + (f"\n## Notes\n\n{notes.strip()}\n" if notes.strip() else "")
 
 
+def table1_social_markdown(summaries: dict[str, dict]) -> str:
+    """The social metrics of Table 1's methods (:data:`SOCIAL_COLUMNS`), our rows only: the paper
+    reports none of them."""
+    lines = [
+        "| method | " + " | ".join(header for _, _, header, _, _ in SOCIAL_COLUMNS) + " |",
+        "|---" * (len(SOCIAL_COLUMNS) + 1) + "|",
+    ]
+    for name, label in TABLE1_METHODS:
+        if name in summaries:
+            s = summaries[name]
+            v, sp, kind = s["value"], s["spread"], s["kind"]
+            cells = [_fmt(v[k], sp.get(k) if kind == "std" else None, kind, d) for k, _, _, _, d in SOCIAL_COLUMNS]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    seeds = sorted({s["seeds"] for s in summaries.values()})
+    return (
+        "\n".join(lines) + "\n\n"
+        "Table 1's evaluations. ± : sample standard deviation over the training seeds where several were "
+        f"evaluated (seeds per method: {', '.join(map(str, seeds))}). SPL over every episode (a failure scores "
+        "0); the others over the successful episodes; the time to collision is the median of the episodes' "
+        "minima (n/a: that median is an episode never on a collision course, or the evaluation predates "
+        "the metric). Definitions: `sgnav.eval.social_metrics`.\n"
+    )
+
+
 HEADLINE_COLUMNS = (
     "method",
     "source",
@@ -398,8 +443,8 @@ def collect_table1(results: str | Path, condition: str = "circle") -> dict[str, 
 
 def table1(results: str | Path, out: str | Path, notes: str = "", condition: str = "circle") -> Path:
     """Write ``out/table1.md``, its headline columns (``out/table1_headline.md``, see
-    :func:`headline_markdown`) and ``out/table1.csv`` from the evaluations under ``results``, which were
-    tested under ``condition``."""
+    :func:`headline_markdown`), its social metrics (``out/table1_social.md``) and ``out/table1.csv`` from
+    the evaluations under ``results``, which were tested under ``condition``."""
     out = Path(out)
     runs = collect_runs(results, condition)
     summaries = {name: table1_summary(r) for name, r in runs.items()}
@@ -408,6 +453,7 @@ def table1(results: str | Path, out: str | Path, notes: str = "", condition: str
     md = out / "table1.md"
     md.write_text(table1_markdown(summaries, notes, verdicts, condition))
     (out / "table1_headline.md").write_text(headline_markdown(md.read_text()))
+    (out / "table1_social.md").write_text(table1_social_markdown(summaries))
     with (out / "table1.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["method", "source", "seeds", "interval", *TABLE1_KEYS, *(f"{k}_spread" for k in TABLE1_KEYS)])
