@@ -7,6 +7,10 @@ time_step: 0.25            # s per step (dt)
 time_limit: 25.0           # s; a step that starts at time_limit - 1 or later times out (CrowdNav's rule)
 robot_radius: 0.3          # m
 robot_v_pref: 1.0          # m/s, the robot's top speed; its 81 actions scale with it
+robot:                     # how the robot's commands move it (sgnav.sim.drive)
+  kinematics: holonomic    # holonomic (CrowdNav's: a world velocity) | unicycle (CrowdNav's: turn, then drive) | diff_drive (social-jym's: two wheel speeds)
+  rotation_limit: 1.0471975511965976  # rad per step: the unicycle's largest turn (RGL's rotation_constraint, pi/3)
+  wheel_base: 0.7          # m: the differential drive's distance between its wheels (social-jym's)
 human_radius: 0.3          # m
 human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)

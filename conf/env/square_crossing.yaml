@@ -7,6 +7,10 @@ time_step: 0.25
 time_limit: 25.0
 robot_radius: 0.3
 robot_v_pref: 1.0
+robot:
+  kinematics: holonomic
+  rotation_limit: 1.0471975511965976
+  wheel_base: 0.7
 human_radius: 0.3
 human_v_pref: 1.0
 circle_radius: 4.0

@@ -188,7 +188,7 @@ def _us_per_call(fn, calls: int) -> float:
 
 def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:
     """Microseconds per call of the simulator's step alone (no TorchRL), on the env's current episodes."""
-    vel = env.robot_velocity(torch.full((env.num_envs,), action, dtype=torch.long))
+    vel = env.robot_command(torch.full((env.num_envs,), action, dtype=torch.long))
     return _us_per_call(lambda: env.sim.step(vel, env.dtype), steps)
 
 
@@ -197,7 +197,7 @@ def step_overheads_us(env: CrowdNavEnv, action: int, calls: int, reset_rows: int
     the simulator's step, CrowdNavEnv's ``_step`` and ``_reset``, TorchRL's ``step`` and ``reset``."""
     td = env.reset()
     td["action"] = torch.full((env.num_envs,), action, dtype=torch.long)
-    vel = env.robot_velocity(td["action"])
+    vel = env.robot_command(td["action"])
     mask = torch.zeros(env.num_envs, 1, dtype=torch.bool)
     mask[torch.linspace(0, env.num_envs - 1, reset_rows).long()] = True
     partial = TensorDict({"_reset": mask}, batch_size=env.batch_size)

@@ -37,7 +37,7 @@ def test_stepper_matches_the_policy_in_the_env(name):
     for _ in range(30):
         td = policy(td)
         vel = stepper.step(td["robot_state"][0].numpy(), td["human_states"][0].numpy())
-        expected = base.robot_velocity(td["action"])[0]
+        expected = base.robot_command(td["action"])[0]
         np.testing.assert_allclose(vel, expected.numpy(), atol=1e-6)
         if name == "sg_hdrl":
             assert stepper.subgoal == pytest.approx(tuple(td["subgoal_pos"][0].tolist()))

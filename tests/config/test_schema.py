@@ -262,3 +262,14 @@ def test_random_overrides_give_a_clear_error_or_valid_metrics(tmp_path, override
     assert all(0 <= r <= 1 for r in rates) and sum(rates) == pytest.approx(1)
     assert 0 <= metrics["danger_frequency"] <= 1 and math.isfinite(metrics["path_length_mean"])
     assert (tmp_path / "metrics.json").is_file()
+
+
+def test_robot_kinematics_are_checked_and_the_bridge_keeps_a_holonomic_robot():
+    (found,) = problems("eval", "eval", "policy=orca", "env.robot.kinematics=tank")
+    assert found.startswith("env.robot.kinematics = 'tank'")
+    (found,) = problems("eval", "eval", "policy=orca", "env.robot.rotation_limit=0")
+    assert found.startswith("env.robot.rotation_limit = 0")
+    typed = validate_as(composed("eval", "policy=orca", "env.robot.kinematics=diff_drive"), "eval")
+    assert typed.env.robot.kinematics == "diff_drive" and typed.env.robot.wheel_base == 0.7
+    (found,) = problems("bridge", "bridge", "policy=orca", "env.robot.kinematics=unicycle")
+    assert found.endswith("whose cmd_vel is a holonomic velocity: holonomic")

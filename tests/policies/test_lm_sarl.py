@@ -136,3 +136,32 @@ def test_query_env_policy_reads_the_true_next_states():
             td["robot_state"], td["human_states"], td["human_next_states"]
         )
     torch.testing.assert_close(out["action_value"], direct[1])
+
+
+@pytest.mark.parametrize("kind", ["unicycle", "diff_drive"])
+def test_lookahead_moves_the_robot_by_the_env_kinematics(kind):
+    # Env row a takes command a: the lookahead's reward of that action (its value under V = 0) is the
+    # env's reward for the step, collisions and discomfort included.
+    from sgnav.sim.drive import DriveConfig
+
+    cfg = CrowdNavConfig(robot=DriveConfig(kind))
+    env = CrowdNavEnv(81, 5, seed=1003, config=cfg, dtype=torch.float64)
+    td = env.reset()
+    for _ in range(14):  # the humans near the centre, where the robot is put
+        td["action"] = torch.zeros(81, dtype=torch.long)
+        td = env.step(td)["next"]
+    sim = env.sim
+    td = env.set_state(sim.human_pos, sim.human_vel, sim.human_goal, robot_pos=torch.zeros(81, 2, dtype=torch.float64))
+    humans_next = env.sim.human_pos + env.human_velocities() * cfg.time_step
+
+    class Zero(HomingValue):
+        def net(self, robot_state, human_states, local_map=None):
+            return torch.zeros(*robot_state.shape[:-1], 1, dtype=robot_state.dtype)
+
+    nxt = torch.cat((humans_next, env.human_velocities(), env.sim.human_radius.unsqueeze(-1)), -1)
+    _, values = OneStepLookahead(Zero(), cfg, GAMMA, 1.0)(td["robot_state"], td["human_states"], nxt)
+    td["action"] = torch.arange(81)
+    reward = env.step(td)["next", "reward"].squeeze(-1)
+    rows = torch.arange(81)
+    torch.testing.assert_close(values[rows, rows], reward, atol=1e-5, rtol=0)
+    assert (reward < 0).sum() >= 5  # the comparison covers penalised steps

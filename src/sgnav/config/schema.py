@@ -50,6 +50,13 @@ class RewardSchema:
 
 
 @dataclass(frozen=True)
+class RobotSchema:
+    kinematics: Literal["holonomic", "unicycle", "diff_drive"] = spec()
+    rotation_limit: float = spec(gt=0, le=math.pi, unit="rad")
+    wheel_base: float = spec(gt=0, unit="m")
+
+
+@dataclass(frozen=True)
 class HumanOrcaSchema:
     neighbor_dist: float = spec(gt=0, unit="m")
     max_neighbors: int = spec(ge=1)
@@ -153,6 +160,7 @@ class EnvSchema:
     time_limit: float = spec(gt=0, unit="s")
     robot_radius: float = spec(gt=0, unit="m")
     robot_v_pref: float = spec(gt=0, unit="m/s")
+    robot: RobotSchema = spec()
     human_radius: float = spec(gt=0, unit="m")
     human_v_pref: float = spec(gt=0, unit="m/s")
     circle_radius: float = spec(gt=0, unit="m")
@@ -740,6 +748,12 @@ class BridgeConfig:
             )
         if self.env.scenario in WALLED_SCENARIOS:
             yield "env.scenario", self.env.scenario, "has walls, which the bridge's world and ORCA cars do not have yet"
+        if self.env.robot.kinematics != "holonomic":
+            yield (
+                "env.robot.kinematics",
+                self.env.robot.kinematics,
+                "the bridge drives omnidirectional cars, whose cmd_vel is a holonomic velocity: holonomic",
+            )
         if self.role in ("robot", "sil"):
             yield from checkpoint_problems(self.policy.name, self.checkpoint)
         yield from writable("out", self.out)

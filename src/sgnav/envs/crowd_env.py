@@ -10,10 +10,14 @@ from torchrl.envs import EnvBase
 
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import NUMPY_DTYPES, STATE_DTYPE, CrowdSim
+from sgnav.sim.drive import clip_command, command_bounds, track
 from sgnav.sim.obstacle_points import nearest_edge_points
 from sgnav.sim.rewards import Outcome
 
-ACTION_TYPES = ("discrete", "velocity")
+ACTION_TYPES = ("discrete", "continuous", "velocity")
+"""``discrete``: an index into the kinematics' 81 commands; ``continuous``: the kinematics' command itself
+(a bounded box, ``sgnav.sim.drive``); ``velocity``: a desired world velocity, which a holonomic robot
+takes as its command and the other kinematics follow with ``sgnav.sim.drive.track``'s heading controller."""
 
 
 class CrowdNavEnv(EnvBase):
@@ -32,7 +36,8 @@ class CrowdNavEnv(EnvBase):
     ``config.diversity`` the humans' radius, v_pref and ORCA parameters vary per episode and human.
 
     Specs:
-        robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s).
+        robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s); [B, 9] with
+            the heading (rad) last for a unicycle or a differential drive (``config.robot``).
         human_states [B, N, 5]: position (2), velocity (2), radius.
         scenario_seed [B]: the scenario seed of the running episode.
         d_min [B, 1]: smallest surface distance of the robot to a human or an obstacle during the last
@@ -42,8 +47,12 @@ class CrowdNavEnv(EnvBase):
         obstacle_points [B, K, 3], only with ``config.obstacle_points`` K > 0: the closest point of each
             of the robot's K nearest obstacle edges, nearest first: x, y (m, world frame), 1 (0 in the
             rows beyond the scene's edges, which are all zero).
-        action [B]: index into CrowdNav's 81 velocities, or with ``action_type="velocity"``
-            a holonomic velocity [B, 2] (m/s), scaled down to ``robot_v_pref`` if faster.
+        action [B]: index into the 81 commands of the robot's kinematics (CrowdNav's velocities for a
+            holonomic robot); with ``action_type="continuous"`` the command [B, 2] in its box
+            (holonomic: a velocity (m/s) in [-v_pref, v_pref]^2, scaled down to ``robot_v_pref`` if
+            faster; unicycle: speed in [0, v_pref] and rotation (rad) within the rotation limit; differential
+            drive: wheel speeds in [-v_pref, v_pref]); with ``action_type="velocity"`` a desired world
+            velocity [B, 2] (m/s) in [-v_pref, v_pref]^2, tracked by the kinematics.
         reward [B, 1], done / terminated (success, collision) / truncated (time-out) [B, 1].
 
     Examples:
@@ -78,6 +87,7 @@ class CrowdNavEnv(EnvBase):
         self.sim, self.cfg, self.actions = sim, sim.cfg, sim.actions
         self.num_envs, self.num_humans, self.scenario = sim.num_envs, sim.num_humans, scenario
         self.robot_visible, self.action_type, self.dtype = sim.robot_visible, action_type, dtype
+        self.drive = sim.drive
         b, kw = self.num_envs, {"device": self.device}
         self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
         self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
@@ -91,7 +101,7 @@ class CrowdNavEnv(EnvBase):
     def _make_specs(self) -> None:
         b, n, kw = self.batch_size, self.num_humans, {"device": self.device}
         self.observation_spec = Composite(
-            robot_state=Unbounded(shape=(*b, 8), dtype=self.dtype, **kw),
+            robot_state=Unbounded(shape=(*b, 9 if self.drive.has_heading else 8), dtype=self.dtype, **kw),
             human_states=Unbounded(shape=(*b, n, 5), dtype=self.dtype, **kw),
             scenario_seed=Unbounded(shape=b, dtype=torch.long, **kw),
             d_min=Unbounded(shape=(*b, 1), dtype=self.dtype, **kw),
@@ -106,7 +116,10 @@ class CrowdNavEnv(EnvBase):
             self.action_spec = Categorical(self.actions.shape[0], shape=b, dtype=torch.long, **kw)
         else:
             v = self.cfg.robot_v_pref
-            self.action_spec = Bounded(low=-v, high=v, shape=(*b, 2), dtype=self.dtype, **kw)
+            low, high = command_bounds(self.drive, v) if self.action_type == "continuous" else ((-v, -v), (v, v))
+            box = {"low": torch.tensor(low, dtype=self.dtype, **kw).expand(*b, 2).clone()}
+            box["high"] = torch.tensor(high, dtype=self.dtype, **kw).expand(*b, 2).clone()
+            self.action_spec = Bounded(**box, shape=(*b, 2), dtype=self.dtype, **kw)
         self.reward_spec = Unbounded(shape=(*b, 1), dtype=self.dtype, **kw)
         self.full_done_spec = Composite(
             done=Categorical(2, shape=(*b, 1), dtype=torch.bool, **kw),
@@ -190,21 +203,22 @@ class CrowdNavEnv(EnvBase):
         )
         return self._observation()
 
-    def robot_velocity(self, action: torch.Tensor) -> torch.Tensor:
-        """The robot's velocity [B, 2] (m/s) for an action of this env's action spec."""
+    def robot_command(self, action: torch.Tensor) -> torch.Tensor:
+        """The robot's command [B, 2] (``sgnav.sim.drive``; a holonomic robot's velocity, m/s) for an action
+        of this env's action spec."""
         if self.action_type == "discrete":
             return self.actions[action.long()]
-        vel = action.to(STATE_DTYPE)
-        speed = torch.linalg.vector_norm(vel, dim=-1, keepdim=True)
-        limit = self.cfg.robot_v_pref
-        return torch.where(speed > limit, vel * (limit / speed.clamp_min(1e-12)), vel)
+        cmd, v = action.to(STATE_DTYPE), self.cfg.robot_v_pref
+        if self.action_type == "velocity" and self.drive.has_heading:
+            return track(self.drive, self.sim.robot_heading, cmd, v, self.cfg.time_step)
+        return clip_command(self.drive, cmd, v)
 
     def human_velocities(self) -> torch.Tensor:
         """The humans' ORCA velocities [B, N, 2] (m/s) for the current state."""
         return self.sim.human_velocities()
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        res = self.sim.step(self.robot_velocity(tensordict["action"]), self.dtype)
+        res = self.sim.step(self.robot_command(tensordict["action"]), self.dtype)
         self._d_min, self._outcome, self._hit_wall = res.d_min, res.outcome, res.collision_obstacle
         return self._output(
             res.robot_state,

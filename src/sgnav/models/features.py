@@ -8,15 +8,22 @@ from torch import Tensor
 
 ROBOT_FEATURES = 7
 """(goal offset x, y, velocity x, y, v_pref, radius, distance to goal), see :func:`robot_features`."""
+HEADING_FEATURES = 2
+"""(cos, sin) of the heading, appended to the robot's features where it has one."""
 HUMAN_FEATURES = 7
 """(offset x, y, velocity x, y, radius, distance, radius sum), see :func:`human_features`."""
 
 
 def robot_features(robot_state: Tensor) -> Tensor:
-    """robot_state [..., 8] -> [..., 7] (m, m/s)."""
-    goal, v_pref, pos, vel, radius = robot_state.split([2, 1, 2, 2, 1], dim=-1)
+    """robot_state [..., 8] -> [..., 7] (m, m/s); [..., 9] with the heading (rad) -> [..., 9], its cos and sin
+    last."""
+    goal, v_pref, pos, vel, radius = robot_state[..., :8].split([2, 1, 2, 2, 1], dim=-1)
     offset = goal - pos
-    return torch.cat((offset, vel, v_pref, radius, torch.linalg.vector_norm(offset, dim=-1, keepdim=True)), -1)
+    parts = [offset, vel, v_pref, radius, torch.linalg.vector_norm(offset, dim=-1, keepdim=True)]
+    if robot_state.shape[-1] == 9:
+        heading = robot_state[..., 8:9]
+        parts += [torch.cos(heading), torch.sin(heading)]
+    return torch.cat(parts, -1)
 
 
 def human_features(robot_state: Tensor, human_history: Tensor) -> Tensor:

@@ -21,15 +21,21 @@ JOINT_FEATURES = 13
 """SELF_FEATURES + (px, py, vx, vy, radius, distance, radius sum) of one human in the goal frame."""
 
 
-def joint_state(robot_state: Tensor, human_states: Tensor) -> Tensor:
-    """CrowdNav's rotated robot-human pairs: robot_state [..., 8], human_states [..., N, 5] -> [..., N, 13].
+def joint_state(robot_state: Tensor, human_states: Tensor, heading: bool = False) -> Tensor:
+    """CrowdNav's rotated robot-human pairs: robot_state [..., 8] (or [..., 9] with the heading),
+    human_states [..., N, 5] -> [..., N, 13].
 
-    Frame: origin at the robot, +x towards its goal. Holonomic robot, so the heading feature is 0.
-    Units m and m/s.
+    Frame: origin at the robot, +x towards its goal. With ``heading`` the heading feature is the heading
+    in that frame (rad, CrowdNav's ``theta - rot`` for a unicycle; robot_state [..., 9]); without, 0 as
+    for CrowdNav's holonomic robot, whatever robot_state carries. Units m and m/s.
     """
-    goal, v_pref, pos, vel, radius = robot_state.split([2, 1, 2, 2, 1], dim=-1)
+    goal, v_pref, pos, vel, radius = robot_state[..., :8].split([2, 1, 2, 2, 1], dim=-1)
     to_goal = goal - pos
     rot = torch.atan2(to_goal[..., 1:2], to_goal[..., 0:1])
+    theta = torch.zeros_like(v_pref)
+    if heading:
+        theta = robot_state[..., 8:9] - rot
+        theta = torch.atan2(torch.sin(theta), torch.cos(theta))
     cos, sin = torch.cos(rot), torch.sin(rot)
 
     def rotate(v: Tensor, c: Tensor, s: Tensor) -> Tensor:
@@ -39,7 +45,7 @@ def joint_state(robot_state: Tensor, human_states: Tensor) -> Tensor:
         (
             torch.linalg.vector_norm(to_goal, dim=-1, keepdim=True),
             v_pref,
-            torch.zeros_like(v_pref),
+            theta,
             radius,
             rotate(vel, cos[..., 0], sin[..., 0]),
         ),
@@ -99,7 +105,8 @@ class SARLValue(nn.Module):
     """V(s) [..., 1] from the robot state [..., 8], the humans [..., N, 5] and optional local maps [..., N, M].
 
     CrowdNav's ``ValueNetwork``: e = mlp1(pair) (ReLU after the last layer), f = mlp2(e), score =
-    attention([e, mean_i e]), softmax over the humans, V = mlp3([self state, sum_i w_i f_i]).
+    attention([e, mean_i e]), softmax over the humans, V = mlp3([self state, sum_i w_i f_i]). With
+    ``heading`` it reads the robot's heading (robot_state [..., 9], :func:`joint_state`).
     """
 
     def __init__(
@@ -110,9 +117,10 @@ class SARLValue(nn.Module):
         attention: tuple[int, ...] = (100, 100),
         mlp3: tuple[int, ...] = (150, 100, 100),
         global_state: bool = True,
+        heading: bool = False,
     ) -> None:
         super().__init__()
-        self.map_dim, self.global_state = map_dim, global_state
+        self.map_dim, self.global_state, self.heading = map_dim, global_state, heading
         self.mlp1 = mlp([JOINT_FEATURES + map_dim, *mlp1], last_activation=True)
         self.mlp2 = mlp([mlp1[-1], *mlp2])
         self.attention_mlp = mlp([mlp1[-1] * (2 if global_state else 1), *attention, 1])
@@ -129,7 +137,7 @@ class SARLValue(nn.Module):
         found = 0 if local_map is None else local_map.shape[-1]
         if found != self.map_dim:
             raise ValueError(f"SARLValue expects local maps of {self.map_dim} features per human, got {found}")
-        pairs = joint_state(robot_state, human_states)
+        pairs = joint_state(robot_state, human_states, self.heading)
         if local_map is not None:
             pairs = torch.cat((pairs, local_map.expand(*pairs.shape[:-1], self.map_dim)), -1)
         e = self.mlp1(pairs)

@@ -21,8 +21,9 @@ from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.transforms import NextHumanStates
 from sgnav.models.sarl import SARLValue, local_maps
 from sgnav.policies.registry import register_policy
-from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.kinematics import action_velocities, closest_approach
+from sgnav.sim.config import CrowdNavConfig, drive_config
+from sgnav.sim.drive import action_set, move
+from sgnav.sim.kinematics import closest_approach
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 
 VALUE_POLICIES = ("lm_sarl", "sarl")
@@ -30,9 +31,10 @@ STATE_KEYS = ["robot_state", "human_states"]
 
 
 class StateValue(nn.Module):
-    """V(s) [..., 1] from robot_state [..., 8] and human_states [..., N, 5]; builds LM-SARL's maps itself."""
+    """V(s) [..., 1] from robot_state [..., 8] and human_states [..., N, 5]; builds LM-SARL's maps itself.
+    With ``heading`` it reads the heading of robot_state [..., 9] (a network trained on a robot with one)."""
 
-    def __init__(self, policy_cfg: DictConfig) -> None:
+    def __init__(self, policy_cfg: DictConfig, heading: bool = False) -> None:
         super().__init__()
         net, lm = policy_cfg.value_net, policy_cfg.local_map
         self.map = None if lm is None else (int(lm.cells), float(lm.cell_size), int(lm.channels))
@@ -43,6 +45,7 @@ class StateValue(nn.Module):
             attention=tuple(net.attention),
             mlp3=tuple(net.mlp3),
             global_state=bool(net.global_state),
+            heading=heading,
         )
 
     def maps(self, human_states: Tensor) -> Tensor | None:
@@ -68,22 +71,29 @@ class OneStepLookahead(nn.Module):
         self.value, self.cfg = value, env_cfg
         self.discount = gamma ** (env_cfg.time_step * env_cfg.robot_v_pref)
         self.reward_scale = reward_scale
-        self.register_buffer(
-            "actions", action_velocities(env_cfg.robot_v_pref, env_cfg.speed_samples, env_cfg.rotation_samples)
-        )
+        self.drive = env_cfg.robot
+        commands = action_set(env_cfg.robot, env_cfg.robot_v_pref, env_cfg.speed_samples, env_cfg.rotation_samples)
+        self.register_buffer("actions", commands.float())
 
     def forward(
         self, robot_state: Tensor, human_states: Tensor, human_next: Tensor | None = None
     ) -> tuple[Tensor, Tensor]:
-        """robot_state [B, 8], human_states [B, N, 5], human_next [B, N, 5] or None -> action [B], values [B, 81]."""
+        """robot_state [B, 8] (or [B, 9] with the heading), human_states [B, N, 5], human_next [B, N, 5] or None
+        -> action [B], values [B, 81]."""
         dt, scene = self.cfg.time_step, self.cfg.scene
         goal, pos, radius = robot_state[..., 0:2], robot_state[..., 3:5], robot_state[..., 7]
+        b_shape = robot_state.shape[:-1]
         a = self.actions.to(robot_state.dtype)  # [A, 2]
         n_act = a.shape[0]
-        end = pos.unsqueeze(-2) + a * dt  # [B, A, 2]
+        vel, heading = a.expand(*b_shape, n_act, 2), None  # [B, A, 2]: each action's world velocity
+        if self.drive.has_heading:
+            h = robot_state[..., 8:9].expand(*b_shape, n_act).reshape(-1)
+            vel, heading = move(self.drive, h, vel.reshape(-1, 2), dt)
+            vel, heading = vel.reshape(*b_shape, n_act, 2), heading.reshape(*b_shape, n_act)
+        end = pos.unsqueeze(-2) + vel * dt  # [B, A, 2]
 
         rel_pos = (human_states[..., 0:2] - pos.unsqueeze(-2)).unsqueeze(-3)  # [B, 1, N, 2]
-        rel_vel = human_states[..., 2:4].unsqueeze(-3) - a.unsqueeze(-2)  # [B, A, N, 2]
+        rel_vel = human_states[..., 2:4].unsqueeze(-3) - vel.unsqueeze(-2)  # [B, A, N, 2]
         surface = closest_approach(rel_pos, rel_vel, dt) - human_states[..., 4].unsqueeze(-2) - radius[..., None, None]
         d_min = surface.amin(-1)
         reached = (end - goal.unsqueeze(-2)).norm(dim=-1) < scene.robot_radius
@@ -94,10 +104,11 @@ class OneStepLookahead(nn.Module):
         if human_next is None:
             human_next = human_states.clone()
             human_next[..., 0:2] = human_states[..., 0:2] + human_states[..., 2:4] * dt
-        b_shape = robot_state.shape[:-1]
-        next_robot = robot_state.unsqueeze(-2).expand(*b_shape, n_act, 8).clone()
+        next_robot = robot_state.unsqueeze(-2).expand(*b_shape, n_act, robot_state.shape[-1]).clone()
         next_robot[..., 3:5] = end
-        next_robot[..., 5:7] = a
+        next_robot[..., 5:7] = vel
+        if heading is not None:
+            next_robot[..., 8] = heading
         humans = human_next.unsqueeze(-3).expand(*b_shape, n_act, *human_next.shape[-2:])
         maps = self.value.maps(human_next)
         v_next = self.value.net(next_robot, humans, None if maps is None else maps.unsqueeze(-3)).squeeze(-1)
@@ -105,11 +116,12 @@ class OneStepLookahead(nn.Module):
         return values.argmax(-1), values
 
 
-def build_value(policy_cfg: DictConfig) -> StateValue:
-    """A fresh value network for ``lm_sarl`` or ``sarl`` as configured in the ``policy`` group."""
+def build_value(policy_cfg: DictConfig, heading: bool = False) -> StateValue:
+    """A fresh value network for ``lm_sarl`` or ``sarl`` as configured in the ``policy`` group; ``heading``:
+    trained on a robot with a heading, which it reads."""
     if policy_cfg.name not in VALUE_POLICIES:
         raise ValueError(f"{policy_cfg.name!r} is not a value-network policy ({', '.join(VALUE_POLICIES)})")
-    return StateValue(policy_cfg)
+    return StateValue(policy_cfg, heading)
 
 
 def lookahead_policy(
@@ -141,7 +153,9 @@ def _build(name: str, policy_cfg: DictConfig, env_cfg: CrowdNavConfig, checkpoin
     if checkpoint is None:
         raise ValueError(f"policy {name!r} is learned: pass checkpoint=PATH")
     ckpt = load_checkpoint(checkpoint, expected_policy=name)
-    value = build_value(ckpt.config.policy)
+    # V(s) carries over to other kinematics: the lookahead moves the robot by this env's. A network
+    # trained on a holonomic robot reads no heading.
+    value = build_value(ckpt.config.policy, drive_config(getattr(ckpt.config.env, "robot", None)).has_heading)
     ckpt.load_nets({"value": value})
     # gamma and the reward scale are the units the network was trained in; query_env is how to act now.
     return lookahead_policy(value, ckpt.config.policy, env_cfg, query_env=bool(policy_cfg.lookahead.query_env))[0]

@@ -34,7 +34,7 @@ class OrcaRobot(nn.Module):
     def forward(self, robot_state: Tensor, human_states: Tensor) -> Tensor:
         """robot_state [B, 8], human_states [B, N, 5] -> velocity [B, 2] (m/s)."""
         orca, margin = self.env_cfg.orca, self.env_cfg.orca.radius_margin + self.safety_space
-        goal, v_pref, pos, vel, radius = robot_state.split([2, 1, 2, 2, 1], dim=-1)
+        goal, v_pref, pos, vel, radius = robot_state[..., :8].split([2, 1, 2, 2, 1], dim=-1)
         n = human_states.shape[-2]
         all_pos = torch.cat((pos.unsqueeze(-2), human_states[..., 0:2]), -2)
         all_vel = torch.cat((vel.unsqueeze(-2), human_states[..., 2:4]), -2)

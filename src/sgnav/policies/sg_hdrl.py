@@ -16,7 +16,7 @@ from sgnav.checkpoint import load_checkpoint
 from sgnav.envs.transforms import OptionClock, held_subgoal, human_history
 from sgnav.models import STGANetQ
 from sgnav.policies.registry import register_policy
-from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.config import CrowdNavConfig, check_kinematics
 from sgnav.sim.kinematics import subgoal_offsets
 
 NUM_ACTIONS = 81
@@ -69,13 +69,15 @@ def hierarchical(policy_cfg: DictConfig) -> bool:
     return policy_cfg.name == "sg_hdrl"
 
 
-def build_modules(policy_cfg: DictConfig) -> SGHDRLModules:
-    """Fresh networks for ``sg_hdrl`` or ``sg_hdrl_l`` as configured in the ``policy`` group."""
+def build_modules(policy_cfg: DictConfig, heading: bool = False) -> SGHDRLModules:
+    """Fresh networks for ``sg_hdrl`` or ``sg_hdrl_l`` as configured in the ``policy`` group; ``heading``:
+    the robot has one (a unicycle or a differential drive), and the networks read it."""
     net = {
         "history": int(policy_cfg.history),
         "embed_dim": int(policy_cfg.embed_dim),
         "hidden_dim": int(policy_cfg.hidden_dim),
         "head_sizes": tuple(int(s) for s in policy_cfg.head_sizes),
+        "heading": heading,
     }
     low_spec = Categorical(NUM_ACTIONS)
     high = hold = high_greedy = None
@@ -119,7 +121,8 @@ def _build_from_checkpoint(name: str, policy_cfg: DictConfig, env_cfg: CrowdNavC
     if checkpoint is None:
         raise ValueError(f"policy {name!r} is learned: pass checkpoint=PATH")
     ckpt = load_checkpoint(checkpoint, expected_policy=name)
-    modules = build_modules(ckpt.config.policy)
+    drive = check_kinematics(ckpt.config.env, env_cfg, checkpoint)
+    modules = build_modules(ckpt.config.policy, heading=drive.has_heading)
     ckpt.load_nets(modules.nets())
     return modules.policy(explore=False)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from sgnav.sim.drive import DriveConfig
 from sgnav.sim.human_models import MODELS, HsfmConfig, HumanModelConfig, SfmConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
@@ -12,8 +13,8 @@ from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig, with_walls
 
 __all__ = [
-    "CrowdNavConfig", "crowdnav_config", "DiversityConfig", "HumanModelConfig", "OrcaConfig", "RewardConfig",
-    "ScenarioConfig", "SfmConfig",
+    "CrowdNavConfig", "crowdnav_config", "DiversityConfig", "DriveConfig", "HumanModelConfig", "OrcaConfig",
+    "RewardConfig", "ScenarioConfig", "SfmConfig",
 ]  # fmt: skip
 
 
@@ -33,6 +34,8 @@ class CrowdNavConfig:
     orca: OrcaConfig = field(default_factory=OrcaConfig)
     diversity: DiversityConfig = field(default_factory=DiversityConfig)
     humans: HumanModelConfig = field(default_factory=HumanModelConfig)
+    robot: DriveConfig = field(default_factory=DriveConfig)
+    """The robot's kinematics (``sgnav.sim.drive``); its radius is the scene's, its top speed ``robot_v_pref``."""
 
 
 def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
@@ -103,4 +106,30 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         orca=orca,
         diversity=diversity,
         humans=humans,
+        robot=drive_config(getattr(env_cfg, "robot", None)),
     )
+
+
+def drive_config(robot_cfg: Any) -> DriveConfig:
+    """The ``env.robot`` block's kinematics; configs saved before it existed (older checkpoints) have a
+    holonomic robot."""
+    if robot_cfg is None:
+        return DriveConfig()
+    return DriveConfig(
+        kind=str(robot_cfg.kinematics),
+        rotation_limit=float(robot_cfg.rotation_limit),
+        wheel_base=float(robot_cfg.wheel_base),
+    )
+
+
+def check_kinematics(trained_env_cfg: Any, env_cfg: CrowdNavConfig, source: str) -> DriveConfig:
+    """The kinematics a policy was trained with (its ``env`` config group, e.g. a checkpoint's), which
+    must be the env's: an action index means another command on another robot. Raises ValueError naming
+    ``source`` otherwise."""
+    trained = drive_config(getattr(trained_env_cfg, "robot", None))
+    if trained != env_cfg.robot:
+        raise ValueError(
+            f"{source} was trained for a {trained.kind} robot ({trained}), this env's is {env_cfg.robot.kind} "
+            f"({env_cfg.robot}): set env.robot to the training's"
+        )
+    return trained

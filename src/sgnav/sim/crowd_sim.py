@@ -24,9 +24,10 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.drive import action_set, clip_command, move
 from sgnav.sim.hsfm import hsfm_velocities
 from sgnav.sim.human_models import HSFM, LINEAR, ORCA, SFM
-from sgnav.sim.kinematics import action_velocities, closest_approach, preferred_velocity, segment_distance
+from sgnav.sim.kinematics import closest_approach, preferred_velocity, segment_distance
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
@@ -74,17 +75,21 @@ def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
 class CrowdSim:
     """``num_envs`` independent CrowdNav episodes of ``num_humans`` humans, stepped together.
 
-    ``actions`` [81, 2]: CrowdNav's discrete robot velocities (m/s, ``sgnav.sim.kinematics.action_velocities``).
+    ``actions`` [81, 2]: the robot's discrete commands for its kinematics (``cfg.robot``,
+    ``sgnav.sim.drive``): CrowdNav's velocities (m/s, ``sgnav.sim.kinematics.action_velocities``) for a
+    holonomic robot, (speed, rotation) for a unicycle, wheel speeds for a differential drive.
     State (float64, [B, ...], on ``device``): ``human_pos``, ``human_vel``, ``human_goal`` [B, N, 2];
     per-human ``human_radius``, ``human_v_pref``, ``human_time_horizon``, ``human_neighbor_dist`` [B, N];
-    ``robot_pos``, ``robot_vel`` [B, 2]; ``steps`` [B] (int64); each human's model ``human_model`` [B, N]
+    ``robot_pos``, ``robot_vel`` [B, 2], ``robot_heading`` [B] (rad; facing the goal at the start, kept
+    by a holonomic robot); ``steps`` [B] (int64); each human's model ``human_model`` [B, N]
     (int64, ``sgnav.sim.human_models.MODELS``), ``human_sees_robot`` [B, N] (bool; read when
     ``robot_visible``) and ``human_hsfm`` [B, N, 4] (the headed social force model's heading (rad),
     angular rate (rad/s), forward and sideways velocity (m/s); read for its humans). The tensors are
     updated in place.
 
-    Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius;
-    ``human_states`` [B, N, 5] = position (2), velocity (2), radius (m, m/s).
+    Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius, then
+    the heading (rad) where the kinematics has one ([B, 9]); ``human_states`` [B, N, 5] = position (2),
+    velocity (2), radius (m, m/s).
     """
 
     def __init__(
@@ -115,9 +120,8 @@ class CrowdSim:
         self.robot_visible, self.backend = bool(robot_visible), backend
         b, n, kw = self.num_envs, self.num_humans, {"device": self.device, "dtype": STATE_DTYPE}
         cfg, scene = self.cfg, self.cfg.scene
-        self.actions = action_velocities(
-            cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples, dtype=STATE_DTYPE
-        ).to(self.device)
+        self.drive = cfg.robot
+        self.actions = action_set(cfg.robot, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples).to(self.device)
         self.robot_start = torch.tensor(scene.robot_start, **kw)
         self.robot_goal = torch.tensor(scene.robot_goal, **kw)
         self.human_pos = torch.zeros(b, n, 2, **kw)
@@ -129,6 +133,9 @@ class CrowdSim:
         self.human_neighbor_dist = torch.full((b, n), cfg.orca.neighbor_dist, **kw)
         self.robot_pos = self.robot_start.expand(b, 2).clone()
         self.robot_vel = torch.zeros(b, 2, **kw)
+        to_goal = self.robot_goal - self.robot_start
+        self.start_heading = float(torch.atan2(to_goal[1], to_goal[0]))
+        self.robot_heading = torch.full((b,), self.start_heading, **kw)
         self.steps = torch.zeros(b, dtype=torch.long, device=self.device)
         self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
         self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
@@ -214,6 +221,7 @@ class CrowdSim:
             h_model[idx], h_sees[idx] = sc.model, sc.sees_robot
             h_hs[idx] = _facing_the_goal(sc.human_pos, sc.human_goal)
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
+            self.robot_heading[rows] = self.start_heading
             return
         kw = {"device": self.device, "dtype": STATE_DTYPE}
         targets = (
@@ -232,6 +240,7 @@ class CrowdSim:
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
         self.robot_vel[rows] = 0
+        self.robot_heading[rows] = self.start_heading
         self.steps[rows] = 0
 
     def set_state(self, **values: Tensor | None) -> None:
@@ -246,7 +255,7 @@ class CrowdSim:
             target.copy_(value.to(device=self.device, dtype=target.dtype))
 
     def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
-        """``robot_state`` [B, 8] and ``human_states`` [B, N, 5] in ``dtype``."""
+        """``robot_state`` [B, 8] (or [B, 9] with the heading) and ``human_states`` [B, N, 5] in ``dtype``."""
         b = self.num_envs
         robot_state = torch.cat(
             (
@@ -255,6 +264,7 @@ class CrowdSim:
                 self.robot_pos,
                 self.robot_vel,
                 self.robot_pos.new_full((b, 1), self.cfg.scene.robot_radius),
+                *((self.robot_heading.unsqueeze(-1),) if self.drive.has_heading else ()),
             ),
             dim=-1,
         )
@@ -337,11 +347,18 @@ class CrowdSim:
         )
         return new_vel[:, : self.num_humans].to(STATE_DTYPE)
 
-    def step(self, robot_vel: Tensor, dtype: torch.dtype = torch.float32) -> StepResult:
-        """Move every episode one step with the robot at ``robot_vel`` [B, 2] (m/s); observations in ``dtype``."""
+    def step(self, command: Tensor, dtype: torch.dtype = torch.float32) -> StepResult:
+        """Move every episode one step by the robot's ``command`` [B, 2] (``sgnav.sim.drive``: a holonomic
+        robot's velocity (m/s), taken as it is; the other kinematics' commands are clipped to their limits);
+        observations in ``dtype``."""
         if dtype not in NUMPY_DTYPES:
             raise ValueError(f"observation dtype must be torch.float32 or torch.float64, got {dtype}")
-        robot_vel = robot_vel.to(device=self.device, dtype=STATE_DTYPE)
+        command = command.to(device=self.device, dtype=STATE_DTYPE)
+        robot_vel = command
+        if self.drive.has_heading:
+            command = clip_command(self.drive, command, self.cfg.robot_v_pref)
+            robot_vel, heading = move(self.drive, self.robot_heading, command, self.cfg.time_step)
+            self.robot_heading.copy_(heading)
         if self._state_np is not None:
             return self._step_kernel(robot_vel, dtype)
         return self._step_torch(robot_vel, dtype)
@@ -387,8 +404,12 @@ class CrowdSim:
             (robot_state, human_states),
             *self._work(),
         )
-        arrays = (outcome, reward, d_min, *flags[:3], robot_state, human_states, flags[3])
-        return StepResult(*(torch.from_numpy(a) for a in arrays))
+        robot_state = torch.from_numpy(robot_state)
+        if self.drive.has_heading:
+            robot_state = torch.cat((robot_state, self.robot_heading.to(dtype).unsqueeze(-1)), dim=-1)
+        arrays = (outcome, reward, d_min, *flags[:3])
+        return StepResult(*(torch.from_numpy(a) for a in arrays), robot_state, torch.from_numpy(human_states),
+                          torch.from_numpy(flags[3]))  # fmt: skip
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step

@@ -11,10 +11,12 @@ from torch import Tensor
 
 from sgnav.policies.orca_robot import OrcaRobot
 from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.drive import track
 
 
 def nearest_action(velocity: Tensor, actions: Tensor) -> Tensor:
-    """Index [B] of the action in ``actions`` [A, 2] (m/s) closest to each ``velocity`` [B, 2] (m/s)."""
+    """Index [B] of the action in ``actions`` [A, 2] closest to each ``velocity`` [B, 2] (m/s; for a robot
+    with a heading, its command, in the commands' own units)."""
     return torch.cdist(velocity.to(actions.dtype), actions).argmin(-1)
 
 
@@ -39,14 +41,18 @@ class OrcaDemonstrator(TensorDictModuleBase):
         super().__init__()
         self.in_keys = ["robot_state", "human_states", "action"]
         self.out_keys = ["action", "demo"]
-        self.orca = OrcaRobot(env_cfg, safety_space)
+        self.orca, self.cfg = OrcaRobot(env_cfg, safety_space), env_cfg
         self.register_buffer("actions", actions.clone())
         self.register_buffer("active", torch.tensor(False))
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict["action"]
         if bool(self.active):
-            velocity = self.orca(tensordict["robot_state"], tensordict["human_states"])
+            robot_state = tensordict["robot_state"]
+            velocity = self.orca(robot_state, tensordict["human_states"])
+            cfg = self.cfg
+            if cfg.robot.has_heading:  # the ORCA velocity followed by the kinematics' heading controller
+                velocity = track(cfg.robot, robot_state[..., 8], velocity, cfg.robot_v_pref, cfg.time_step)
             tensordict.set("action", nearest_action(velocity, self.actions).to(action.dtype).reshape(action.shape))
         tensordict.set("demo", self.active.expand(action.shape).clone())
         return tensordict

@@ -32,6 +32,7 @@ from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_check
 from sgnav.config import validate_as
 from sgnav.envs.factory import make_env
 from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hierarchical
+from sgnav.sim.config import crowdnav_config
 from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
@@ -161,7 +162,7 @@ def train(cfg: DictConfig) -> Path:
     out = Path(tc.out)
 
     # Networks, losses, optimisers.
-    modules = build_modules(cfg.policy)
+    modules = build_modules(cfg.policy, heading=crowdnav_config(cfg.env).robot.has_heading)
     low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
     low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr, foreach=True)
     # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its

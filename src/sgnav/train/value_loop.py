@@ -23,6 +23,7 @@ from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_check
 from sgnav.config import validate_as
 from sgnav.envs.factory import base_env, make_env
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, env_transforms, lookahead_policy
+from sgnav.sim.config import crowdnav_config
 from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
@@ -68,7 +69,7 @@ def train_value(cfg: DictConfig) -> Path:
     dt, v_pref = float(cfg.env.time_step), float(cfg.env.robot_v_pref)
     discount = float(la.gamma) ** (dt * v_pref)
 
-    value = build_value(cfg.policy)
+    value = build_value(cfg.policy, crowdnav_config(cfg.env).robot.has_heading)
     target = copy.deepcopy(value).requires_grad_(False)
     opt = torch.optim.SGD(value.parameters(), lr=float(vc.lr), momentum=float(vc.momentum))
     rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
