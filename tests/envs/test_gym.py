@@ -20,6 +20,18 @@ def test_registered_env_passes_the_checker():
         check_env(env.unwrapped)
 
 
+def test_a_unicycle_passes_the_checker_with_its_heading():
+    from sgnav.sim.config import CrowdNavConfig
+    from sgnav.sim.drive import DriveConfig
+
+    env = gymnasium.make("sgnav/CrowdNav-v0", config=CrowdNavConfig(robot=DriveConfig("unicycle")))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*Box observation space (minimum|maximum) value is .*infinity")
+        check_env(env.unwrapped)
+    obs, _ = env.reset(seed=1000)
+    assert obs["robot_state"].shape == (9,) and obs["robot_state"][8] == pytest.approx(np.pi / 2)
+
+
 def test_reset_seed_is_the_scenario_seed():
     env = gymnasium.make("sgnav/CrowdNav-v0", num_humans=5)
     obs, info = env.reset(seed=1004)

@@ -23,7 +23,8 @@ class CrowdNavGymEnv(gymnasium.Env):
     machinery (one episode at a time has no batch to amortise it over).
     ``reset(seed=s)`` starts scenario seed s (CrowdNav's test case k is s = 1000 + k); later resets
     without a seed continue with s + 1, s + 2, ... (from 0 if no seed was ever given). Observations are a
-    dict of float32 arrays ``robot_state`` (8,) and ``human_states`` (N, 5); ``info`` carries
+    dict of float32 arrays ``robot_state`` (8,) ((9,) with a unicycle's or a differential drive's heading)
+    and ``human_states`` (N, 5); the actions index the kinematics' 81 commands; ``info`` carries
     ``outcome``, ``d_min`` (m), ``collision_obstacle`` and ``scenario_seed``.
     """
 
@@ -41,7 +42,7 @@ class CrowdNavGymEnv(gymnasium.Env):
         self._next_seed, self._scenario_seed = 0, None
         self.action_space = spaces.Discrete(self._sim.actions.shape[0])
         self.observation_space = spaces.Dict(
-            robot_state=spaces.Box(-np.inf, np.inf, (8,), np.float32),
+            robot_state=spaces.Box(-np.inf, np.inf, (9 if self._sim.drive.has_heading else 8,), np.float32),
             human_states=spaces.Box(-np.inf, np.inf, (num_humans, 5), np.float32),
         )
 
