@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -103,6 +103,19 @@ alpha: $(STAMP)
 		--out experiments/results/alpha
 	$(PY) -m sgnav.report trajectories $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt) \
 		--seed 1001 --out experiments/results/alpha/trajectories_seed1001.png
+
+# SG-HDRL on a unicycle robot (issue 27): the default recipe and budget, shipped beside the holonomic
+# checkpoints; then the kinematics table: every method on every kinematics it can drive.
+UNICYCLE_RUN ?= outputs/unicycle/sg_hdrl_seed0
+train-unicycle: $(STAMP)
+	$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 env.robot.kinematics=unicycle seed=0 train.out=$(UNICYCLE_RUN)
+	cp $(UNICYCLE_RUN)/best.pt experiments/checkpoints/sg_hdrl_circle5_unicycle.pt
+	cp $(UNICYCLE_RUN)/config.yaml experiments/checkpoints/sg_hdrl_circle5_unicycle.config.yaml
+	cp $(UNICYCLE_RUN)/log.csv.gz experiments/checkpoints/sg_hdrl_circle5_unicycle.log.csv.gz
+
+kinematics: $(STAMP)
+	$(PY) -m sgnav.report kinematics --policy orca $(foreach p,lm_sarl sarl sg_hdrl_l sg_hdrl,--policy $(p)=experiments/checkpoints/$(p)_circle5.pt) \
+		--policy sg_hdrl=experiments/checkpoints/sg_hdrl_circle5_unicycle.pt
 
 # The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
 scenarios: $(STAMP)

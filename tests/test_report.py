@@ -115,6 +115,24 @@ def test_curves_and_argument_errors(tmp_path):
     assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)
 
 
+def test_kinematics_cli_runs_each_policy_where_it_can_drive(tmp_path):
+    sarl, sg_hdrl = "sarl=experiments/checkpoints/sarl_circle5.pt", "sg_hdrl=experiments/checkpoints/sg_hdrl_circle5.pt"
+    kinds = ["--kinematics", "holonomic", "--kinematics", "unicycle"]
+    main(["kinematics", "--policy", "orca", "--policy", sarl, "--policy", sg_hdrl, *kinds, "--episodes", "2",
+          "--out", str(tmp_path)])  # fmt: skip
+    rows = list(csv.DictReader((tmp_path / "kinematics.csv").open()))
+    assert [(r["kinematics"], r["method"], r["trained_on"]) for r in rows] == [
+        ("holonomic", "orca", "-"), ("holonomic", "sarl", "holonomic"), ("holonomic", "sg_hdrl", "holonomic"),
+        ("unicycle", "orca", "-"), ("unicycle", "sarl", "holonomic"),
+    ]  # fmt: skip
+    md = (tmp_path / "kinematics.md").read_text()
+    assert "Not run here (trained for another robot): SG-HDRL (`experiments/checkpoints/sg_hdrl_circle5.pt`" in md
+    cfg = (tmp_path / "kinematics" / "unicycle" / "sarl" / "config.yaml").read_text()
+    assert "kinematics: unicycle" in cfg
+    with pytest.raises(SystemExit, match="--kinematics 'tank'"):
+        main(["kinematics", "--kinematics", "tank", "--out", str(tmp_path)])
+
+
 @pytest.mark.parametrize(
     "args, expected",
     [

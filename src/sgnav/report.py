@@ -186,6 +186,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("kinematics", "each method driving each robot kinematics on circle crossing (the kinematics table)")
+    p.add_argument(
+        "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
+    )
+    p.add_argument(
+        "--kinematics", action="append", default=None, help="holonomic | unicycle | diff_drive (default: all)"
+    )
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p = add("cross", "each learned method trained under one condition and tested under each", overrides=False)
     p.add_argument("--results", type=Path, default=Path("experiments/results"), help="the Table 1 sweeps' root")
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -292,6 +302,51 @@ def scenario_configs(args: argparse.Namespace) -> dict[str, dict]:
     return cfgs
 
 
+def kinematics_configs(args: argparse.Namespace) -> tuple[dict[str, dict], dict[str, list[str]]]:
+    """The eval configs of the kinematics table, ``{kinematics: {policy: (cfg, trained on)}}``, and the
+    policies each kinematics cannot run (SG-HDRL's checkpoints run on their own kinematics only)."""
+    from sgnav.checkpoint import load_checkpoint
+    from sgnav.eval.kinematics_table import INDEX_POLICIES
+    from sgnav.eval.tables import TABLE1_METHODS
+    from sgnav.sim.config import drive_config
+    from sgnav.sim.drive import KINEMATICS
+
+    policies = args.policy or [
+        (name, None if name == "orca" else str(SHIPPED / f"{name}_circle5.pt"))
+        for name, _ in TABLE1_METHODS
+        if name != "sg_hdrl_paper_hp"
+    ]
+    kinds = args.kinematics or list(KINEMATICS)
+    for kind in kinds:
+        if kind not in KINEMATICS:
+            raise SystemExit(f"--kinematics {kind!r}: expected one of {', '.join(KINEMATICS)}")
+    cfgs: dict[str, dict] = {kind: {} for kind in kinds}
+    skipped: dict[str, list[str]] = {kind: [] for kind in kinds}
+    labels = dict(TABLE1_METHODS)
+    for name, checkpoint in policies:
+        trained = "-"
+        if checkpoint is not None:
+            trained = drive_config(getattr(load_checkpoint(checkpoint).config.env, "robot", None)).kind
+        for kind in kinds:
+            if name in INDEX_POLICIES and kind != trained:
+                skipped[kind].append(f"{labels.get(name, name)} (`{checkpoint}`, {trained})")
+                continue
+            if name in cfgs[kind]:
+                raise SystemExit(f"--policy {name} given twice for the {kind} robot")
+            overrides = [
+                "env=circle_crossing",
+                f"env.robot.kinematics={kind}",
+                f"policy={name}",
+                f"checkpoint={checkpoint}" if checkpoint else "checkpoint=null",
+                f"eval.episodes={args.episodes}",
+                f"eval.seed={args.seed}",
+                "eval.progress=false",
+                *args.overrides,
+            ]
+            cfgs[kind][name] = (eval_config(overrides), trained)
+    return cfgs, skipped
+
+
 def run(args: argparse.Namespace) -> list[Path]:
     """Carry out one report command; returns the files written."""
     import matplotlib.pyplot as plt
@@ -386,6 +441,10 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.generalisation import generalisation_table
 
         written += [generalisation_table(scenario_configs(args), args.out), args.out / "scenarios.csv"]
+    elif args.command == "kinematics":
+        from sgnav.eval.kinematics_table import kinematics_table
+
+        written += [kinematics_table(*kinematics_configs(args), args.out), args.out / "kinematics.csv"]
     elif args.command == "cross":
         from sgnav.eval.tables import cross_table
 
