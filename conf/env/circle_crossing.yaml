@@ -11,6 +11,13 @@ robot:                     # how the robot's commands move it (sgnav.sim.drive)
   kinematics: holonomic    # holonomic (CrowdNav's: a world velocity) | unicycle (CrowdNav's: turn, then drive) | diff_drive (social-jym's: two wheel speeds)
   rotation_limit: 1.0471975511965976  # rad per step: the unicycle's largest turn (RGL's rotation_constraint, pi/3)
   wheel_base: 0.7          # m: the differential drive's distance between its wheels (social-jym's)
+sensor:                    # what the robot sees of the humans (sgnav.sim.sensor); the defaults: everything, exactly
+  fov: 6.283185307179586   # rad, the whole field of view, centred on the robot's heading (holonomic: its direction of motion)
+  range: null              # m: humans whose centre is farther are not seen (null: no limit)
+  occlusion: false         # true: a human behind another human or behind an obstacle edge is not seen
+  position_noise: 0.0      # m: standard deviation of the Gaussian noise on each seen position, per axis
+  velocity_noise: 0.0      # m/s: the same on each seen velocity
+  dropout: 0.0             # probability that a human in view is missed in a step
 human_radius: 0.3          # m
 human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)

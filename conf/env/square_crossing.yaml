@@ -11,6 +11,13 @@ robot:
   kinematics: holonomic
   rotation_limit: 1.0471975511965976
   wheel_base: 0.7
+sensor:
+  fov: 6.283185307179586
+  range: null
+  occlusion: false
+  position_noise: 0.0
+  velocity_noise: 0.0
+  dropout: 0.0
 human_radius: 0.3
 human_v_pref: 1.0
 circle_radius: 4.0

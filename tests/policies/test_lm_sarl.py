@@ -25,10 +25,10 @@ DISCOUNT = GAMMA ** (CFG.time_step * CFG.robot_v_pref)
 class HomingValue(nn.Module):
     """V(s) = 10 - distance to goal: a value whose greedy lookahead is easy to work out by hand."""
 
-    def maps(self, human_states):
+    def maps(self, human_states, mask=None):
         return None
 
-    def net(self, robot_state, human_states, local_map=None):
+    def net(self, robot_state, human_states, local_map=None, mask=None):
         return 10 - (robot_state[..., 0:2] - robot_state[..., 3:5]).norm(dim=-1, keepdim=True)
 
 
@@ -133,7 +133,7 @@ def test_query_env_policy_reads_the_true_next_states():
     with torch.no_grad():
         out = policy(td.clone())
         direct = OneStepLookahead(value, env.base_env.cfg, GAMMA, SCALE)(
-            td["robot_state"], td["human_states"], td["human_next_states"]
+            td["robot_state"], td["human_states"], td["human_mask"], td["human_next_states"]
         )
     torch.testing.assert_close(out["action_value"], direct[1])
 
@@ -155,11 +155,11 @@ def test_lookahead_moves_the_robot_by_the_env_kinematics(kind):
     humans_next = env.sim.human_pos + env.human_velocities() * cfg.time_step
 
     class Zero(HomingValue):
-        def net(self, robot_state, human_states, local_map=None):
+        def net(self, robot_state, human_states, local_map=None, mask=None):
             return torch.zeros(*robot_state.shape[:-1], 1, dtype=robot_state.dtype)
 
     nxt = torch.cat((humans_next, env.human_velocities(), env.sim.human_radius.unsqueeze(-1)), -1)
-    _, values = OneStepLookahead(Zero(), cfg, GAMMA, 1.0)(td["robot_state"], td["human_states"], nxt)
+    _, values = OneStepLookahead(Zero(), cfg, GAMMA, 1.0)(td["robot_state"], td["human_states"], None, nxt)
     td["action"] = torch.arange(81)
     reward = env.step(td)["next", "reward"].squeeze(-1)
     rows = torch.arange(81)

@@ -15,7 +15,11 @@ from sgnav.policies.attention import attention_reader
 from sgnav.sim.config import crowdnav_config
 from sgnav.sim.kinematics import action_velocities, subgoal_offsets
 
-OBSERVABLE = ("robot_state", "human_states", "human_history", "option_step", "subgoal_prev", "subgoal_prev_pos")
+OBSERVABLE = (
+    "robot_state", "human_states", "human_mask", "human_history", "human_history_mask", "option_step", "subgoal_prev",
+    "subgoal_prev_pos",
+)  # fmt: skip
+"""What a car's policy can read: the fleet's state tells every car where every other is (masks all True)."""
 """What a car can hand its policy: its own and the humans' states, their history, SG-HDRL's option state."""
 
 
@@ -63,10 +67,13 @@ class PolicyStepper:
             self.history.extend([humans] * self.frames)  # the first frame repeated, as CatFrames pads
         else:
             self.history.append(humans)
+        history = torch.stack(list(self.history), dim=1)
         td = TensorDict(
             robot_state=robot,
             human_states=humans,
-            human_history=torch.stack(list(self.history), dim=1),
+            human_mask=torch.ones(humans.shape[:2], dtype=torch.bool),
+            human_history=history,
+            human_history_mask=torch.ones(history.shape[:3], dtype=torch.bool),
             batch_size=[1],
         )
         if self.period is not None:

@@ -57,6 +57,16 @@ class RobotSchema:
 
 
 @dataclass(frozen=True)
+class SensorSchema:
+    fov: float = spec(gt=0, le=2 * math.pi, unit="rad")
+    range: float | None = spec(gt=0, unit="m")
+    occlusion: bool = spec()
+    position_noise: float = spec(ge=0, unit="m")
+    velocity_noise: float = spec(ge=0, unit="m/s")
+    dropout: float = spec(ge=0, lt=1)
+
+
+@dataclass(frozen=True)
 class HumanOrcaSchema:
     neighbor_dist: float = spec(gt=0, unit="m")
     max_neighbors: int = spec(ge=1)
@@ -161,6 +171,7 @@ class EnvSchema:
     robot_radius: float = spec(gt=0, unit="m")
     robot_v_pref: float = spec(gt=0, unit="m/s")
     robot: RobotSchema = spec()
+    sensor: SensorSchema = spec()
     human_radius: float = spec(gt=0, unit="m")
     human_v_pref: float = spec(gt=0, unit="m/s")
     circle_radius: float = spec(gt=0, unit="m")

@@ -38,7 +38,10 @@ class CrowdNavEnv(EnvBase):
     Specs:
         robot_state [B, 8]: goal (2), v_pref, position (2), velocity (2), radius (m, m/s); [B, 9] with
             the heading (rad) last for a unicycle or a differential drive (``config.robot``).
-        human_states [B, N, 5]: position (2), velocity (2), radius.
+        human_states [B, N, 5]: position (2), velocity (2), radius, of the humans the robot's sensor sees
+            (``config.sensor``, ``sgnav.sim.sensor``: field of view, range, occlusion, noise, dropout);
+            zeros for the others.
+        human_mask [B, N]: which humans are seen this step (bool; all of them by default).
         scenario_seed [B]: the scenario seed of the running episode.
         d_min [B, 1]: smallest surface distance of the robot to a human or an obstacle during the last
             step (m; inf before one).
@@ -103,6 +106,7 @@ class CrowdNavEnv(EnvBase):
         self.observation_spec = Composite(
             robot_state=Unbounded(shape=(*b, 9 if self.drive.has_heading else 8), dtype=self.dtype, **kw),
             human_states=Unbounded(shape=(*b, n, 5), dtype=self.dtype, **kw),
+            human_mask=Categorical(2, shape=(*b, n), dtype=torch.bool, **kw),
             scenario_seed=Unbounded(shape=b, dtype=torch.long, **kw),
             d_min=Unbounded(shape=(*b, 1), dtype=self.dtype, **kw),
             outcome=Categorical(len(Outcome), shape=(*b, 1), dtype=torch.long, **kw),
@@ -140,7 +144,9 @@ class CrowdNavEnv(EnvBase):
         """The scenario seed the next reset row will get."""
         return self._seed_offset + self._episodes_started
 
-    def _output(self, robot_state: torch.Tensor, human_states: torch.Tensor, **rest: torch.Tensor) -> TensorDict:
+    def _output(
+        self, robot_state: torch.Tensor, human_states: torch.Tensor, human_mask: torch.Tensor, **rest: torch.Tensor
+    ) -> TensorDict:
         """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, collision_obstacle,
         done flags, reward."""
         if self.cfg.obstacle_points:
@@ -152,6 +158,7 @@ class CrowdNavEnv(EnvBase):
             {
                 "robot_state": robot_state,
                 "human_states": human_states,
+                "human_mask": human_mask,
                 "scenario_seed": self._scenario_seed.clone(),
                 **rest,
             },
@@ -161,9 +168,9 @@ class CrowdNavEnv(EnvBase):
 
     def _observation(self, **flags: torch.Tensor) -> TensorDict:
         """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
-        robot_state, human_states = self.sim.observation(self.dtype)
+        robot_state, human_states, human_mask = self.sim.observation(self.dtype)
         last = {"d_min": self._d_min, "outcome": self._outcome, "collision_obstacle": self._hit_wall}
-        return self._output(robot_state, human_states, **{k: v.clone() for k, v in last.items()}, **flags)
+        return self._output(robot_state, human_states, human_mask, **{k: v.clone() for k, v in last.items()}, **flags)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         if tensordict is not None and "_reset" in tensordict.keys():
@@ -223,6 +230,7 @@ class CrowdNavEnv(EnvBase):
         return self._output(
             res.robot_state,
             res.human_states,
+            res.human_mask,
             d_min=res.d_min,
             outcome=res.outcome,
             collision_obstacle=res.collision_obstacle,

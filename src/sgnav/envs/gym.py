@@ -24,8 +24,9 @@ class CrowdNavGymEnv(gymnasium.Env):
     ``reset(seed=s)`` starts scenario seed s (CrowdNav's test case k is s = 1000 + k); later resets
     without a seed continue with s + 1, s + 2, ... (from 0 if no seed was ever given). Observations are a
     dict of float32 arrays ``robot_state`` (8,) ((9,) with a unicycle's or a differential drive's heading)
-    and ``human_states`` (N, 5); the actions index the kinematics' 81 commands; ``info`` carries
-    ``outcome``, ``d_min`` (m), ``collision_obstacle`` and ``scenario_seed``.
+    and ``human_states`` (N, 5) as the sensor sees them, ``human_mask`` (N,) int8 (1: seen); the actions
+    index the kinematics' 81 commands; ``info`` carries ``outcome``, ``d_min`` (m), ``collision_obstacle``
+    and ``scenario_seed``.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -44,11 +45,13 @@ class CrowdNavGymEnv(gymnasium.Env):
         self.observation_space = spaces.Dict(
             robot_state=spaces.Box(-np.inf, np.inf, (9 if self._sim.drive.has_heading else 8,), np.float32),
             human_states=spaces.Box(-np.inf, np.inf, (num_humans, 5), np.float32),
+            human_mask=spaces.MultiBinary(num_humans),
         )
 
     @staticmethod
-    def _obs(robot_state: torch.Tensor, human_states: torch.Tensor) -> dict[str, np.ndarray]:
-        return {"robot_state": robot_state[0].numpy(), "human_states": human_states[0].numpy()}
+    def _obs(robot_state: torch.Tensor, human_states: torch.Tensor, human_mask: torch.Tensor) -> dict[str, np.ndarray]:
+        mask = human_mask[0].numpy().astype(np.int8)
+        return {"robot_state": robot_state[0].numpy(), "human_states": human_states[0].numpy(), "human_mask": mask}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -74,7 +77,13 @@ class CrowdNavGymEnv(gymnasium.Env):
         info = {"outcome": outcome.name.lower(), "d_min": d_min, "scenario_seed": self._scenario_seed,
                 "collision_obstacle": bool(res.collision_obstacle.numpy()[0, 0])}  # fmt: skip
         terminated = outcome in (Outcome.SUCCESS, Outcome.COLLISION)
-        return self._obs(res.robot_state, res.human_states), reward, terminated, outcome == Outcome.TIMEOUT, info
+        return (
+            self._obs(res.robot_state, res.human_states, res.human_mask),
+            reward,
+            terminated,
+            outcome == Outcome.TIMEOUT,
+            info,
+        )
 
 
 def register_gym_env() -> None:

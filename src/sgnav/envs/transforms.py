@@ -1,5 +1,5 @@
-"""Environment transforms: the T+1-frame history of the humans, the subgoal clock of SG-HDRL, and the
-humans' true next states for CrowdNav's query_env lookahead."""
+"""Environment transforms: what the robot last saw of each human, the T+1-frame history of the humans,
+the subgoal clock of SG-HDRL, and the humans' true next states for CrowdNav's query_env lookahead."""
 
 from __future__ import annotations
 
@@ -12,16 +12,58 @@ from torchrl.envs import CatFrames, Compose, Transform, UnsqueezeTransform
 from sgnav.sim.kinematics import subgoal_offsets, subgoal_position
 
 
-def human_history(history: int = 3, in_key: str = "human_states", out_key: str = "human_history") -> Compose:
-    """Transform adding ``out_key`` [B, history + 1, N, 5]: frames t-history .. t, oldest first.
+class LastSeen(Transform):
+    """What the robot last saw of each human: ``human_last_seen`` [B, N, 5] (the human's state when last
+    seen, as ``human_states`` then reported it; zeros before it ever was), ``human_known`` [B, N] (seen at
+    least once this episode) and ``human_age`` [B, N] (steps since it was last seen: 0 while in view, inf
+    before it ever was). With a sensor that sees everyone these are ``human_states``, True and 0.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(
+            in_keys=["human_states", "human_mask"], out_keys=["human_last_seen", "human_known", "human_age"]
+        )
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        humans, mask = tensordict_reset["human_states"], tensordict_reset["human_mask"]
+        tensordict_reset.set("human_last_seen", humans.clone())
+        tensordict_reset.set("human_known", mask.clone())
+        age = torch.where(mask, 0.0, torch.inf).to(humans.dtype)
+        tensordict_reset.set("human_age", age)
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        humans, mask = next_tensordict["human_states"], next_tensordict["human_mask"]
+        last = torch.where(mask.unsqueeze(-1), humans, tensordict["human_last_seen"])
+        next_tensordict.set("human_last_seen", last)
+        next_tensordict.set("human_known", tensordict["human_known"] | mask)
+        next_tensordict.set("human_age", torch.where(mask, 0.0, tensordict["human_age"] + 1))
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        humans = observation_spec["human_states"]
+        observation_spec["human_last_seen"] = humans.clone()
+        observation_spec["human_known"] = observation_spec["human_mask"].clone()
+        observation_spec["human_age"] = Unbounded(shape=humans.shape[:-1], dtype=humans.dtype, device=humans.device)
+        return observation_spec
+
+
+def human_history(history: int = 3, out_key: str = "human_history") -> Compose:
+    """Transforms adding ``out_key`` [B, history + 1, N, 5]: frames t-history .. t, oldest first, of what
+    the robot last saw of each human (:class:`LastSeen`, whose keys come too), and ``<out_key>_mask``
+    [B, history + 1, N]: whether the human had been seen by that frame.
 
     After a reset the first frame is repeated (CatFrames' ``padding="same"``), per environment.
     """
     if isinstance(history, bool) or not isinstance(history, int) or history < 0:
         raise ValueError(f"history must be a non-negative integer, got {history!r}")
+    mask_key = f"{out_key}_mask"
     return Compose(
-        UnsqueezeTransform(-3, in_keys=[in_key], out_keys=[out_key]),
+        LastSeen(),
+        UnsqueezeTransform(-3, in_keys=["human_last_seen"], out_keys=[out_key]),
+        UnsqueezeTransform(-2, in_keys=["human_known"], out_keys=[mask_key]),
         CatFrames(N=history + 1, dim=-3, in_keys=[out_key], out_keys=[out_key]),
+        CatFrames(N=history + 1, dim=-2, in_keys=[mask_key], out_keys=[mask_key]),
     )
 
 

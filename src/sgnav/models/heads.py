@@ -33,8 +33,11 @@ class STGANetQ(nn.Module):
         self.encoder = STGANet(robot_dim, HUMAN_FEATURES, history, embed_dim, hidden_dim)
         self.head = mlp([hidden_dim + robot_dim + extra_dim, *head_sizes, num_actions])
 
-    def forward(self, robot_state: Tensor, human_history: Tensor, extra: Tensor | None = None) -> Tensor:
-        """robot_state [..., 8] ([..., 9] with the heading), human_history [..., T+1, N, 5], extra [..., extra_dim]
+    def forward(
+        self, robot_state: Tensor, human_history: Tensor, mask: Tensor | None = None, extra: Tensor | None = None
+    ) -> Tensor:
+        """robot_state [..., 8] ([..., 9] with the heading), human_history [..., T+1, N, 5], mask
+        [..., T+1, N] (bool: the human is known in that frame; None: all are), extra [..., extra_dim]
         -> Q [..., num_actions]."""
         if robot_state.shape[-1] != self.state_dim:
             raise ValueError(f"STGANetQ expects a robot_state of {self.state_dim} values, got {robot_state.shape[-1]}")
@@ -42,11 +45,11 @@ class STGANetQ(nn.Module):
             found = None if extra is None else extra.shape[-1]
             raise ValueError(f"STGANetQ expects {self.extra_dim} extra input features, got {found}")
         rf = robot_features(robot_state)
-        h, _ = self.encoder(rf, human_features(robot_state, human_history))
+        h, _ = self.encoder(rf, human_features(robot_state, human_history), mask)
         parts = (h, rf) if extra is None else (h, rf, extra)
         return self.head(torch.cat(parts, dim=-1))
 
-    def attention(self, robot_state: Tensor, human_history: Tensor) -> Tensor:
+    def attention(self, robot_state: Tensor, human_history: Tensor, mask: Tensor | None = None) -> Tensor:
         """The encoder's attention weights [..., T+1, N + 1] (robot first) for the inputs of :meth:`forward`."""
         rf = robot_features(robot_state)
-        return self.encoder(rf, human_features(robot_state, human_history))[1]
+        return self.encoder(rf, human_features(robot_state, human_history), mask)[1]

@@ -68,8 +68,11 @@ def joint_state(robot_state: Tensor, human_states: Tensor, heading: bool = False
     return torch.cat((robot.unsqueeze(-2).expand(*human.shape[:-1], SELF_FEATURES), human), -1)
 
 
-def local_maps(human_states: Tensor, cells: int = 4, cell_size: float = 1.0, channels: int = 3) -> Tensor:
-    """LM-SARL's map around each human: human_states [..., N, 5] -> [..., N, cells * cells * channels].
+def local_maps(
+    human_states: Tensor, cells: int = 4, cell_size: float = 1.0, channels: int = 3, mask: Tensor | None = None
+) -> Tensor:
+    """LM-SARL's map around each human: human_states [..., N, 5] -> [..., N, cells * cells * channels];
+    ``mask`` [..., N] (bool) leaves the humans not seen out of every map.
 
     The grid is centred on human i, axes along its velocity (the world axes when it stands still);
     cell index = cells * row + column, channels interleaved per cell as CrowdNav lays them out:
@@ -87,6 +90,8 @@ def local_maps(human_states: Tensor, cells: int = 4, cell_size: float = 1.0, cha
     ix = torch.floor(x / cell_size + cells / 2)
     iy = torch.floor(y / cell_size + cells / 2)
     others = ~torch.eye(n, dtype=torch.bool, device=human_states.device)
+    if mask is not None:
+        others = others & mask.unsqueeze(-2)  # human j appears in i's map only when seen
     inside = (ix >= 0) & (ix < cells) & (iy >= 0) & (iy < cells) & others
     index = torch.where(inside, cells * iy + ix, 0).long()
     member = nn.functional.one_hot(index, cells * cells).to(human_states.dtype) * inside.unsqueeze(-1)  # [..., i, j, K]
@@ -126,14 +131,21 @@ class SARLValue(nn.Module):
         self.attention_mlp = mlp([mlp1[-1] * (2 if global_state else 1), *attention, 1])
         self.mlp3 = mlp([mlp2[-1] + SELF_FEATURES, *mlp3, 1])
 
-    def forward(self, robot_state: Tensor, human_states: Tensor, local_map: Tensor | None = None) -> Tensor:
-        value, _ = self.value_and_attention(robot_state, human_states, local_map)
+    def forward(
+        self, robot_state: Tensor, human_states: Tensor, local_map: Tensor | None = None, mask: Tensor | None = None
+    ) -> Tensor:
+        value, _ = self.value_and_attention(robot_state, human_states, local_map, mask)
         return value
 
     def value_and_attention(
-        self, robot_state: Tensor, human_states: Tensor, local_map: Tensor | None = None
+        self,
+        robot_state: Tensor,
+        human_states: Tensor,
+        local_map: Tensor | None = None,
+        mask: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
-        """V [..., 1] and the attention weights over the humans [..., N]."""
+        """V [..., 1] and the attention weights over the humans [..., N]; ``mask`` [..., N] (bool, None: all)
+        pools over the seen humans only (weight 0 for the others; no crowd term when none is seen)."""
         found = 0 if local_map is None else local_map.shape[-1]
         if found != self.map_dim:
             raise ValueError(f"SARLValue expects local maps of {self.map_dim} features per human, got {found}")
@@ -142,7 +154,17 @@ class SARLValue(nn.Module):
             pairs = torch.cat((pairs, local_map.expand(*pairs.shape[:-1], self.map_dim)), -1)
         e = self.mlp1(pairs)
         f = self.mlp2(e)
-        att_in = torch.cat((e, e.mean(-2, keepdim=True).expand_as(e)), -1) if self.global_state else e
-        weights = torch.softmax(self.attention_mlp(att_in).squeeze(-1), -1)
+        if mask is None:
+            mean = e.mean(-2, keepdim=True)
+        else:
+            keep = mask.unsqueeze(-1).to(e.dtype)
+            mean = (e * keep).sum(-2, keepdim=True) / keep.sum(-2, keepdim=True).clamp_min(1.0)
+        att_in = torch.cat((e, mean.expand_as(e)), -1) if self.global_state else e
+        scores = self.attention_mlp(att_in).squeeze(-1)
+        if mask is not None:
+            scores = scores.masked_fill(~mask, -torch.inf)
+        weights = torch.softmax(scores, -1)
+        if mask is not None:
+            weights = torch.where(mask.any(-1, keepdim=True), weights, torch.zeros_like(weights))
         crowd = (weights.unsqueeze(-1) * f).sum(-2)
         return self.mlp3(torch.cat((pairs[..., 0, :SELF_FEATURES], crowd), -1)), weights

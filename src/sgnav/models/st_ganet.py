@@ -40,14 +40,19 @@ class GANet(nn.Module):
         self.proj = nn.Linear(dim, dim, bias=False)
         self.scale = 1.0 / math.sqrt(dim)
 
-    def forward(self, robot: Tensor, humans: Tensor) -> tuple[Tensor, Tensor]:
-        """robot [..., D], humans [..., N, D] -> embedding [..., D] and attention weights [..., N + 1].
+    def forward(self, robot: Tensor, humans: Tensor, mask: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """robot [..., D], humans [..., N, D], mask [..., N] (bool, False: not attended) -> embedding [..., D]
+        and attention weights [..., N + 1].
 
-        Weight 0 is the robot's attention to itself, weights 1.. those to the humans in input order.
+        Weight 0 is the robot's attention to itself, weights 1.. those to the humans in input order; a
+        masked-out human gets weight 0 and changes nothing.
         """
         nodes = torch.cat((robot.unsqueeze(-2), humans), dim=-2)
         q = self.query(robot).unsqueeze(-2)
         scores = (q * self.key(nodes)).sum(-1) * self.scale
+        if mask is not None:
+            keep = torch.cat((torch.ones_like(mask[..., :1]), mask), dim=-1)
+            scores = scores.masked_fill(~keep, -torch.inf)
         weights = torch.softmax(scores, dim=-1)
         pooled = (weights.unsqueeze(-1) * self.value(nodes)).sum(-2)
         return self.proj(pooled), weights
@@ -75,8 +80,9 @@ class STGANet(nn.Module):
         self.lstm = nn.LSTM(embed_dim, hidden_dim, batch_first=True)
         self.hidden_dim = hidden_dim
 
-    def forward(self, robot: Tensor, human_history: Tensor) -> tuple[Tensor, Tensor]:
-        """Returns h [..., hidden] and the attention weights [..., T+1, N + 1] (robot first)."""
+    def forward(self, robot: Tensor, human_history: Tensor, mask: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """Returns h [..., hidden] and the attention weights [..., T+1, N + 1] (robot first); ``mask``
+        [..., T+1, N] (bool) leaves out the humans not known in a frame."""
         frames = human_history.shape[-3]
         if frames != self.history + 1:
             raise ValueError(
@@ -84,7 +90,8 @@ class STGANet(nn.Module):
             )
         r = self.robot_encoder(robot)
         h = self.human_encoder(human_history)
-        slices, weights = zip(*(g(r, h[..., k, :, :]) for k, g in enumerate(self.ganets)), strict=True)
+        masks = [None if mask is None else mask[..., k, :] for k in range(frames)]
+        slices, weights = zip(*(g(r, h[..., k, :, :], masks[k]) for k, g in enumerate(self.ganets)), strict=True)
         seq = torch.stack(slices, dim=-2)
         batch = seq.shape[:-2]
         _, (h_n, _) = self.lstm(seq.reshape(-1, frames, seq.shape[-1]))

@@ -19,7 +19,9 @@ def attention_reader(policy: TensorDictModuleBase) -> Callable[[TensorDictBase],
     for m in policy.modules():
         if isinstance(m, TensorDictModule) and isinstance(m.module, STGANetQ) and "action_value" in m.out_keys:
             net = m.module
-            return lambda td: net.attention(td["robot_state"], td["human_history"])[..., -1, 1:]
+            return lambda td: net.attention(td["robot_state"], td["human_history"], td["human_history_mask"])[
+                ..., -1, 1:
+            ]
         if isinstance(m, OneStepLookahead):
 
             def sarl_attention(td: TensorDictBase, value=m.value) -> torch.Tensor:

@@ -10,6 +10,7 @@ humans' current velocities, goal test on the end position), which is exact for e
 
 from __future__ import annotations
 
+import torch
 from omegaconf import DictConfig
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import Tensor, nn
@@ -27,7 +28,7 @@ from sgnav.sim.kinematics import closest_approach
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 
 VALUE_POLICIES = ("lm_sarl", "sarl")
-STATE_KEYS = ["robot_state", "human_states"]
+STATE_KEYS = ["robot_state", "human_states", "human_mask"]
 
 
 class StateValue(nn.Module):
@@ -48,12 +49,13 @@ class StateValue(nn.Module):
             heading=heading,
         )
 
-    def maps(self, human_states: Tensor) -> Tensor | None:
-        """The local maps [..., N, M] of these humans, None for SARL."""
-        return None if self.map is None else local_maps(human_states, *self.map)
+    def maps(self, human_states: Tensor, mask: Tensor | None = None) -> Tensor | None:
+        """The local maps [..., N, M] of these humans (the seen ones, with ``mask`` [..., N]), None for SARL."""
+        return None if self.map is None else local_maps(human_states, *self.map, mask=mask)
 
-    def forward(self, robot_state: Tensor, human_states: Tensor) -> Tensor:
-        return self.net(robot_state, human_states, self.maps(human_states))
+    def forward(self, robot_state: Tensor, human_states: Tensor, mask: Tensor | None = None) -> Tensor:
+        """V [..., 1]; ``mask`` [..., N] (bool): the humans seen (None: all)."""
+        return self.net(robot_state, human_states, self.maps(human_states, mask), mask)
 
 
 class OneStepLookahead(nn.Module):
@@ -76,10 +78,15 @@ class OneStepLookahead(nn.Module):
         self.register_buffer("actions", commands.float())
 
     def forward(
-        self, robot_state: Tensor, human_states: Tensor, human_next: Tensor | None = None
+        self,
+        robot_state: Tensor,
+        human_states: Tensor,
+        human_mask: Tensor | None = None,
+        human_next: Tensor | None = None,
     ) -> tuple[Tensor, Tensor]:
-        """robot_state [B, 8] (or [B, 9] with the heading), human_states [B, N, 5], human_next [B, N, 5] or None
-        -> action [B], values [B, 81]."""
+        """robot_state [B, 8] (or [B, 9] with the heading), human_states [B, N, 5], human_mask [B, N] (bool: the
+        humans seen; None: all), human_next [B, N, 5] or None -> action [B], values [B, 81]. The humans not
+        seen take no part: neither in the step's collision and discomfort nor in V(s')."""
         dt, scene = self.cfg.time_step, self.cfg.scene
         goal, pos, radius = robot_state[..., 0:2], robot_state[..., 3:5], robot_state[..., 7]
         b_shape = robot_state.shape[:-1]
@@ -95,6 +102,8 @@ class OneStepLookahead(nn.Module):
         rel_pos = (human_states[..., 0:2] - pos.unsqueeze(-2)).unsqueeze(-3)  # [B, 1, N, 2]
         rel_vel = human_states[..., 2:4].unsqueeze(-3) - vel.unsqueeze(-2)  # [B, A, N, 2]
         surface = closest_approach(rel_pos, rel_vel, dt) - human_states[..., 4].unsqueeze(-2) - radius[..., None, None]
+        if human_mask is not None:
+            surface = surface.masked_fill(~human_mask.unsqueeze(-2), torch.inf)
         d_min = surface.amin(-1)
         reached = (end - goal.unsqueeze(-2)).norm(dim=-1) < scene.robot_radius
         no_timeout = d_min.new_zeros(d_min.shape, dtype=bool)
@@ -110,8 +119,9 @@ class OneStepLookahead(nn.Module):
         if heading is not None:
             next_robot[..., 8] = heading
         humans = human_next.unsqueeze(-3).expand(*b_shape, n_act, *human_next.shape[-2:])
-        maps = self.value.maps(human_next)
-        v_next = self.value.net(next_robot, humans, None if maps is None else maps.unsqueeze(-3)).squeeze(-1)
+        maps = self.value.maps(human_next, human_mask)
+        mask = None if human_mask is None else human_mask.unsqueeze(-2).expand(*b_shape, n_act, human_mask.shape[-1])
+        v_next = self.value.net(next_robot, humans, None if maps is None else maps.unsqueeze(-3), mask).squeeze(-1)
         values = self.reward_scale * reward + self.discount * v_next * (~terminal)
         return values.argmax(-1), values
 

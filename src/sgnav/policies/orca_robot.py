@@ -31,8 +31,9 @@ class OrcaRobot(nn.Module):
         self.env_cfg, self.safety_space = env_cfg, float(safety_space)
         self.obstacles = ObstacleSet(env_cfg.scene.obstacles) if env_cfg.scene.obstacles else None
 
-    def forward(self, robot_state: Tensor, human_states: Tensor) -> Tensor:
-        """robot_state [B, 8], human_states [B, N, 5] -> velocity [B, 2] (m/s)."""
+    def forward(self, robot_state: Tensor, human_states: Tensor, human_mask: Tensor | None = None) -> Tensor:
+        """robot_state [B, 8] (or [B, 9]), human_states [B, N, 5], human_mask [B, N] (bool: the humans seen,
+        the only ones it avoids; None: all) -> velocity [B, 2] (m/s)."""
         orca, margin = self.env_cfg.orca, self.env_cfg.orca.radius_margin + self.safety_space
         goal, v_pref, pos, vel, radius = robot_state[..., :8].split([2, 1, 2, 2, 1], dim=-1)
         n = human_states.shape[-2]
@@ -43,7 +44,7 @@ class OrcaRobot(nn.Module):
         speed = torch.cat((v_pref, v_pref.new_ones(*v_pref.shape[:-1], n)), -1)
         # Only the robot's row is needed: the humans' rows see nobody and cost a trivial solve.
         sees = torch.zeros(*pos.shape[:-1], n + 1, n + 1, dtype=torch.bool, device=pos.device)
-        sees[..., 0, 1:] = True
+        sees[..., 0, 1:] = True if human_mask is None else human_mask
         new_vel = orca_velocities(
             all_pos,
             all_vel,
@@ -77,7 +78,9 @@ def build_orca(policy_cfg: DictConfig, env_cfg: CrowdNavConfig, checkpoint: str 
     """ORCA robot; ``policy_cfg.safety_space`` (m) widens every ORCA radius."""
     _no_checkpoint("orca", checkpoint)
     return TensorDictModule(
-        OrcaRobot(env_cfg, float(policy_cfg.safety_space)), in_keys=["robot_state", "human_states"], out_keys=["action"]
+        OrcaRobot(env_cfg, float(policy_cfg.safety_space)),
+        in_keys=["robot_state", "human_states", "human_mask"],
+        out_keys=["action"],
     )
 
 

@@ -20,7 +20,7 @@ from sgnav.sim.config import CrowdNavConfig, check_kinematics
 from sgnav.sim.kinematics import subgoal_offsets
 
 NUM_ACTIONS = 81
-OBS_KEYS = ["robot_state", "human_history"]
+OBS_KEYS = ["robot_state", "human_history", "human_history_mask"]
 
 
 class HoldSubgoal(nn.Module):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -11,10 +12,11 @@ from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig, with_walls
+from sgnav.sim.sensor import SensorConfig
 
 __all__ = [
     "CrowdNavConfig", "crowdnav_config", "DiversityConfig", "DriveConfig", "HumanModelConfig", "OrcaConfig",
-    "RewardConfig", "ScenarioConfig", "SfmConfig",
+    "RewardConfig", "ScenarioConfig", "SensorConfig", "SfmConfig",
 ]  # fmt: skip
 
 
@@ -36,6 +38,8 @@ class CrowdNavConfig:
     humans: HumanModelConfig = field(default_factory=HumanModelConfig)
     robot: DriveConfig = field(default_factory=DriveConfig)
     """The robot's kinematics (``sgnav.sim.drive``); its radius is the scene's, its top speed ``robot_v_pref``."""
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    """What the robot sees of the humans (``sgnav.sim.sensor``); by default everything, exactly."""
 
 
 def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
@@ -107,6 +111,21 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         diversity=diversity,
         humans=humans,
         robot=drive_config(getattr(env_cfg, "robot", None)),
+        sensor=sensor_config(getattr(env_cfg, "sensor", None)),
+    )
+
+
+def sensor_config(sensor_cfg: Any) -> SensorConfig:
+    """The ``env.sensor`` block; configs saved before it existed see everything exactly."""
+    if sensor_cfg is None:
+        return SensorConfig()
+    return SensorConfig(
+        fov=float(sensor_cfg.fov),
+        range=math.inf if sensor_cfg.range is None else float(sensor_cfg.range),
+        occlusion=bool(sensor_cfg.occlusion),
+        position_noise=float(sensor_cfg.position_noise),
+        velocity_noise=float(sensor_cfg.velocity_noise),
+        dropout=float(sensor_cfg.dropout),
     )
 
 

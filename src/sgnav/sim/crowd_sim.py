@@ -32,6 +32,7 @@ from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, check_walls, generate_scenes
+from sgnav.sim.sensor import observe, visible
 from sgnav.sim.sfm import sample_edges, sfm_velocities
 
 STATE_DTYPE = torch.float64
@@ -51,8 +52,9 @@ class StepResult:
     """What one step returns, fresh tensors of shape [B, 1] except the observations: outcome codes
     (``Outcome``, int64), reward and d_min (m, smallest surface distance of the robot to a human or an
     obstacle during the step) in the observation dtype, terminated (success or collision), truncated
-    (time-out) and done (bool); robot_state [B, 8] and human_states [B, N, 5]; collision_obstacle [B, 1]
-    (bool: the step's collision touches an obstacle, whether or not also a human)."""
+    (time-out) and done (bool); robot_state [B, 8] (or [B, 9]) and human_states [B, N, 5] as the robot's
+    sensor reports them; collision_obstacle [B, 1] (bool: the step's collision touches an obstacle, whether
+    or not also a human); human_mask [B, N] (bool: the human is seen, ``sgnav.sim.sensor``)."""
 
     outcome: Tensor
     reward: Tensor
@@ -63,6 +65,7 @@ class StepResult:
     robot_state: Tensor
     human_states: Tensor
     collision_obstacle: Tensor
+    human_mask: Tensor
 
 
 def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -89,7 +92,8 @@ class CrowdSim:
 
     Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius, then
     the heading (rad) where the kinematics has one ([B, 9]); ``human_states`` [B, N, 5] = position (2),
-    velocity (2), radius (m, m/s).
+    velocity (2), radius (m, m/s) of the humans the sensor (``cfg.sensor``) sees, zeros for the others;
+    ``human_mask`` [B, N] says which (all by default). ``scenario_seed`` [B] (int64) keys the sensor's draws.
     """
 
     def __init__(
@@ -136,6 +140,8 @@ class CrowdSim:
         to_goal = self.robot_goal - self.robot_start
         self.start_heading = float(torch.atan2(to_goal[1], to_goal[0]))
         self.robot_heading = torch.full((b,), self.start_heading, **kw)
+        self.sensor = cfg.sensor
+        self.scenario_seed = torch.zeros(b, dtype=torch.long, device=self.device)
         self.steps = torch.zeros(b, dtype=torch.long, device=self.device)
         self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
         self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
@@ -222,6 +228,7 @@ class CrowdSim:
             h_hs[idx] = _facing_the_goal(sc.human_pos, sc.human_goal)
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
             self.robot_heading[rows] = self.start_heading
+            self.scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
             return
         kw = {"device": self.device, "dtype": STATE_DTYPE}
         targets = (
@@ -241,6 +248,7 @@ class CrowdSim:
         self.robot_pos[rows] = self.robot_start
         self.robot_vel[rows] = 0
         self.robot_heading[rows] = self.start_heading
+        self.scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
         self.steps[rows] = 0
 
     def set_state(self, **values: Tensor | None) -> None:
@@ -254,8 +262,19 @@ class CrowdSim:
                 raise ValueError(f"set_state: {name} must have shape {tuple(target.shape)}, got {tuple(value.shape)}")
             target.copy_(value.to(device=self.device, dtype=target.dtype))
 
-    def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
-        """``robot_state`` [B, 8] (or [B, 9] with the heading) and ``human_states`` [B, N, 5] in ``dtype``."""
+    def sense(self, human_states: Tensor) -> tuple[Tensor, Tensor]:
+        """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
+        if self.sensor.exact:
+            return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
+        seen = visible(
+            self.sensor, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius,
+            self.edges if self.sensor.occlusion else None,
+        )  # fmt: skip
+        return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
+
+    def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor]:
+        """``robot_state`` [B, 8] (or [B, 9] with the heading), the sensed ``human_states`` [B, N, 5] in
+        ``dtype`` and ``human_mask`` [B, N]."""
         b = self.num_envs
         robot_state = torch.cat(
             (
@@ -269,7 +288,7 @@ class CrowdSim:
             dim=-1,
         )
         human_states = torch.cat((self.human_pos, self.human_vel, self.human_radius.unsqueeze(-1)), dim=-1)
-        return robot_state.to(dtype), human_states.to(dtype)
+        return robot_state.to(dtype), *self.sense(human_states.to(dtype))
 
     def human_velocities(self) -> Tensor:
         """The humans' velocities [B, N, 2] (m/s) for the current state, each by its model."""
@@ -359,6 +378,11 @@ class CrowdSim:
             command = clip_command(self.drive, command, self.cfg.robot_v_pref)
             robot_vel, heading = move(self.drive, self.robot_heading, command, self.cfg.time_step)
             self.robot_heading.copy_(heading)
+        elif not self.sensor.exact:  # a holonomic robot's sensor faces where it moves
+            moving = torch.linalg.vector_norm(robot_vel, dim=-1) > 0
+            self.robot_heading.copy_(
+                torch.where(moving, torch.atan2(robot_vel[:, 1], robot_vel[:, 0]), self.robot_heading)
+            )
         if self._state_np is not None:
             return self._step_kernel(robot_vel, dtype)
         return self._step_torch(robot_vel, dtype)
@@ -408,8 +432,9 @@ class CrowdSim:
         if self.drive.has_heading:
             robot_state = torch.cat((robot_state, self.robot_heading.to(dtype).unsqueeze(-1)), dim=-1)
         arrays = (outcome, reward, d_min, *flags[:3])
-        return StepResult(*(torch.from_numpy(a) for a in arrays), robot_state, torch.from_numpy(human_states),
-                          torch.from_numpy(flags[3]))  # fmt: skip
+        humans, mask = self.sense(torch.from_numpy(human_states))
+        return StepResult(*(torch.from_numpy(a) for a in arrays), robot_state, humans, torch.from_numpy(flags[3]),
+                          mask)  # fmt: skip
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step
@@ -440,5 +465,6 @@ class CrowdSim:
         truncated = outcome == Outcome.TIMEOUT
         col = (reward.unsqueeze(-1).to(dtype), d_min.unsqueeze(-1).to(dtype))
         hit_wall = (outcome == Outcome.COLLISION) & (wall < 0).unsqueeze(-1)
-        obs = self.observation(dtype)
-        return StepResult(outcome, *col, terminated, truncated, terminated | truncated, *obs, hit_wall)
+        robot_state, humans, mask = self.observation(dtype)
+        return StepResult(outcome, *col, terminated, truncated, terminated | truncated, robot_state, humans, hit_wall,
+                          mask)  # fmt: skip

@@ -39,7 +39,7 @@ class OrcaDemonstrator(TensorDictModuleBase):
 
     def __init__(self, env_cfg: CrowdNavConfig, safety_space: float, actions: Tensor) -> None:
         super().__init__()
-        self.in_keys = ["robot_state", "human_states", "action"]
+        self.in_keys = ["robot_state", "human_states", "human_mask", "action"]
         self.out_keys = ["action", "demo"]
         self.orca, self.cfg = OrcaRobot(env_cfg, safety_space), env_cfg
         self.register_buffer("actions", actions.clone())
@@ -49,7 +49,7 @@ class OrcaDemonstrator(TensorDictModuleBase):
         action = tensordict["action"]
         if bool(self.active):
             robot_state = tensordict["robot_state"]
-            velocity = self.orca(robot_state, tensordict["human_states"])
+            velocity = self.orca(robot_state, tensordict["human_states"], tensordict["human_mask"])
             cfg = self.cfg
             if cfg.robot.has_heading:  # the ORCA velocity followed by the kinematics' heading controller
                 velocity = track(cfg.robot, robot_state[..., 8], velocity, cfg.robot_v_pref, cfg.time_step)

@@ -55,16 +55,18 @@ def collect_demonstrations(
         td = env.reset()
         steps, alive = [], torch.ones(batch, dtype=torch.bool)
         while alive.any():
-            td["action"] = orca(td["robot_state"], td["human_states"])
+            td["action"] = orca(td["robot_state"], td["human_states"], td["human_mask"])
             out = env.step(td)
             nxt = out["next"]
             steps.append(
                 TensorDict(
                     robot_state=td["robot_state"],
                     human_states=td["human_states"],
+                    human_mask=td["human_mask"],
                     next=TensorDict(
                         robot_state=nxt["robot_state"],
                         human_states=nxt["human_states"],
+                        human_mask=nxt["human_mask"],
                         reward=nxt["reward"] * reward_scale,
                         terminated=nxt["terminated"],
                     ),
@@ -74,7 +76,7 @@ def collect_demonstrations(
                 )
             )
             alive &= ~nxt["done"].squeeze(-1)
-            td = nxt.select("robot_state", "human_states")
+            td = nxt.select("robot_state", "human_states", "human_mask")
         traj = torch.stack(steps, dim=1)  # [batch, S]
         ret = torch.zeros(batch, 1, dtype=traj["next", "reward"].dtype)
         targets = torch.zeros_like(traj["next", "reward"])
@@ -94,14 +96,16 @@ def collect_demonstrations(
 def pretrain(
     value: nn.Module, demos: TensorDict, *, epochs: int, lr: float, momentum: float, batch_size: int
 ) -> list[float]:
-    """Regress ``value(robot_state, human_states)`` on ``value_target`` by MSE with SGD; mean loss per epoch."""
+    """Regress ``value(robot_state, human_states, human_mask)`` on ``value_target`` by MSE with SGD; mean loss
+    per epoch."""
     opt = torch.optim.SGD(value.parameters(), lr=lr, momentum=momentum)
     losses = []
     for _ in range(int(epochs)):
         total, count = 0.0, 0
         for idx in torch.randperm(demos.shape[0]).split(int(batch_size)):
             batch = demos[idx]
-            loss = nn.functional.mse_loss(value(batch["robot_state"], batch["human_states"]), batch["value_target"])
+            v = value(batch["robot_state"], batch["human_states"], batch["human_mask"])
+            loss = nn.functional.mse_loss(v, batch["value_target"])
             opt.zero_grad()
             loss.backward()
             opt.step()

@@ -35,7 +35,8 @@ log = logging.getLogger("sgnav.train")
 TRANSITION_KEYS = [
     "robot_state",
     "human_states",
-    *(("next", k) for k in ("robot_state", "human_states", "reward", "terminated")),
+    "human_mask",
+    *(("next", k) for k in ("robot_state", "human_states", "human_mask", "reward", "terminated")),
 ]
 
 
@@ -45,9 +46,9 @@ def td_update(
     """One MSE step of V(s) towards r + discount * V_target(s') * (1 - terminated); returns the loss."""
     nxt = batch["next"]
     with torch.no_grad():
-        v_next = target(nxt["robot_state"], nxt["human_states"])
+        v_next = target(nxt["robot_state"], nxt["human_states"], nxt["human_mask"])
         y = nxt["reward"] + discount * v_next * (~nxt["terminated"])
-    loss = nn.functional.mse_loss(value(batch["robot_state"], batch["human_states"]), y)
+    loss = nn.functional.mse_loss(value(batch["robot_state"], batch["human_states"], batch["human_mask"]), y)
     opt.zero_grad()
     loss.backward()
     nn.utils.clip_grad_norm_(value.parameters(), grad_clip)
