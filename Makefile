@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -116,6 +116,10 @@ train-unicycle: $(STAMP)
 kinematics: $(STAMP)
 	$(PY) -m sgnav.report kinematics --policy orca $(foreach p,lm_sarl sarl sg_hdrl_l sg_hdrl,--policy $(p)=experiments/checkpoints/$(p)_circle5.pt) \
 		--policy sg_hdrl=experiments/checkpoints/sg_hdrl_circle5_unicycle.pt
+
+# The sensing table: the shipped policies, zero-shot, through limited and noisy sensors (experiments/results/sensing.md).
+sensing: $(STAMP)
+	$(PY) -m sgnav.report sensing
 
 # The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
 scenarios: $(STAMP)

@@ -115,6 +115,16 @@ def test_curves_and_argument_errors(tmp_path):
     assert parse_policy("sg_hdrl=a.pt") == ("sg_hdrl", "a.pt") and parse_policy("orca") == ("orca", None)
 
 
+def test_sensing_cli_writes_its_own_table(tmp_path):
+    main(["sensing", "--policy", "orca", "--scene", "sensor_occlusion", "--episodes", "2", "--out", str(tmp_path)])
+    md = (tmp_path / "sensing.md").read_text()
+    assert md.startswith("# Limited and noisy sensing\n") and "`env=sensor_occlusion`" in md
+    assert "None of the learned methods was trained with limited sensing" in md
+    cfg = (tmp_path / "sensing" / "sensor_occlusion" / "orca" / "config.yaml").read_text()
+    assert "occlusion: true" in cfg
+    assert not (tmp_path / "scenarios.md").exists()
+
+
 def test_kinematics_cli_runs_each_policy_where_it_can_drive(tmp_path):
     sarl, sg_hdrl = "sarl=experiments/checkpoints/sarl_circle5.pt", "sg_hdrl=experiments/checkpoints/sg_hdrl_circle5.pt"
     kinds = ["--kinematics", "holonomic", "--kinematics", "unicycle"]

@@ -186,6 +186,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("sensing", "shipped policies, zero-shot, through limited and noisy sensors (the sensing table)")
+    p.add_argument(
+        "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
+    )
+    p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every sensor_* one)")
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p = add("kinematics", "each method driving each robot kinematics on circle crossing (the kinematics table)")
     p.add_argument(
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
@@ -268,10 +276,11 @@ def table2_configs(args: argparse.Namespace) -> dict[str, dict]:
     return cfgs
 
 
-def scenario_configs(args: argparse.Namespace) -> dict[str, dict]:
-    """The eval configs of the generalisation table, ``{scene: {policy: cfg}}``: each ``--policy`` (default:
-    the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene`` (default: every new one)."""
-    from sgnav.eval.generalisation import SCENES
+def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict[str, dict]:
+    """The eval configs of a generalisation table (``table``: scenarios or sensing), ``{scene: {policy: cfg}}``:
+    each ``--policy`` (default: the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene``
+    (default: every one of the table's)."""
+    from sgnav.eval.generalisation import TABLES
     from sgnav.eval.tables import TABLE1_METHODS
 
     policies = args.policy or [
@@ -284,7 +293,7 @@ def scenario_configs(args: argparse.Namespace) -> dict[str, dict]:
         if names.count(name) > 1:
             raise SystemExit(f"--policy {name} given twice")
     cfgs: dict[str, dict] = {}
-    for scene in args.scene or [option for option, _ in SCENES]:
+    for scene in args.scene or [option for option, _ in TABLES[table][1]]:
         cfgs[scene] = {
             name: eval_config(
                 [
@@ -441,6 +450,11 @@ def run(args: argparse.Namespace) -> list[Path]:
         from sgnav.eval.generalisation import generalisation_table
 
         written += [generalisation_table(scenario_configs(args), args.out), args.out / "scenarios.csv"]
+    elif args.command == "sensing":
+        from sgnav.eval.generalisation import generalisation_table
+
+        cfgs = scenario_configs(args, "sensing")
+        written += [generalisation_table(cfgs, args.out, "sensing"), args.out / "sensing.csv"]
     elif args.command == "kinematics":
         from sgnav.eval.kinematics_table import kinematics_table
 

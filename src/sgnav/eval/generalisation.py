@@ -28,6 +28,19 @@ SCENES = (
     ("mixed_humans", "circle crossing, a mixed crowd (ORCA / SFM / linear, half of it sees the robot)"),
 )
 """The scenes of the table: ``conf/env/<option>.yaml`` and how the table names it."""
+SENSING = (
+    ("sensor_fov", "circle crossing, a 120° field of view"),
+    ("sensor_range", "circle crossing, a 4 m range"),
+    ("sensor_occlusion", "circle crossing, occlusion by humans"),
+    ("sensor_noise", "circle crossing, noise (0.1 m, 0.1 m/s) and 10% dropout"),
+    ("sensor_onboard", "circle crossing, an onboard sensor (120°, 4 m, occlusion, noise, dropout)"),
+)
+"""The sensing table's conditions (``env.sensor``): the robot sees less than every human exactly."""
+TABLES = {
+    "scenarios": ("Generalisation to other scenes and humans", SCENES),
+    "sensing": ("Limited and noisy sensing", SENSING),
+}
+"""Each table this module writes: its title and its scenes."""
 
 CSV_KEYS = (
     "success_rate",
@@ -54,9 +67,13 @@ def _row(method: str, metrics: dict, ci: dict) -> str:
     )
 
 
-def generalisation_markdown(scenes: dict[str, dict[str, tuple[dict, dict]]], checkpoints: dict[str, str | None]) -> str:
-    """The markdown for ``{scene option: {method: (metrics.json dict, outcome_intervals)}}``."""
-    labels = dict(SCENES)
+def generalisation_markdown(
+    scenes: dict[str, dict[str, tuple[dict, dict]]], checkpoints: dict[str, str | None], table: str = "scenarios"
+) -> str:
+    """The markdown of ``table`` (one of :data:`TABLES`) for ``{scene option: {method: (metrics.json dict,
+    outcome_intervals)}}``."""
+    title, known = TABLES[table]
+    labels = dict(known)
     blocks = []
     for scene, methods in scenes.items():
         first = next(iter(methods.values()))[0]
@@ -77,25 +94,34 @@ def generalisation_markdown(scenes: dict[str, dict[str, tuple[dict, dict]]], che
         f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over "
         "successful episodes.\n"
     )
-    return "# Generalisation to other scenes and humans\n\n" + "\n\n".join(blocks) + "\n" + notes
+    if table == "sensing":
+        notes += (
+            "\nNone of the learned methods was trained with limited sensing: each sees only the humans its "
+            "sensor reports (ST-GANet attends over the humans seen so far, each as last seen; LM-SARL and "
+            "SARL over those seen now; ORCA avoids those seen now).\n"
+        )
+    return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
-def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path) -> Path:
-    """Evaluate ``{scene option: {method: eval cfg}}`` (results under ``out/scenarios/<scene>/<method>/``),
-    then write ``out/scenarios.md`` and ``out/scenarios.csv``; returns the markdown path."""
+def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path, table: str = "scenarios") -> Path:
+    """Evaluate ``{scene option: {method: eval cfg}}`` (results under ``out/<table>/<scene>/<method>/``),
+    then write ``out/<table>.md`` and ``out/<table>.csv``; returns the markdown path. ``table``: one of
+    :data:`TABLES`."""
+    if table not in TABLES:
+        raise ValueError(f"unknown table {table!r}; expected one of {', '.join(TABLES)}")
     out = Path(out)
     scenes: dict[str, dict[str, tuple[dict, dict]]] = {}
     checkpoints: dict[str, str | None] = {}
     for scene, methods in cfgs.items():
         scenes[scene] = {}
         for method, cfg in methods.items():
-            cfg.eval.out = str(out / "scenarios" / scene / method)
+            cfg.eval.out = str(out / table / scene / method)
             metrics = evaluate(cfg)
             scenes[scene][method] = (metrics, outcome_intervals(Path(cfg.eval.out) / "episodes.csv"))
             checkpoints[method] = cfg.checkpoint
-    md = out / "scenarios.md"
-    md.write_text(generalisation_markdown(scenes, checkpoints))
-    with (out / "scenarios.csv").open("w", newline="") as f:
+    md = out / f"{table}.md"
+    md.write_text(generalisation_markdown(scenes, checkpoints, table))
+    with (out / f"{table}.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["scene", "method", *CSV_KEYS, "success_ci_lo", "success_ci_hi"])
         for scene, methods in scenes.items():
