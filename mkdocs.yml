@@ -29,6 +29,8 @@ nav:
       - Table 2 (generalisation): results/table2.md
       - Table 2 under the paper's conditions: results/table2-paper.md
       - Other scenes (zero-shot): results/scenarios.md
+      - Limited sensing (zero-shot): results/sensing.md
+      - Robot kinematics: results/kinematics.md
       - The training runs: results/runs.md
   - Benchmarks: benchmarks.md
   - Real cars:
