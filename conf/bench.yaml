@@ -32,8 +32,8 @@ bench:
   train_collectors: [sync, async]   # one process, or collection in a second process (train.collector)
   train_parallel_levels: [false, true]   # train.parallel_levels of each run (true: sg_hdrl only, the one with two levels)
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
-  # The plain step, the new scenes, human models, kinematics and sensors (conf/env options), beside their per-scene reference ([] skips them).
-  scenes: [circle_crossing, corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, hsfm_humans, mixed_humans, unicycle_robot, diff_drive_robot, sensor_onboard]
+  # The plain step first (the others are compared to it at each batch), then the new scenes, human models, kinematics and sensors (conf/env options), beside their per-scene reference ([] skips them).
+  scenes: [circle_crossing, corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, hsfm_humans, mixed_humans, unicycle_robot, diff_drive_robot, sensor_onboard, lidar]
   scene_num_envs: [1, 4096]  # batches of the compiled step per scene
 
 hydra:

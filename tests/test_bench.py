@@ -29,7 +29,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.latency_repeats=5",
         "bench.train_minutes=0.02",
         "bench.bridge_messages=20",
-        "bench.scenes=[doorway,sfm_humans,mixed_humans]",
+        "bench.scenes=[doorway,sfm_humans,lidar]",
         "bench.scene_num_envs=[1,4]",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -76,12 +76,19 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         assert r["ratio"] == round(r["value"] / r["reference"], 2)
     scene_refs = {r["scene"]: r for r in records if r["name"] == "scene_reference"}
     assert {s: r["reference_kind"] for s, r in scene_refs.items()} == {
-        "doorway": "pyrvo, one simulator per scene", "sfm_humans": "pysocialforce"
+        "doorway": "pyrvo, one simulator per scene", "sfm_humans": "pysocialforce",
+        "lidar": "pyrvo, one simulator per scene",
     }  # fmt: skip
     scenes = [r for r in records if r["name"] == "scene_env"]
     assert [(r["scene"], r["num_envs"]) for r in scenes] == [
-        (s, n) for s in ("doorway", "sfm_humans", "mixed_humans") for n in (1, 4)
+        (s, n) for s in ("doorway", "sfm_humans", "lidar") for n in (1, 4)
     ]
+    plain = {r["num_envs"]: r["value"] for r in scenes if r["scene"] == "doorway"}  # the first scene
+    assert all(r["plain_scene"] == "doorway" for r in scenes)
+    assert all(r["plain_ratio"] == pytest.approx(r["value"] / plain[r["num_envs"]], abs=0.01) for r in scenes)
+    lidar = [r for r in records if r["name"] == "lidar_scan"]
+    assert [(r["scene"], r["num_envs"], r["beams"]) for r in lidar] == [("lidar", 1, 360), ("lidar", 4, 360)]
+    assert all(r["value"] > 0 and r["ratio"] == round(r["value"] / r["reference"], 2) for r in lidar)
     for r in scenes:
         assert r["value"] > 0 and ("ratio" in r) == (r["scene"] in scene_refs)
         if "ratio" in r:

@@ -18,6 +18,12 @@ sensor:                    # what the robot sees of the humans (sgnav.sim.sensor
   position_noise: 0.0      # m: standard deviation of the Gaussian noise on each seen position, per axis
   velocity_noise: 0.0      # m/s: the same on each seen velocity
   dropout: 0.0             # probability that a human in view is missed in a step
+  lidar:                   # a 2D LiDAR ray-cast against the humans' discs and the obstacles (sgnav.sim.lidar; key lidar [B, beams])
+    beams: 0               # rays over the field of view (0: no LiDAR)
+    fov: 6.283185307179586 # rad, the whole angle, centred on the heading
+    range: 10.0            # m: beams that meet nothing nearer report this
+    noise: 0.0             # m: standard deviation of the Gaussian noise on each return
+    dropout: 0.0           # probability that a beam returns nothing in a step
 human_radius: 0.3          # m
 human_v_pref: 1.0          # m/s, the humans' ORCA speed limit
 circle_radius: 4.0         # m: the humans start on this circle; the robot goes from (0, -r) to (0, r)

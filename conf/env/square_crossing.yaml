@@ -18,6 +18,12 @@ sensor:
   position_noise: 0.0
   velocity_noise: 0.0
   dropout: 0.0
+  lidar:
+    beams: 0
+    fov: 6.283185307179586
+    range: 10.0
+    noise: 0.0
+    dropout: 0.0
 human_radius: 0.3
 human_v_pref: 1.0
 circle_radius: 4.0

@@ -85,9 +85,42 @@ def scene_reference_steps_per_s(env_cfg, seconds: float, warmup_steps: int) -> f
     return steps / (time.perf_counter() - start)
 
 
+def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
+    """Scans per second of the env's LiDAR on its current states: the batched scan (``sgnav.sim.lidar``)
+    and the per-scene numpy reference (``sgnav.sim.lidar_reference``) looping over the batch's scenes."""
+    from sgnav.sim.lidar_reference import scan_scene
+
+    sim, cfg = env.sim, env.sim.sensor.lidar
+    none = np.zeros((0, 2))
+    starts, ends = (e.cpu().numpy() for e in sim.edges) if sim.edges is not None else (none, none)
+    robot, heading = sim.robot_pos.cpu().numpy(), sim.robot_heading.cpu().numpy()
+    humans, radius = sim.human_pos.cpu().numpy(), sim.human_radius.cpu().numpy()
+
+    def batched() -> int:
+        sim.scan()
+        return env.num_envs
+
+    def reference() -> int:
+        for i in range(env.num_envs):
+            scan_scene(robot[i], heading[i], humans[i], radius[i], starts, ends, cfg.beams, cfg.fov, cfg.range)
+        return env.num_envs
+
+    rates = []
+    for fn in (batched, reference):
+        fn()
+        scans, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            scans += fn()
+        rates.append(scans / (time.perf_counter() - start))
+    return rates[0], rates[1]
+
+
 def bench_scenes(b: DictConfig) -> None:
-    """The new scenes and human models: the compiled step at each of ``bench.scene_num_envs``, beside the
-    scene's per-scene reference where its humans have one (ORCA with obstacles: pyrvo; SFM: pysocialforce)."""
+    """The new scenes, human models, kinematics and sensors: the compiled step at each of
+    ``bench.scene_num_envs``, beside the scene's per-scene reference where its humans have one (ORCA with
+    obstacles: pyrvo; SFM: pysocialforce) and beside the first scene of ``bench.scenes`` (the plain step) at
+    the same batch in the same run; a LiDAR's scan also alone, beside a per-scene numpy ray-caster."""
+    plain: dict[int, float] = {}
     for scene in b.scenes:
         env_cfg = compose(config_name="bench", overrides=[f"env={scene}"]).env
         n = int(env_cfg.num_humans)
@@ -106,7 +139,14 @@ def bench_scenes(b: DictConfig) -> None:
                       "unit": "env steps/s", "threads": torch.get_num_threads()}  # fmt: skip
             if reference is not None:
                 record |= {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
+            plain.setdefault(int(num_envs), rate)
+            record |= {"plain_scene": b.scenes[0], "plain_ratio": round(rate / plain[int(num_envs)], 2)}
             _emit(record)
+            if env.sim.sensor.lidar.beams:
+                scans, ref = lidar_scans_per_s(env, float(b.reference_seconds))
+                _emit({"name": "lidar_scan", **where, "num_envs": int(num_envs), "beams": env.sim.sensor.lidar.beams,
+                       "value": round(scans, 1), "unit": "scans/s", "reference": round(ref, 1),
+                       "reference_kind": "numpy, one scene at a time", "ratio": round(scans / ref, 2)})  # fmt: skip
 
 
 def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float) -> float:

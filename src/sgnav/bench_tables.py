@@ -129,19 +129,32 @@ def collectors_table(rows: list[Row]) -> list[str]:
 
 
 def scenes_table(rows: list[Row]) -> list[str]:
-    """Each scene's compiled step at each batch beside its per-scene reference."""
+    """Each scene's compiled step at each batch beside its per-scene reference and the plain step."""
     body = []
     for ref_row in _pick(rows, "scene_env"):
         scene = ref_row["scene"]
         if any(b[0] == scene for b in body):
             continue
         ref = _one(rows, "scene_reference", scene=scene)
-        cells = [f"{_num(r['value'])} ({r['ratio']:.2f}x)" if ref else _num(r["value"])
-                 for r in _pick(rows, "scene_env", scene=scene)]  # fmt: skip
-        reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none (no reference installed)"
+        cells = []
+        for r in _pick(rows, "scene_env", scene=scene):
+            notes = [f"{r['ratio']:.2f}x ref"] if ref else []
+            if "plain_ratio" in r and r["scene"] != r["plain_scene"]:
+                notes.append(f"{r['plain_ratio']:.2f}x plain")
+            cells.append(f"{_num(r['value'])} ({', '.join(notes)})" if notes else _num(r["value"]))
+        reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none"
         body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])
     batches = [f"{r['num_envs']} envs" for r in _pick(rows, "scene_env", scene=body[0][0])] if body else []
     return _table(["scene", "humans", "N", "reference, scene steps/s", *batches], body)
+
+
+def lidar_table(rows: list[Row]) -> list[str]:
+    """The LiDAR's scan alone at each batch beside the per-scene numpy ray-caster."""
+    body = [
+        [r["scene"], str(r["beams"]), str(r["num_envs"]), _num(r["value"]), _num(r["reference"]), f"{r['ratio']:.1f}x"]
+        for r in _pick(rows, "lidar_scan")
+    ]
+    return _table(["scene", "beams", "envs", "batched scans/s", "numpy scans/s", "ratio"], body)
 
 
 def bench_markdown(
@@ -184,12 +197,15 @@ def bench_markdown(
         source = " (`make bench-scenes`)" if scene_rows is scenes else ""
         parts += [
             "",
-            f"New scenes and human models{source}, compiled step, env steps/s summed over the batch, and the ratio "
-            "to a per-scene reference of the same scene measured in the same run (only its humans: no robot, no "
-            "reward):",
+            f"New scenes, human models, kinematics and sensors{source}, compiled step, env steps/s summed over the "
+            "batch, with the ratio to a per-scene reference of the same scene measured in the same run (only its "
+            "humans: no robot, no reward) and to the plain step (the first row) at the same batch:",
             "",
             *scenes_table(scene_rows),
         ]
+        if _pick(scene_rows, "lidar_scan"):
+            parts += ["", "The LiDAR's scan alone, on the same states, beside a per-scene numpy ray-caster:", ""]
+            parts += lidar_table(scene_rows)
     if train and _pick(train, "train_frames"):
         parts += ["", "Training on both cores (`make bench-train`: short runs of the default loops):", ""]
         parts += collectors_table(train)

@@ -32,6 +32,24 @@ def test_a_unicycle_passes_the_checker_with_its_heading():
     assert obs["robot_state"].shape == (9,) and obs["robot_state"][8] == pytest.approx(np.pi / 2)
 
 
+def test_a_lidar_passes_the_checker_and_scans_as_the_batched_env():
+    from sgnav.sim.config import CrowdNavConfig
+    from sgnav.sim.lidar import LidarConfig
+    from sgnav.sim.scenarios import ScenarioConfig
+    from sgnav.sim.sensor import SensorConfig
+
+    pillar = ((1.0, -0.5), (2.0, -0.5), (2.0, 0.5), (1.0, 0.5))
+    cfg = CrowdNavConfig(scene=ScenarioConfig(obstacles=(pillar,)),
+                         sensor=SensorConfig(lidar=LidarConfig(beams=90, noise=0.02, dropout=0.05)))  # fmt: skip
+    env = gymnasium.make("sgnav/CrowdNav-v0", config=cfg)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*Box observation space (minimum|maximum) value is .*infinity")
+        check_env(env.unwrapped)
+    obs, _ = env.reset(seed=1003)
+    assert obs["lidar"].shape == (90,) and obs["lidar"].dtype == np.float32
+    np.testing.assert_array_equal(obs["lidar"], CrowdNavEnv(1, 5, seed=1003, config=cfg).reset()["lidar"][0].numpy())
+
+
 def test_reset_seed_is_the_scenario_seed():
     env = gymnasium.make("sgnav/CrowdNav-v0", num_humans=5)
     obs, info = env.reset(seed=1004)

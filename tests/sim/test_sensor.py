@@ -17,7 +17,8 @@ from sgnav.models import STGANetQ
 from sgnav.policies.lm_sarl import build_value
 from sgnav.policies.orca_robot import OrcaRobot
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.sensor import SensorConfig, observe, uniforms, visible
+from sgnav.sim.draws import uniforms
+from sgnav.sim.sensor import SensorConfig, observe, visible
 
 f64 = torch.float64
 
@@ -116,7 +117,9 @@ def test_an_unseen_human_changes_no_policy_output():
     for name in ("sarl", "lm_sarl"):
         value = build_value(policy_cfg(name))
         assert torch.equal(value(robot, humans, mask), value(robot, moved, mask))
-        assert torch.equal(value(robot, humans, mask), value(robot, humans[:, :2], mask[:, :2]))
+        # without the padded row the reductions run over another length: equal up to rounding
+        fewer = value(robot, humans[:, :2], mask[:, :2])
+        torch.testing.assert_close(value(robot, humans, mask), fewer, rtol=1e-6, atol=1e-7)
     orca = OrcaRobot(CrowdNavConfig())
     assert torch.equal(orca(robot.double(), humans.double(), mask), orca(robot.double(), moved.double(), mask))
     assert not torch.equal(orca(robot.double(), humans.double()), orca(robot.double(), moved.double()))

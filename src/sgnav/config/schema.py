@@ -57,6 +57,15 @@ class RobotSchema:
 
 
 @dataclass(frozen=True)
+class LidarSchema:
+    beams: int = spec(ge=0)
+    fov: float = spec(gt=0, le=2 * math.pi, unit="rad")
+    range: float = spec(gt=0, unit="m")
+    noise: float = spec(ge=0, unit="m")
+    dropout: float = spec(ge=0, lt=1)
+
+
+@dataclass(frozen=True)
 class SensorSchema:
     fov: float = spec(gt=0, le=2 * math.pi, unit="rad")
     range: float | None = spec(gt=0, unit="m")
@@ -64,6 +73,7 @@ class SensorSchema:
     position_noise: float = spec(ge=0, unit="m")
     velocity_noise: float = spec(ge=0, unit="m/s")
     dropout: float = spec(ge=0, lt=1)
+    lidar: LidarSchema = spec()
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,9 @@ class CrowdNavEnv(EnvBase):
         obstacle_points [B, K, 3], only with ``config.obstacle_points`` K > 0: the closest point of each
             of the robot's K nearest obstacle edges, nearest first: x, y (m, world frame), 1 (0 in the
             rows beyond the scene's edges, which are all zero).
+        lidar [B, beams], only with ``config.sensor.lidar.beams`` > 0: the LiDAR's ranges (m, in [0, range];
+            ``sgnav.sim.lidar``), beams ordered by angle from the heading's right; stacked over time by
+            ``sgnav.envs.transforms.lidar_history``.
         action [B]: index into the 81 commands of the robot's kinematics (CrowdNav's velocities for a
             holonomic robot); with ``action_type="continuous"`` the command [B, 2] in its box
             (holonomic: a velocity (m/s) in [-v_pref, v_pref]^2, scaled down to ``robot_v_pref`` if
@@ -116,6 +119,9 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             k = self.cfg.obstacle_points
             self.observation_spec["obstacle_points"] = Unbounded(shape=(*b, k, 3), dtype=self.dtype, **kw)
+        if self.cfg.sensor.lidar.beams:
+            scan = self.cfg.sensor.lidar
+            self.observation_spec["lidar"] = Bounded(0.0, scan.range, shape=(*b, scan.beams), dtype=self.dtype, **kw)
         if self.action_type == "discrete":
             self.action_spec = Categorical(self.actions.shape[0], shape=b, dtype=torch.long, **kw)
         else:
@@ -152,6 +158,8 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
+        if self.cfg.sensor.lidar.beams:
+            rest["lidar"] = self.sim.scan().to(self.dtype)
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
         # and validating each one would cost more than the whole simulator step at batch 1.
         return TensorDict._new_unsafe(

@@ -24,7 +24,8 @@ class CrowdNavGymEnv(gymnasium.Env):
     ``reset(seed=s)`` starts scenario seed s (CrowdNav's test case k is s = 1000 + k); later resets
     without a seed continue with s + 1, s + 2, ... (from 0 if no seed was ever given). Observations are a
     dict of float32 arrays ``robot_state`` (8,) ((9,) with a unicycle's or a differential drive's heading)
-    and ``human_states`` (N, 5) as the sensor sees them, ``human_mask`` (N,) int8 (1: seen); the actions
+    and ``human_states`` (N, 5) as the sensor sees them, ``human_mask`` (N,) int8 (1: seen), and with a LiDAR
+    ``lidar`` (beams,) (m, ``sgnav.sim.lidar``); the actions
     index the kinematics' 81 commands; ``info`` carries ``outcome``, ``d_min`` (m), ``collision_obstacle``
     and ``scenario_seed``.
     """
@@ -47,11 +48,18 @@ class CrowdNavGymEnv(gymnasium.Env):
             human_states=spaces.Box(-np.inf, np.inf, (num_humans, 5), np.float32),
             human_mask=spaces.MultiBinary(num_humans),
         )
+        lidar = self._sim.sensor.lidar
+        if lidar.beams:
+            self.observation_space["lidar"] = spaces.Box(0.0, lidar.range, (lidar.beams,), np.float32)
 
-    @staticmethod
-    def _obs(robot_state: torch.Tensor, human_states: torch.Tensor, human_mask: torch.Tensor) -> dict[str, np.ndarray]:
+    def _obs(
+        self, robot_state: torch.Tensor, human_states: torch.Tensor, human_mask: torch.Tensor
+    ) -> dict[str, np.ndarray]:
         mask = human_mask[0].numpy().astype(np.int8)
-        return {"robot_state": robot_state[0].numpy(), "human_states": human_states[0].numpy(), "human_mask": mask}
+        obs = {"robot_state": robot_state[0].numpy(), "human_states": human_states[0].numpy(), "human_mask": mask}
+        if self._sim.sensor.lidar.beams:
+            obs["lidar"] = self._sim.scan()[0].numpy().astype(np.float32)
+        return obs
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -1,4 +1,5 @@
 """Environment transforms: what the robot last saw of each human, the T+1-frame history of the humans,
+the LiDAR's stacked scans,
 the subgoal clock of SG-HDRL, and the humans' true next states for CrowdNav's query_env lookahead."""
 
 from __future__ import annotations
@@ -64,6 +65,18 @@ def human_history(history: int = 3, out_key: str = "human_history") -> Compose:
         UnsqueezeTransform(-2, in_keys=["human_known"], out_keys=[mask_key]),
         CatFrames(N=history + 1, dim=-3, in_keys=[out_key], out_keys=[out_key]),
         CatFrames(N=history + 1, dim=-2, in_keys=[mask_key], out_keys=[mask_key]),
+    )
+
+
+def lidar_history(frames: int = 5, out_key: str = "lidar_history") -> Compose:
+    """Transforms adding ``out_key`` [B, frames, beams]: the last ``frames`` LiDAR scans (key ``lidar``),
+    oldest first (social-jym's LaserNav stacks 5). After a reset the first scan is repeated, per environment.
+    """
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise ValueError(f"frames must be a positive integer, got {frames!r}")
+    return Compose(
+        UnsqueezeTransform(-2, in_keys=["lidar"], out_keys=[out_key]),
+        CatFrames(N=frames, dim=-2, in_keys=[out_key], out_keys=[out_key]),
     )
 
 

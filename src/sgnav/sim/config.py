@@ -9,6 +9,7 @@ from typing import Any
 from sgnav.sim.drive import DriveConfig
 from sgnav.sim.human_models import MODELS, HsfmConfig, HumanModelConfig, SfmConfig
 from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
+from sgnav.sim.lidar import LidarConfig
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
 from sgnav.sim.scenarios import ScenarioConfig, with_walls
@@ -126,6 +127,20 @@ def sensor_config(sensor_cfg: Any) -> SensorConfig:
         position_noise=float(sensor_cfg.position_noise),
         velocity_noise=float(sensor_cfg.velocity_noise),
         dropout=float(sensor_cfg.dropout),
+        lidar=lidar_config(getattr(sensor_cfg, "lidar", None)),
+    )
+
+
+def lidar_config(lidar_cfg: Any) -> LidarConfig:
+    """The ``env.sensor.lidar`` block; configs saved before it existed have no LiDAR."""
+    if lidar_cfg is None:
+        return LidarConfig()
+    return LidarConfig(
+        beams=int(lidar_cfg.beams),
+        fov=float(lidar_cfg.fov),
+        range=float(lidar_cfg.range),
+        noise=float(lidar_cfg.noise),
+        dropout=float(lidar_cfg.dropout),
     )
 
 

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from sgnav.sim import lidar
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.drive import action_set, clip_command, move
 from sgnav.sim.hsfm import hsfm_velocities
@@ -272,6 +273,13 @@ class CrowdSim:
         )  # fmt: skip
         return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
 
+    def scan(self) -> Tensor:
+        """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state."""
+        return lidar.scan(
+            self.sensor.lidar, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius, self.edges,
+            self.scenario_seed, self.steps,
+        )  # fmt: skip
+
     def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor]:
         """``robot_state`` [B, 8] (or [B, 9] with the heading), the sensed ``human_states`` [B, N, 5] in
         ``dtype`` and ``human_mask`` [B, N]."""
@@ -378,7 +386,7 @@ class CrowdSim:
             command = clip_command(self.drive, command, self.cfg.robot_v_pref)
             robot_vel, heading = move(self.drive, self.robot_heading, command, self.cfg.time_step)
             self.robot_heading.copy_(heading)
-        elif not self.sensor.exact:  # a holonomic robot's sensor faces where it moves
+        elif self.sensor.directional:  # a holonomic robot's sensor faces where it moves
             moving = torch.linalg.vector_norm(robot_vel, dim=-1) > 0
             self.robot_heading.copy_(
                 torch.where(moving, torch.atan2(robot_vel[:, 1], robot_vel[:, 0]), self.robot_heading)

@@ -1,4 +1,5 @@
-"""What the robot's sensor sees of the humans: field of view, range, occlusion, noise and dropout.
+"""What the robot's sensor sees of the humans: field of view, range, occlusion, noise and dropout
+(its LiDAR: ``sgnav.sim.lidar``).
 
 A human is seen in a step when its centre lies within ``range`` of the robot's and within the field
 of view (``fov``, the whole angle, centred on the robot's heading: a unicycle's or a differential
@@ -18,7 +19,9 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from sgnav.sim.draws import uniforms
 from sgnav.sim.kinematics import segment_distance
+from sgnav.sim.lidar import LidarConfig
 
 
 @dataclass(frozen=True)
@@ -31,6 +34,8 @@ class SensorConfig:
     position_noise: float = 0.0
     velocity_noise: float = 0.0
     dropout: float = 0.0
+    lidar: LidarConfig = LidarConfig()
+    """A 2D LiDAR beside the human detector (``sgnav.sim.lidar``; none by default)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.fov <= 2 * math.pi:
@@ -43,6 +48,12 @@ class SensorConfig:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout!r}")
 
     @property
+    def directional(self) -> bool:
+        """Whether what the robot observes depends on where it faces (a holonomic robot then faces where it
+        moves)."""
+        return not self.exact or self.lidar.beams > 0
+
+    @property
     def exact(self) -> bool:
         """Whether every human is seen, exactly (CrowdNav's robot)."""
         return (
@@ -53,33 +64,6 @@ class SensorConfig:
             and self.velocity_noise == 0
             and self.dropout == 0
         )
-
-
-_MIX1 = 0xBF58476D1CE4E5B9 - (1 << 64)
-_MIX2 = 0x94D049BB133111EB - (1 << 64)
-_GOLDEN = 0x9E3779B97F4A7C15 - (1 << 64)
-
-
-def _shift(x: Tensor, bits: int) -> Tensor:
-    """Logical right shift of int64 bit patterns (torch shifts arithmetically)."""
-    return (x >> bits) & ((1 << (64 - bits)) - 1)
-
-
-def _splitmix(x: Tensor) -> Tensor:
-    """SplitMix64's finaliser on int64 bit patterns (wrapping multiplication)."""
-    x = x + _GOLDEN
-    x = (x ^ _shift(x, 30)) * _MIX1
-    x = (x ^ _shift(x, 27)) * _MIX2
-    return x ^ _shift(x, 31)
-
-
-def uniforms(seed: Tensor, step: Tensor, count: int, streams: int) -> Tensor:
-    """Uniform draws in (0, 1) [B, count, streams], a pure function of (seed [B], step [B], index, stream)."""
-    b = seed.shape[0]
-    idx = torch.arange(count * streams, dtype=torch.int64, device=seed.device).reshape(1, count, streams)
-    key = _splitmix(_splitmix(seed.to(torch.int64)) ^ step.to(torch.int64)).reshape(b, 1, 1)
-    bits = _shift(_splitmix(key ^ _splitmix(idx)), 11)
-    return (bits.double() + 0.5) * 2.0**-53
 
 
 def visible(
