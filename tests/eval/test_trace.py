@@ -57,3 +57,28 @@ def test_lm_sarl_trace_has_lookahead_values_and_attention():
         assert np.array_equal(t.action, t.action_value.argmax(-1))
         assert t.attention.shape == (t.steps, 5)
         np.testing.assert_allclose(t.attention.sum(-1), 1.0, rtol=1e-5)  # SARL pools over the humans only
+
+
+def test_traces_and_social_metrics_take_the_true_humans_through_a_limited_sensor():
+    from dataclasses import asdict
+
+    from tensordict.nn import TensorDictModule
+
+    from sgnav.envs import CrowdNavEnv
+    from sgnav.sim.config import CrowdNavConfig
+    from sgnav.sim.sensor import SensorConfig
+
+    up = int(action_velocities()[:, 1].argmax())  # straight for the goal, whatever is seen
+    policy = TensorDictModule(lambda s: torch.full(s.shape[:1], up), in_keys=["scenario_seed"], out_keys=["action"])
+    blind = CrowdNavConfig(sensor=SensorConfig(fov=1.0, range=2.0, position_noise=0.2, dropout=0.3))
+    runs = [CrowdNavEnv(3, 5, seed=1000, config=c) for c in (CrowdNavConfig(), blind)]
+    exact, seen = (record_episodes(env, policy, "up") for env in runs)
+    for a, b in zip(exact, seen, strict=True):
+        np.testing.assert_array_equal(a.human_pos, b.human_pos)
+        np.testing.assert_array_equal(a.human_radius, b.human_radius)
+    social = [
+        asdict(run_episodes(CrowdNavEnv(3, 5, seed=1000, config=c), policy, 3).social)
+        for c in (CrowdNavConfig(), blind)
+    ]
+    for key, values in social[0].items():
+        np.testing.assert_array_equal(values, social[1][key], err_msg=key)

@@ -82,7 +82,8 @@ def run_episodes(
         min_dmin = torch.minimum(min_dmin, d_min)
         moved = nxt["robot_state"][:, 3:5] - td["robot_state"][:, 3:5]
         acc["path_length"] += torch.linalg.vector_norm(moved.double(), dim=-1)
-        social.step(td["robot_state"], nxt["robot_state"], nxt["human_states"])
+        # The social metrics judge where the humans are, not what the robot's sensor made of them.
+        social.step(td["robot_state"], nxt["robot_state"], nxt.get("human_states_true", nxt["human_states"]))
         steps += 1
 
         done = nxt["done"].squeeze(-1)

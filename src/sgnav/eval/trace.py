@@ -63,6 +63,14 @@ class EpisodeTrace:
         return np.arange(self.steps + 1) * self.time_step
 
 
+def _true_states(td) -> dict[str, torch.Tensor]:
+    """The robot's state and the humans' true states (not what a limited sensor made of them)."""
+    return {
+        "robot_state": td["robot_state"].clone(),
+        "human_states": td.get("human_states_true", td["human_states"]).clone(),
+    }
+
+
 @torch.no_grad()
 def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> list[EpisodeTrace]:
     """Run one episode in every row of ``env`` (a fresh reset: seeds s .. s + B - 1) and trace each.
@@ -75,7 +83,7 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     max_steps = int(round(cfg.time_limit / cfg.time_step)) + 1
     td = env.reset()
     seeds = td["scenario_seed"].cpu().numpy().copy()
-    states = [td.select("robot_state", "human_states").clone()]
+    states = [_true_states(td)]
     per_step: dict[str, list[torch.Tensor]] = {}
     done = torch.zeros(base.num_envs, dtype=torch.bool)
     end = np.full(base.num_envs, -1)
@@ -97,7 +105,7 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
         step["collision_obstacle"] = nxt["collision_obstacle"].squeeze(-1)
         for key, value in step.items():
             per_step.setdefault(key, []).append(value.detach().cpu().clone())
-        states.append(nxt.select("robot_state", "human_states").clone())
+        states.append(_true_states(nxt))
         finished = nxt["done"].squeeze(-1).cpu() & ~done
         end[finished.numpy()] = k
         done |= finished

@@ -295,8 +295,11 @@ class CrowdSim:
             ),
             dim=-1,
         )
-        human_states = torch.cat((self.human_pos, self.human_vel, self.human_radius.unsqueeze(-1)), dim=-1)
-        return robot_state.to(dtype), *self.sense(human_states.to(dtype))
+        return robot_state.to(dtype), *self.sense(self.true_humans(dtype))
+
+    def true_humans(self, dtype: torch.dtype) -> Tensor:
+        """The humans' true states [B, N, 5] in ``dtype``: position (2), velocity (2), radius (m, m/s)."""
+        return torch.cat((self.human_pos, self.human_vel, self.human_radius.unsqueeze(-1)), dim=-1).to(dtype)
 
     def human_velocities(self) -> Tensor:
         """The humans' velocities [B, N, 2] (m/s) for the current state, each by its model."""
