@@ -1,7 +1,8 @@
 # CrowdNav's CrowdSim (circle_crossing); lengths m, speeds m/s, times s. Reward: paper Eq. 8 (CrowdNav's / 10).
 scenario: circle_crossing  # circle_crossing | square_crossing (CrowdNav) | parallel_traffic | perpendicular_traffic | corridor | doorway (sgnav.sim.scenes): how the humans and their goals are placed, and the walls
 condition: circle   # this condition's name in run names (<policy>_circle5) and result tables
-num_humans: 5              # humans per episode
+num_humans: 5              # humans per episode (the most, with num_humans_min)
+num_humans_min: null       # the fewest humans of an episode: each draws its count uniformly in [num_humans_min, num_humans], padded to num_humans (null: always num_humans)
 robot_visible: false       # whether the humans' ORCA takes the robot into account (CrowdNav: invisible)
 time_step: 0.25            # s per step (dt)
 time_limit: 25.0           # s; a step that starts at time_limit - 1 or later times out (CrowdNav's rule)

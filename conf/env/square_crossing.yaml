@@ -2,6 +2,7 @@
 scenario: square_crossing
 condition: square   # this condition's name in run names (<policy>_square5) and result tables
 num_humans: 5
+num_humans_min: null
 robot_visible: false
 time_step: 0.25
 time_limit: 25.0

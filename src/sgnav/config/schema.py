@@ -175,6 +175,7 @@ class EnvSchema:
     ] = spec()
     condition: str = spec(pattern=CONDITION)
     num_humans: int = spec(ge=0, le=1000)
+    num_humans_min: int | None = spec(ge=0)
     robot_visible: bool = spec()
     time_step: float = spec(gt=0, unit="s")
     time_limit: float = spec(gt=0, unit="s")
@@ -198,6 +199,8 @@ class EnvSchema:
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.time_limit <= self.time_step:
             yield "time_limit", self.time_limit, f"must be > env.time_step ({self.time_step:g} s)"
+        if self.num_humans_min is not None and self.num_humans_min > self.num_humans:
+            yield "num_humans_min", self.num_humans_min, f"must be <= env.num_humans ({self.num_humans})"
         from sgnav.sim.obstacles import check_polygon
 
         bad_geometry = False

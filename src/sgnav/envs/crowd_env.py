@@ -42,8 +42,10 @@ class CrowdNavEnv(EnvBase):
             (``config.sensor``, ``sgnav.sim.sensor``: field of view, range, occlusion, noise, dropout);
             zeros for the others.
         human_mask [B, N]: which humans are seen this step (bool; all of them by default).
-        human_states_true [B, N, 5], only with a sensor that does not see everyone exactly: the humans'
-            true states, for evaluation and figures (a policy that reads them cheats).
+        human_states_true [B, N, 5], only with a sensor that does not see everyone exactly or a crowd size
+            per episode: the humans' true states, for evaluation and figures (a policy that reads them cheats).
+        human_present [B, N], only with a crowd size per episode (``config.scene.num_humans_min``): which
+            humans take part; the others are padding, never seen (``human_mask`` False), standing far away.
         scenario_seed [B]: the scenario seed of the running episode.
         d_min [B, 1]: smallest surface distance of the robot to a human or an obstacle during the last
             step (m; inf before one).
@@ -121,8 +123,10 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             k = self.cfg.obstacle_points
             self.observation_spec["obstacle_points"] = Unbounded(shape=(*b, k, 3), dtype=self.dtype, **kw)
-        if not self.cfg.sensor.exact:
+        if not self.cfg.sensor.exact or self.sim.padded:
             self.observation_spec["human_states_true"] = self.observation_spec["human_states"].clone()
+        if self.sim.padded:
+            self.observation_spec["human_present"] = Categorical(2, shape=(*b, n), dtype=torch.bool, **kw)
         if self.cfg.sensor.lidar.beams:
             scan = self.cfg.sensor.lidar
             self.observation_spec["lidar"] = Bounded(0.0, scan.range, shape=(*b, scan.beams), dtype=self.dtype, **kw)
@@ -162,8 +166,10 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
-        if not self.cfg.sensor.exact:
+        if not self.cfg.sensor.exact or self.sim.padded:
             rest["human_states_true"] = self.sim.true_humans(self.dtype)
+        if self.sim.padded:
+            rest["human_present"] = self.sim.human_present.clone()
         if self.cfg.sensor.lidar.beams:
             rest["lidar"] = self.sim.scan().to(self.dtype)
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,

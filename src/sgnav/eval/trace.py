@@ -83,6 +83,8 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     max_steps = int(round(cfg.time_limit / cfg.time_step)) + 1
     td = env.reset()
     seeds = td["scenario_seed"].cpu().numpy().copy()
+    # A crowd size per episode pads the batch: each trace keeps its episode's humans only.
+    present = td["human_present"].cpu().numpy().copy() if "human_present" in td.keys() else None
     states = [_true_states(td)]
     per_step: dict[str, list[torch.Tensor]] = {}
     done = torch.zeros(base.num_envs, dtype=torch.bool)
@@ -120,10 +122,13 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
     traces = []
     for i in range(base.num_envs):
         s = end[i] + 1
+        cols = slice(None) if present is None else present[i]
         ends = ("reward", "d_min", "outcome", "collision_obstacle")
         opt = {key: arrays[key][i, :s] for key in arrays if key not in ends}
         if opt["action"].ndim > 1:  # velocity actions: no index
             opt.pop("action")
+        if "attention" in opt:
+            opt["attention"] = opt["attention"][:, cols]
         traces.append(
             EpisodeTrace(
                 policy=name,
@@ -132,11 +137,11 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
                 outcome=int(arrays["outcome"][i, end[i]]),
                 goal=robot[i, 0, 0:2],
                 robot_radius=float(robot[i, 0, 7]),
-                human_radius=humans[i, 0, :, 4],
+                human_radius=humans[i, 0, cols, 4],
                 robot_pos=robot[i, : s + 1, 3:5],
                 robot_vel=robot[i, : s + 1, 5:7],
-                human_pos=humans[i, : s + 1, :, 0:2],
-                human_vel=humans[i, : s + 1, :, 2:4],
+                human_pos=humans[i, : s + 1][:, cols, 0:2],
+                human_vel=humans[i, : s + 1][:, cols, 2:4],
                 reward=arrays["reward"][i, :s].astype(np.float64),
                 d_min=arrays["d_min"][i, :s].astype(np.float64),
                 v_pref=float(cfg.robot_v_pref),

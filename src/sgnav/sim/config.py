@@ -64,6 +64,8 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         obstacles=tuple(
             tuple((float(x), float(y)) for x, y in polygon) for polygon in getattr(env_cfg, "obstacles", None) or ()
         ),
+        # Configs saved before crowd sizes per episode existed have a fixed count.
+        num_humans_min=None if getattr(env_cfg, "num_humans_min", None) is None else int(env_cfg.num_humans_min),
     )
     scene = with_walls(str(env_cfg.scenario), scene)
     reward = RewardConfig(

@@ -88,13 +88,15 @@ class CrowdSim:
     by a holonomic robot); ``steps`` [B] (int64); each human's model ``human_model`` [B, N]
     (int64, ``sgnav.sim.human_models.MODELS``), ``human_sees_robot`` [B, N] (bool; read when
     ``robot_visible``) and ``human_hsfm`` [B, N, 4] (the headed social force model's heading (rad),
-    angular rate (rad/s), forward and sideways velocity (m/s); read for its humans). The tensors are
-    updated in place.
+    angular rate (rad/s), forward and sideways velocity (m/s); read for its humans), ``human_present``
+    [B, N] (bool: False for the padding of an episode with fewer than N humans, ``scene.num_humans_min``,
+    standing far away, ``sgnav.sim.scenarios.park``). The tensors are updated in place.
 
     Observations: ``robot_state`` [B, 8] = goal (2), v_pref, position (2), velocity (2), radius, then
     the heading (rad) where the kinematics has one ([B, 9]); ``human_states`` [B, N, 5] = position (2),
-    velocity (2), radius (m, m/s) of the humans the sensor (``cfg.sensor``) sees, zeros for the others;
-    ``human_mask`` [B, N] says which (all by default). ``scenario_seed`` [B] (int64) keys the sensor's draws.
+    velocity (2), radius (m, m/s) of the humans the sensor (``cfg.sensor``) sees, zeros for the others
+    (padding included); ``human_mask`` [B, N] says which (all by default). ``scenario_seed`` [B] (int64)
+    keys the sensor's draws.
     """
 
     def __init__(
@@ -147,6 +149,9 @@ class CrowdSim:
         self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
         self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
         self.human_hsfm = torch.zeros(b, n, 4, **kw)
+        # Which humans take part in each episode; the others are padding (a crowd size per episode).
+        self.human_present = torch.ones(b, n, dtype=torch.bool, device=self.device)
+        self.padded = scene.num_humans_min is not None and scene.num_humans_min < n
         self._block_start, self._block = 0, None
         rw = cfg.reward
         self._params = np.array(
@@ -228,6 +233,7 @@ class CrowdSim:
             h_model[idx], h_sees[idx] = sc.model, sc.sees_robot
             h_hs[idx] = _facing_the_goal(sc.human_pos, sc.human_goal)
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
+            self.human_present[rows] = torch.from_numpy(sc.present)
             self.robot_heading[rows] = self.start_heading
             self.scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
             return
@@ -244,6 +250,7 @@ class CrowdSim:
             dst[rows] = torch.as_tensor(src, **kw)
         self.human_model[rows] = torch.as_tensor(sc.model, device=self.device)
         self.human_sees_robot[rows] = torch.as_tensor(sc.sees_robot, device=self.device)
+        self.human_present[rows] = torch.as_tensor(sc.present, device=self.device)
         self.human_hsfm[rows] = torch.as_tensor(_facing_the_goal(sc.human_pos, sc.human_goal), **kw)
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
@@ -265,13 +272,17 @@ class CrowdSim:
 
     def sense(self, human_states: Tensor) -> tuple[Tensor, Tensor]:
         """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
-        if self.sensor.exact:
+        present = self.human_present.to(human_states.device)
+        if self.sensor.exact and not self.padded:
             return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
+        if self.sensor.exact:
+            return torch.where(present.unsqueeze(-1), human_states, torch.zeros_like(human_states)), present.clone()
         seen = visible(
             self.sensor, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius,
             self.edges if self.sensor.occlusion else None,
         )  # fmt: skip
-        return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
+        seen = seen.to(human_states.device) & present
+        return observe(self.sensor, seen, human_states, self.scenario_seed, self.steps)
 
     def scan(self) -> Tensor:
         """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state."""

@@ -17,10 +17,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sgnav.sim.human_models import HumanModelConfig, draw_models
+from sgnav.sim.human_models import STATIC, HumanModelConfig, draw_models
 from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
 from sgnav.sim.orca import OrcaConfig
-from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans
+from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans, salted_uniforms
 from sgnav.sim.scenes import MODULES
 from sgnav.sim.scenes.layout import Geometry
 from sgnav.sim.scenes.placement import place_crowd
@@ -48,6 +48,10 @@ class ScenarioConfig:
     obstacles: tuple[tuple[tuple[float, float], ...], ...] = ()
     """Static polygons of the scene (m), as RVO2's ``addObstacle`` takes them (``sgnav.sim.obstacles``):
     the scenario's walls first (``with_walls``), then any others."""
+    num_humans_min: int | None = None
+    """The fewest humans of an episode: each draws its count uniformly from ``num_humans_min`` ..
+    ``num_humans`` (from its own stream of the scenario seed) and the others are padding (:func:`park`).
+    None: every episode has ``num_humans``."""
 
     def geometry(self) -> Geometry:
         """The lengths the scenario modules read."""
@@ -57,20 +61,52 @@ class ScenarioConfig:
 @dataclass(frozen=True)
 class Scenes:
     """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64, their attributes,
-    each human's model code [E, N] (``sgnav.sim.human_models.MODELS``) and whether it sees the robot [E, N]."""
+    each human's model code [E, N] (``sgnav.sim.human_models.MODELS``), whether it sees the robot [E, N]
+    and whether it takes part in the episode [E, N] (False: padding, :func:`park`)."""
 
     human_pos: np.ndarray
     human_goal: np.ndarray
     attributes: HumanAttributes
     model: np.ndarray
     sees_robot: np.ndarray
+    present: np.ndarray
 
     def take(self, rows: np.ndarray) -> Scenes:
         """The episodes ``rows`` of these scenes."""
         return Scenes(
             self.human_pos[rows], self.human_goal[rows], self.attributes.take(rows), self.model[rows],
-            self.sees_robot[rows],
+            self.sees_robot[rows], self.present[rows],
         )  # fmt: skip
+
+
+# The stream of the episodes' crowd sizes: RandomState([seed, COUNT_SALT]).
+COUNT_SALT = 0xC0047
+# Where padding humans stand: PARK + j * PARK_SPACING along x for human j (m), farther from the scene and
+# from each other than any ORCA neighbour distance, social force or sensor reaches.
+PARK = np.array([1.0e4, 1.0e4])
+PARK_SPACING = 1.0e3
+
+
+def crowd_sizes(seeds: np.ndarray, num_humans: int, num_humans_min: int | None) -> np.ndarray:
+    """Each episode's count of humans [E] (int64), uniform in ``num_humans_min`` .. ``num_humans``."""
+    if num_humans_min is None:
+        return np.full(len(seeds), num_humans, dtype=np.int64)
+    if isinstance(num_humans_min, bool) or not 0 <= num_humans_min <= num_humans:
+        raise ValueError(f"num_humans_min must be an integer in [0, num_humans={num_humans}], got {num_humans_min!r}")
+    u = np.empty((len(seeds), 1))
+    if len(seeds):
+        keep_torch_threads(salted_uniforms, np.asarray(seeds, dtype=np.int64), COUNT_SALT, u)
+    span = num_humans - num_humans_min + 1
+    return num_humans_min + np.minimum((u[:, 0] * span).astype(np.int64), span - 1)
+
+
+def park(pos: np.ndarray, goal: np.ndarray, model: np.ndarray, present: np.ndarray) -> None:
+    """Make the humans not ``present`` [E, N] padding, in place: each stands still at its own place far
+    from everything (start = goal, the static model), so that it moves nothing and nothing sees it."""
+    spot = PARK + PARK_SPACING * np.arange(pos.shape[1])[:, None] * np.array([1.0, 0.0])
+    absent = ~present
+    pos[absent] = goal[absent] = np.broadcast_to(spot, pos.shape)[absent]
+    model[absent] = STATIC
 
 
 def generate_scenes(
@@ -130,7 +166,10 @@ def generate_scenes(
             f"{cfg.max_tries_per_human} tries: too many humans for the scene"
         )
     model, sees_robot = draw_models(seeds, num_humans, humans)
-    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs, model=model, sees_robot=sees_robot)
+    # The first k humans of a crowd placed human after human are a crowd of k.
+    present = np.arange(num_humans) < crowd_sizes(seeds, num_humans, cfg.num_humans_min)[:, None]
+    park(pos, goal, model, present)
+    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs, model=model, sees_robot=sees_robot, present=present)
 
 
 def _crowdnav_scenes(
