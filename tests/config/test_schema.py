@@ -111,6 +111,9 @@ def test_the_table1_sweep_configs_validate(name):
         ("policy.name=nope", "policy.name = 'nope': must be one of linear, lm_sarl, orca, sarl, sg_hdrl, sg_hdrl_l"),
         ("+env.robot_vpref=1", "env.robot_vpref: unknown key; did you mean 'env.robot_v_pref'?"),
         ("+eval.episode=3", "eval.episode: unknown key; did you mean 'eval.episodes'?"),
+        ("env.num_humans_min=6", "env.num_humans_min = 6: must be <= env.num_humans (5)"),
+        ("env.sensor.lidar.beams=-1", "env.sensor.lidar.beams = -1: must be >= 0"),
+        ("env.sensor.lidar.dropout=1", "env.sensor.lidar.dropout = 1: must be >= 0 and < 1"),
     ],
 )
 def test_bad_eval_inputs_are_refused_by_name(override, expected):

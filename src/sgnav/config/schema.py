@@ -213,7 +213,8 @@ class EnvSchema:
         for key, value, problem in self._passage():
             bad_geometry = True
             yield key, value, problem
-        if not bad_geometry:
+        bad_count = self.num_humans_min is not None and self.num_humans_min > self.num_humans
+        if not bad_geometry and not bad_count:
             yield from crowd_fits(self, "num_humans")
 
     def _passage(self) -> Iterator[Problem]:

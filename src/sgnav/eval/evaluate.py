@@ -185,6 +185,7 @@ def evaluate(cfg: DictConfig) -> dict:
         scenario=cfg.env.scenario,
         condition=cfg.env.condition,
         num_humans=int(cfg.env.num_humans),
+        num_humans_min=base.cfg.scene.num_humans_min,
         robot_visible=bool(cfg.env.robot_visible),
         first_seed=int(cfg.eval.seed),
         reward_scale={
@@ -199,11 +200,13 @@ def evaluate(cfg: DictConfig) -> dict:
     )
     out = write_results(cfg.eval.out, metrics, rec, base.cfg.time_step, cfg)
     log.info(
-        "%s on %d %s episodes (%d humans): success %.3f, collision %.3f, timeout %.3f; wrote %s",
+        "%s on %d %s episodes (%s humans): success %.3f, collision %.3f, timeout %.3f; wrote %s",
         entry.name,
         metrics["episodes"],
         cfg.env.scenario,
-        cfg.env.num_humans,
+        cfg.env.num_humans
+        if base.cfg.scene.num_humans_min is None
+        else f"{base.cfg.scene.num_humans_min}-{cfg.env.num_humans}",
         metrics["success_rate"],
         metrics["collision_rate"],
         metrics["timeout_rate"],
