@@ -137,13 +137,8 @@ def lidar_config(lidar_cfg: Any) -> LidarConfig:
     """The ``env.sensor.lidar`` block; configs saved before it existed have no LiDAR."""
     if lidar_cfg is None:
         return LidarConfig()
-    return LidarConfig(
-        beams=int(lidar_cfg.beams),
-        fov=float(lidar_cfg.fov),
-        range=float(lidar_cfg.range),
-        noise=float(lidar_cfg.noise),
-        dropout=float(lidar_cfg.dropout),
-    )
+    lengths = {name: float(getattr(lidar_cfg, name)) for name in ("fov", "range", "noise", "dropout")}
+    return LidarConfig(beams=int(lidar_cfg.beams), **lengths)
 
 
 def drive_config(robot_cfg: Any) -> DriveConfig:
