@@ -276,3 +276,13 @@ def test_robot_kinematics_are_checked_and_the_bridge_keeps_a_holonomic_robot():
     assert typed.env.robot.kinematics == "diff_drive" and typed.env.robot.wheel_base == 0.7
     (found,) = problems("bridge", "bridge", "policy=orca", "env.robot.kinematics=unicycle")
     assert found.endswith("whose cmd_vel is a holonomic velocity: holonomic")
+
+
+def test_the_bridge_refuses_what_its_fleet_cannot_be():
+    (found,) = problems("bridge", "bridge", "policy=orca", "env.num_humans_min=2")
+    assert found.endswith("one car per human, the same every episode: leave it null")
+    (found,) = problems("bridge", "bridge", "policy=orca", "env.sensor.range=4")
+    assert found.startswith("env.sensor = ") and found.endswith("by motion capture: leave the defaults")
+    (found,) = problems("bridge", "bridge", "policy=orca", "env.sensor.lidar.beams=36")
+    assert found.endswith("the bridge has no LiDAR: leave it 0")
+    validate_as(composed("bridge", "policy=orca"), "bridge")  # the defaults pass

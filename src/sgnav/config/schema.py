@@ -773,6 +773,21 @@ class BridgeConfig:
             )
         if self.env.scenario in WALLED_SCENARIOS:
             yield "env.scenario", self.env.scenario, "has walls, which the bridge's world and ORCA cars do not have yet"
+        if self.env.num_humans_min is not None:
+            yield (
+                "env.num_humans_min",
+                self.env.num_humans_min,
+                "the bridge's fleet has one car per human, the same every episode: leave it null",
+            )
+        if self.env.sensor != SensorSchema(fov=2 * math.pi, range=None, occlusion=False, position_noise=0.0,
+                                           velocity_noise=0.0, dropout=0.0, lidar=self.env.sensor.lidar):  # fmt: skip
+            yield (
+                "env.sensor",
+                dataclasses.asdict(self.env.sensor),
+                "the bridge's robot sees every car by motion capture: leave the defaults",
+            )
+        if self.env.sensor.lidar.beams:
+            yield "env.sensor.lidar.beams", self.env.sensor.lidar.beams, "the bridge has no LiDAR: leave it 0"
         if self.env.robot.kinematics != "holonomic":
             yield (
                 "env.robot.kinematics",
