@@ -88,7 +88,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     assert all(r["plain_ratio"] == pytest.approx(r["value"] / plain[r["num_envs"]], abs=0.01) for r in scenes)
     lidar = [r for r in records if r["name"] == "lidar_scan"]
     assert [(r["scene"], r["num_envs"], r["beams"]) for r in lidar] == [("lidar", 1, 360), ("lidar", 4, 360)]
-    assert all(r["value"] > 0 and r["ratio"] == round(r["value"] / r["reference"], 2) for r in lidar)
+    # the rates are printed rounded to 0.1 scans/s, the ratio is of the unrounded ones
+    assert all(r["value"] > 0 and r["ratio"] == pytest.approx(r["value"] / r["reference"], rel=0.01) for r in lidar)
     for r in scenes:
         assert r["value"] > 0 and ("ratio" in r) == (r["scene"] in scene_refs)
         if "ratio" in r:
