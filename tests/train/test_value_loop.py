@@ -41,7 +41,7 @@ class Constant(nn.Module):
         super().__init__()
         self.c = nn.Parameter(torch.tensor(c))
 
-    def forward(self, robot_state, human_states):
+    def forward(self, robot_state, human_states, human_mask):
         return self.c.expand(robot_state.shape[0], 1)
 
 
@@ -50,9 +50,11 @@ def test_td_update_regresses_on_reward_plus_discounted_target_value():
     batch = TensorDict(
         robot_state=torch.zeros(2, 8),
         human_states=torch.zeros(2, 1, 5),
+        human_mask=torch.ones(2, 1, dtype=torch.bool),
         next=TensorDict(
             robot_state=torch.zeros(2, 8),
             human_states=torch.zeros(2, 1, 5),
+            human_mask=torch.ones(2, 1, dtype=torch.bool),
             reward=torch.tensor([[0.5], [-0.25]]),
             terminated=torch.tensor([[False], [True]]),
             batch_size=[2],
