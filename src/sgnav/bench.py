@@ -87,7 +87,8 @@ def scene_reference_steps_per_s(env_cfg, seconds: float, warmup_steps: int) -> f
 
 def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
     """Scans per second of the env's LiDAR on its current states: the batched scan (``sgnav.sim.lidar``)
-    and the per-scene numpy reference (``sgnav.sim.lidar_reference``) looping over the batch's scenes."""
+    (``sgnav.sim.lidar``: compiled on the CPU) and the per-scene numpy reference
+    (``sgnav.sim.lidar_reference``) looping over the batch's first scenes."""
     from sgnav.sim.lidar_reference import scan_scene
 
     sim, cfg = env.sim, env.sim.sensor.lidar
@@ -101,9 +102,11 @@ def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
         return env.num_envs
 
     def reference() -> int:
-        for i in range(env.num_envs):
+        # One scene at a time: its rate does not depend on the batch, so a few of the batch's scenes tell it.
+        scenes = min(env.num_envs, 16)
+        for i in range(scenes):
             scan_scene(robot[i], heading[i], humans[i], radius[i], starts, ends, cfg.beams, cfg.fov, cfg.range)
-        return env.num_envs
+        return scenes
 
     rates = []
     for fn in (batched, reference):

@@ -14,7 +14,7 @@ from torchrl.envs.utils import check_env_specs
 from sgnav.envs import CrowdNavEnv
 from sgnav.envs.transforms import lidar_history
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.lidar import LidarConfig, beam_angles, scan
+from sgnav.sim.lidar import LidarConfig, beam_angles, cast_beams_torch, scan
 from sgnav.sim.lidar_reference import scan_scene
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig
@@ -79,6 +79,13 @@ def test_the_batched_scan_matches_the_numpy_reference(seed):
         ref = scan_scene(robot[i], heading[i], humans[i], radius[i], starts, ends, cfg.beams, cfg.fov, cfg.range)
         np.testing.assert_allclose(got[i].numpy(), ref, rtol=0, atol=1e-9)
     assert (got < cfg.range).any() and (got == cfg.range).any()
+    # the tensor path (what runs off the CPU) casts as the compiled kernel does
+    angle = torch.from_numpy(heading).unsqueeze(-1) + beam_angles(cfg)
+    edges = (torch.from_numpy(starts), torch.from_numpy(ends))
+    tensors = cast_beams_torch(
+        torch.from_numpy(robot), angle, torch.from_numpy(humans), torch.from_numpy(radius), edges
+    )
+    np.testing.assert_allclose(tensors.clamp_max(cfg.range).numpy(), got.numpy(), rtol=0, atol=1e-9)
 
 
 def test_noise_has_its_spread_and_dropout_its_rate_and_no_return_stays_at_range():

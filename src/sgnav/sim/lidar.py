@@ -18,10 +18,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import Tensor
 
 from sgnav.sim.draws import uniforms
+from sgnav.sim.lidar_kernel import cast_beams
 
 # Keys the LiDAR's draws apart from the human sensor's, which use the scenario seed itself.
 _STREAM = 0x4C69444152  # "LiDAR"
@@ -88,6 +90,20 @@ def ray_segment(origin: Tensor, direction: Tensor, starts: Tensor, ends: Tensor)
     return torch.where(hit, t, torch.full_like(t, torch.inf))
 
 
+def cast_beams_torch(
+    robot_pos: Tensor, angle: Tensor, human_pos: Tensor, human_radius: Tensor, edges: tuple[Tensor, Tensor] | None
+) -> Tensor:
+    """The first disc or edge along each beam at world ``angle`` [B, R] (rad), [B, R] (m; inf where none)."""
+    direction = torch.stack((torch.cos(angle), torch.sin(angle)), dim=-1)
+    hits = torch.full(angle.shape, torch.inf, dtype=angle.dtype, device=angle.device)
+    if human_pos.shape[1]:
+        hits = torch.minimum(hits, ray_disc(robot_pos, direction, human_pos, human_radius).amin(1))
+    if edges is not None and edges[0].shape[0]:
+        starts, ends = (e.to(hits.dtype) for e in edges)
+        hits = torch.minimum(hits, ray_segment(robot_pos, direction, starts, ends).amin(1))
+    return hits
+
+
 def scan(
     cfg: LidarConfig,
     robot_pos: Tensor,
@@ -98,22 +114,23 @@ def scan(
     seed: Tensor,
     step: Tensor,
 ) -> Tensor:
-    """The LiDAR's ranges [B, beams] (m, in [0, range]), beams ordered by angle from the heading's right.
+    """The LiDAR's ranges [B, beams] (m, in [0, range]), beams ordered by angle from the heading's right;
+    cast by the compiled kernel on the CPU (``sgnav.sim.lidar_kernel``), by tensor operations elsewhere.
 
     ``robot_pos`` [B, 2] (m), ``heading`` [B] (rad), ``human_pos`` [B, N, 2], ``human_radius`` [B, N] (m),
     ``edges``: the obstacles' edges (starts [E, 2], ends [E, 2]) or None; ``seed``, ``step`` [B] key the draws.
     """
-    angle = heading.unsqueeze(-1) + beam_angles(cfg, heading.dtype, heading.device)  # [B, R]
-    direction = torch.stack((torch.cos(angle), torch.sin(angle)), dim=-1)
-    hits = torch.full(angle.shape, torch.inf, dtype=angle.dtype, device=angle.device)
-    if human_pos.shape[1]:
-        hits = torch.minimum(hits, ray_disc(robot_pos, direction, human_pos, human_radius).amin(1))
-    if edges is not None and edges[0].shape[0]:
-        starts, ends = (e.to(angle.dtype) for e in edges)
-        hits = torch.minimum(hits, ray_segment(robot_pos, direction, starts, ends).amin(1))
+    offsets = beam_angles(cfg, heading.dtype, heading.device)
+    if heading.device.type == "cpu":
+        none = np.zeros((0, 2))
+        starts, ends = (e.numpy() for e in edges) if edges is not None else (none, none)
+        arrays = (t.numpy() for t in (robot_pos, heading, human_pos, human_radius))
+        hits = torch.from_numpy(cast_beams(*arrays, starts, ends, offsets.numpy())).to(heading.dtype)
+    else:
+        hits = cast_beams_torch(robot_pos, heading.unsqueeze(-1) + offsets, human_pos, human_radius, edges)
     returned = hits <= cfg.range
     if cfg.noise > 0 or cfg.dropout > 0:
-        u = uniforms(seed.to(torch.int64) ^ _STREAM, step, cfg.beams, 3).to(angle.dtype)
+        u = uniforms(seed.to(torch.int64) ^ _STREAM, step, cfg.beams, 3).to(hits.dtype)
         if cfg.noise > 0:
             z = torch.sqrt(-2 * torch.log(u[..., 0])) * torch.cos(2 * math.pi * u[..., 1])
             hits = (hits + cfg.noise * z).clamp(0.0, cfg.range)
