@@ -17,7 +17,7 @@ from sgnav.models import STGANetQ
 from sgnav.policies.lm_sarl import build_value
 from sgnav.policies.orca_robot import OrcaRobot
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.draws import uniforms
+from sgnav.sim.draws import uniforms, uniforms_tensor
 from sgnav.sim.sensor import SensorConfig, observe, visible
 
 f64 = torch.float64
@@ -68,6 +68,9 @@ def test_draws_are_a_function_of_seed_step_and_human():
     assert ((u > 0) & (u < 1)).all()
     again = uniforms(torch.tensor([7]), torch.tensor([3]), 6, 5)  # more humans: the first four draw the same
     assert torch.equal(again[0, :4], u[0])
+    # the compiled CPU draws are the tensor path's (what runs on a GPU), bit for bit
+    seed, step = torch.tensor([0, 7, 2**40 + 3, 0x4C69444152 ^ 1001]), torch.tensor([0, 3, 99, 5])
+    assert torch.equal(uniforms(seed, step, 50, 5), uniforms_tensor(seed, step, 50, 5))
 
 
 def test_env_episodes_observe_the_same_in_any_batch():

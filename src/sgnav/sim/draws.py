@@ -3,6 +3,8 @@ sensor reports of an episode is the same whatever the batch it runs in (SplitMix
 
 from __future__ import annotations
 
+import numba
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -25,9 +27,45 @@ def _splitmix(x: Tensor) -> Tensor:
 
 
 def uniforms(seed: Tensor, step: Tensor, count: int, streams: int) -> Tensor:
-    """Uniform draws in (0, 1) [B, count, streams], a pure function of (seed [B], step [B], index, stream)."""
+    """Uniform draws in (0, 1) [B, count, streams], a pure function of (seed [B], step [B], index, stream);
+    compiled on the CPU (:func:`_uniforms_kernel`, the same bits), tensor operations elsewhere."""
+    b = seed.shape[0]
+    if seed.device.type == "cpu":
+        out = np.empty((b, count, streams))
+        seeds, steps = (np.ascontiguousarray(t.to(torch.int64).numpy()) for t in (seed, step))
+        _uniforms_kernel(seeds.view(np.uint64), steps.view(np.uint64), out)
+        return torch.from_numpy(out)
+    return uniforms_tensor(seed, step, count, streams)
+
+
+def uniforms_tensor(seed: Tensor, step: Tensor, count: int, streams: int) -> Tensor:
+    """:func:`uniforms` by tensor operations on any device (int64 bit patterns, wrapping)."""
     b = seed.shape[0]
     idx = torch.arange(count * streams, dtype=torch.int64, device=seed.device).reshape(1, count, streams)
     key = _splitmix(_splitmix(seed.to(torch.int64)) ^ step.to(torch.int64)).reshape(b, 1, 1)
     bits = _shift(_splitmix(key ^ _splitmix(idx)), 11)
     return (bits.double() + 0.5) * 2.0**-53
+
+
+_U_GOLDEN, _U_MIX1, _U_MIX2 = (np.uint64(c & (2**64 - 1)) for c in (_GOLDEN, _MIX1, _MIX2))
+
+
+@numba.njit(cache=True, inline="always")
+def _mix(x):
+    # SplitMix64's finaliser on uint64 (numba wraps the multiplication as the tensor path does).
+    x = x + _U_GOLDEN
+    x = (x ^ (x >> np.uint64(30))) * _U_MIX1
+    x = (x ^ (x >> np.uint64(27))) * _U_MIX2
+    return x ^ (x >> np.uint64(31))
+
+
+@numba.njit(cache=True, parallel=True)
+def _uniforms_kernel(seed, step, out):
+    """``uniforms`` into ``out`` [B, count, streams] for uint64 ``seed``, ``step`` [B]."""
+    count, streams = out.shape[1], out.shape[2]
+    for b in numba.prange(out.shape[0]):
+        key = _mix(_mix(seed[b]) ^ step[b])
+        for c in range(count):
+            for s in range(streams):
+                bits = _mix(key ^ _mix(np.uint64(c * streams + s))) >> np.uint64(11)
+                out[b, c, s] = (np.float64(bits) + 0.5) * 2.0**-53
