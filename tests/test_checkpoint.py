@@ -103,7 +103,7 @@ def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
     from sgnav.eval.evaluate import evaluate
 
     ckpt = load_checkpoint(path)
-    named = re.fullmatch(rf"{ckpt.policy}_(circle|paper)5(_seed\d+|_paperhp)?", path.stem)
+    named = re.fullmatch(rf"{ckpt.policy}_(circle|paper)5(_seed\d+|_paperhp|_unicycle)?", path.stem)
     assert ckpt.format_version == FORMAT_VERSION and named, f"{path.stem} is not a run name of {ckpt.policy}"
     env = ENVS[named.group(1)]
     assert (ckpt.config.env.diversity.mode if "diversity" in ckpt.config.env else "none") == (
@@ -111,6 +111,8 @@ def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
     ), "the name's condition is the one it was trained in"
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         overrides = [f"env={env}", f"policy={ckpt.policy}", f"checkpoint={path}", "eval.episodes=8"]
+        # a variant for another robot is named for it and driven on it
+        overrides += ["env.robot.kinematics=unicycle"] if named.group(2) == "_unicycle" else []
         cfg = compose("eval", [*overrides, f"eval.out={tmp_path}"])
     metrics = evaluate(cfg)
     assert metrics["episodes"] == 8 and metrics["success_rate"] >= 0.5
