@@ -86,8 +86,8 @@ def scene_reference_steps_per_s(env_cfg, seconds: float, warmup_steps: int) -> f
 
 
 def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
-    """Scans per second of the env's LiDAR on its current states: the batched scan (``sgnav.sim.lidar``)
-    (``sgnav.sim.lidar``: compiled on the CPU) and the per-scene numpy reference
+    """Scans per second of the env's LiDAR on its current states: the batched scan (``sgnav.sim.lidar``:
+    compiled on the CPU) and the per-scene numpy reference
     (``sgnav.sim.lidar_reference``) looping over the batch's first scenes."""
     from sgnav.sim.lidar_reference import scan_scene
 

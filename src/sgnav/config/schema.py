@@ -199,7 +199,8 @@ class EnvSchema:
     def rules(self, root: Any) -> Iterator[Problem]:
         if self.time_limit <= self.time_step:
             yield "time_limit", self.time_limit, f"must be > env.time_step ({self.time_step:g} s)"
-        if self.num_humans_min is not None and self.num_humans_min > self.num_humans:
+        bad_count = self.num_humans_min is not None and self.num_humans_min > self.num_humans
+        if bad_count:
             yield "num_humans_min", self.num_humans_min, f"must be <= env.num_humans ({self.num_humans})"
         from sgnav.sim.obstacles import check_polygon
 
@@ -213,7 +214,6 @@ class EnvSchema:
         for key, value, problem in self._passage():
             bad_geometry = True
             yield key, value, problem
-        bad_count = self.num_humans_min is not None and self.num_humans_min > self.num_humans
         if not bad_geometry and not bad_count:
             yield from crowd_fits(self, "num_humans")
 
@@ -779,8 +779,9 @@ class BridgeConfig:
                 self.env.num_humans_min,
                 "the bridge's fleet has one car per human, the same every episode: leave it null",
             )
-        if self.env.sensor != SensorSchema(fov=2 * math.pi, range=None, occlusion=False, position_noise=0.0,
-                                           velocity_noise=0.0, dropout=0.0, lidar=self.env.sensor.lidar):  # fmt: skip
+        from sgnav.sim.config import sensor_config
+
+        if not sensor_config(self.env.sensor).exact:
             yield (
                 "env.sensor",
                 dataclasses.asdict(self.env.sensor),

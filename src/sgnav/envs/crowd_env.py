@@ -123,7 +123,7 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             k = self.cfg.obstacle_points
             self.observation_spec["obstacle_points"] = Unbounded(shape=(*b, k, 3), dtype=self.dtype, **kw)
-        if not self.cfg.sensor.exact or self.sim.padded:
+        if self.sim.partial_view:
             self.observation_spec["human_states_true"] = self.observation_spec["human_states"].clone()
         if self.sim.padded:
             self.observation_spec["human_present"] = Categorical(2, shape=(*b, n), dtype=torch.bool, **kw)
@@ -166,7 +166,7 @@ class CrowdNavEnv(EnvBase):
         if self.cfg.obstacle_points:
             points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
-        if not self.cfg.sensor.exact or self.sim.padded:
+        if self.sim.partial_view:
             rest["human_states_true"] = self.sim.true_humans(self.dtype)
         if self.sim.padded:
             rest["human_present"] = self.sim.human_present.clone()

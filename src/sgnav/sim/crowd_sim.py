@@ -152,6 +152,8 @@ class CrowdSim:
         # Which humans take part in each episode; the others are padding (a crowd size per episode).
         self.human_present = torch.ones(b, n, dtype=torch.bool, device=self.device)
         self.padded = scene.num_humans_min is not None and scene.num_humans_min < n
+        # Whether the observed humans differ from the true ones (a limited sensor or padding).
+        self.partial_view = not cfg.sensor.exact or self.padded
         self._block_start, self._block = 0, None
         rw = cfg.reward
         self._params = np.array(
@@ -272,17 +274,15 @@ class CrowdSim:
 
     def sense(self, human_states: Tensor) -> tuple[Tensor, Tensor]:
         """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
-        present = self.human_present.to(human_states.device)
-        if self.sensor.exact and not self.padded:
+        if not self.partial_view:
             return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
-        if self.sensor.exact:
-            return torch.where(present.unsqueeze(-1), human_states, torch.zeros_like(human_states)), present.clone()
-        seen = visible(
-            self.sensor, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius,
-            self.edges if self.sensor.occlusion else None,
-        )  # fmt: skip
-        seen = seen.to(human_states.device) & present
-        return observe(self.sensor, seen, human_states, self.scenario_seed, self.steps)
+        seen = self.human_present
+        if not self.sensor.exact:
+            seen = seen & visible(
+                self.sensor, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius,
+                self.edges if self.sensor.occlusion else None,
+            )  # fmt: skip
+        return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
 
     def scan(self) -> Tensor:
         """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state."""

@@ -3,11 +3,17 @@ sensor reports of an episode is the same whatever the batch it runs in (SplitMix
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 import torch
 from torch import Tensor
 
+from sgnav.sim.threads import on_threads, threads_for
+
+# A launch over fewer episodes per thread costs more than it saves.
+MIN_SCENES_PER_THREAD = 8
 _MIX1 = 0xBF58476D1CE4E5B9 - (1 << 64)
 _MIX2 = 0x94D049BB133111EB - (1 << 64)
 _GOLDEN = 0x9E3779B97F4A7C15 - (1 << 64)
@@ -33,9 +39,17 @@ def uniforms(seed: Tensor, step: Tensor, count: int, streams: int) -> Tensor:
     if seed.device.type == "cpu":
         out = np.empty((b, count, streams))
         seeds, steps = (np.ascontiguousarray(t.to(torch.int64).numpy()) for t in (seed, step))
-        _uniforms_kernel(seeds.view(np.uint64), steps.view(np.uint64), out)
+        on_threads(
+            threads_for(b, MIN_SCENES_PER_THREAD), _uniforms_kernel, seeds.view(np.uint64), steps.view(np.uint64), out
+        )
         return torch.from_numpy(out)
     return uniforms_tensor(seed, step, count, streams)
+
+
+def normal_pair(u_radius: Tensor, u_angle: Tensor) -> tuple[Tensor, Tensor]:
+    """Two independent standard normals from two uniforms in (0, 1) (Box-Muller), each of their shape."""
+    r = torch.sqrt(-2 * torch.log(u_radius))
+    return r * torch.cos(2 * math.pi * u_angle), r * torch.sin(2 * math.pi * u_angle)
 
 
 def uniforms_tensor(seed: Tensor, step: Tensor, count: int, streams: int) -> Tensor:

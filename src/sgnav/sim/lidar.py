@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from sgnav.sim.draws import uniforms
+from sgnav.sim.draws import normal_pair, uniforms
 from sgnav.sim.lidar_kernel import cast_beams
 
 # Keys the LiDAR's draws apart from the human sensor's, which use the scenario seed itself.
@@ -132,7 +132,7 @@ def scan(
     if cfg.noise > 0 or cfg.dropout > 0:
         u = uniforms(seed.to(torch.int64) ^ _STREAM, step, cfg.beams, 3).to(hits.dtype)
         if cfg.noise > 0:
-            z = torch.sqrt(-2 * torch.log(u[..., 0])) * torch.cos(2 * math.pi * u[..., 1])
+            z = normal_pair(u[..., 0], u[..., 1])[0]
             hits = (hits + cfg.noise * z).clamp(0.0, cfg.range)
         if cfg.dropout > 0:
             returned &= u[..., 2] >= cfg.dropout

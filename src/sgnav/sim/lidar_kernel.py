@@ -8,9 +8,8 @@ import math
 
 import numba
 import numpy as np
-import torch
 
-from sgnav.sim.threads import keep_torch_threads
+from sgnav.sim.threads import on_threads, threads_for
 
 # A launch over fewer scans per thread costs more than it saves.
 MIN_SCANS_PER_THREAD = 8
@@ -64,11 +63,5 @@ def cast_beams(
     f64 = [np.ascontiguousarray(a, dtype=np.float64) for a in (robot_pos, heading, human_pos, human_radius,
                                                                starts, ends, offsets)]  # fmt: skip
     out = np.empty((f64[0].shape[0], f64[6].shape[0]))
-    threads = max(1, min(torch.get_num_threads(), out.shape[0] // MIN_SCANS_PER_THREAD, numba.config.NUMBA_NUM_THREADS))
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
-        keep_torch_threads(_cast, *f64, out)
-    finally:
-        numba.set_num_threads(previous)
+    on_threads(threads_for(out.shape[0], MIN_SCANS_PER_THREAD), _cast, *f64, out)
     return out

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sgnav.sim.threads import keep_torch_threads
+from sgnav.sim.threads import on_threads, threads_for
 
 ZERO = np.float32(0.0)
 HALF = np.float32(0.5)
@@ -485,18 +485,12 @@ def _scenes_parallel(
 def worker_threads(threads: int, agents: int) -> int:
     """How many threads a call over ``agents`` agents uses: at most ``threads``, and a launch only pays
     off with ``MIN_AGENTS_PER_THREAD`` agents per thread."""
-    return max(1, min(threads, agents // MIN_AGENTS_PER_THREAD, numba.config.NUMBA_NUM_THREADS))
+    return threads_for(agents, MIN_AGENTS_PER_THREAD, threads)
 
 
 def run_parallel(kernel, *args) -> None:
     """Call a ``parallel=True`` kernel on as many numba threads as its working arrays have chunks."""
-    chunks = args[-1][0].shape[0]
-    previous = numba.get_num_threads()
-    numba.set_num_threads(chunks)
-    try:
-        keep_torch_threads(kernel, *args)
-    finally:
-        numba.set_num_threads(previous)
+    on_threads(args[-1][0].shape[0], kernel, *args)
 
 
 def orca_kernel(

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from sgnav.sim.draws import uniforms
+from sgnav.sim.draws import normal_pair, uniforms
 from sgnav.sim.kinematics import segment_distance
 from sgnav.sim.lidar import LidarConfig
 
@@ -111,18 +111,16 @@ def observe(cfg: SensorConfig, seen: Tensor, human_states: Tensor, seed: Tensor,
     ``seed``, ``step`` [B] key the draws. Dropped or unseen humans are masked out and zeroed; the radius
     is reported exactly.
     """
-    n = human_states.shape[1]
-    u = uniforms(seed, step, n, 5)
+    noisy = cfg.position_noise > 0 or cfg.velocity_noise > 0
+    if not noisy and cfg.dropout == 0:
+        return torch.where(seen.unsqueeze(-1), human_states, torch.zeros_like(human_states)), seen.clone()
+    u = uniforms(seed, step, human_states.shape[1], 5)
     mask = seen & (u[..., 4] >= cfg.dropout) if cfg.dropout > 0 else seen
     out = human_states.clone()
-    if cfg.position_noise > 0 or cfg.velocity_noise > 0:
+    if noisy:
         # Box-Muller: two pairs of uniforms give four independent standard normals.
-        r1, r2 = torch.sqrt(-2 * torch.log(u[..., 0])), torch.sqrt(-2 * torch.log(u[..., 2]))
-        z = torch.stack(
-            (r1 * torch.cos(2 * math.pi * u[..., 1]), r1 * torch.sin(2 * math.pi * u[..., 1]),
-             r2 * torch.cos(2 * math.pi * u[..., 3]), r2 * torch.sin(2 * math.pi * u[..., 3])),
-            dim=-1,
-        ).to(out.dtype)  # fmt: skip
+        z = torch.stack((*normal_pair(u[..., 0], u[..., 1]), *normal_pair(u[..., 2], u[..., 3])), dim=-1)
+        z = z.to(out.dtype)
         out[..., 0:2] += cfg.position_noise * z[..., 0:2]
         out[..., 2:4] += cfg.velocity_noise * z[..., 2:4]
     out = torch.where(mask.unsqueeze(-1), out, torch.zeros_like(out))

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import torch
 
 
@@ -21,3 +22,20 @@ def keep_torch_threads(kernel: Callable[..., Any], *args: Any) -> Any:
     finally:
         if torch.get_num_threads() != threads:
             torch.set_num_threads(threads)
+
+
+def on_threads(threads: int, kernel: Callable[..., Any], *args: Any) -> Any:
+    """``kernel(*args)`` on ``threads`` numba threads, then numba's and torch's thread counts put back."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        return keep_torch_threads(kernel, *args)
+    finally:
+        numba.set_num_threads(previous)
+
+
+def threads_for(items: int, per_thread: int, threads: int | None = None) -> int:
+    """How many numba threads a parallel call over ``items`` uses: at most ``threads`` (torch's count by
+    default) and numba's, and a launch only pays off with ``per_thread`` items per thread."""
+    limit = torch.get_num_threads() if threads is None else threads
+    return max(1, min(limit, items // per_thread, numba.config.NUMBA_NUM_THREADS))
