@@ -88,6 +88,30 @@ def test_the_batched_scan_matches_the_numpy_reference(seed):
     np.testing.assert_allclose(tensors.clamp_max(cfg.range).numpy(), got.numpy(), rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize(("fov", "beams"), [(2 * math.pi, 360), (2 * math.pi, 7), (math.pi, 90), (5.5, 33), (0.3, 5)])
+def test_the_kernel_tests_only_the_beams_an_object_spans_and_misses_no_hit(fov, beams):
+    # Narrow and wide scans whose spans wrap past +-pi, robots inside a disc and on an edge: the compiled
+    # kernel (each object against the beams of its angular span) finds what casting every beam does.
+    gen = np.random.default_rng(beams)
+    b, n = 400, 6
+    polygons = [PILLAR, WALL, ((-2.0, -2.0), (-1.0, -3.0), (-0.5, -1.5)), ((2.0, -3.0), (3.0, 2.0))]
+    starts, ends = ObstacleSet(polygons).edges()
+    robot, heading = gen.uniform(-4, 4, (b, 2)), gen.uniform(-math.pi, math.pi, b)
+    humans, radius = gen.uniform(-5, 5, (b, n, 2)), gen.uniform(0.2, 0.5, (b, n))
+    humans[:40, 0] = robot[:40] + gen.uniform(-0.15, 0.15, (40, 2))  # inside a disc
+    robot[40:60] = starts[0] + gen.uniform(0, 1, (20, 1)) * (ends[0] - starts[0])  # on an edge
+    cfg = LidarConfig(beams=beams, fov=fov, range=20.0)
+    zero = torch.zeros(b, dtype=torch.long)
+    edges = (torch.from_numpy(starts), torch.from_numpy(ends))
+    tensors = (torch.from_numpy(a) for a in (robot, heading, humans, radius))
+    got = scan(cfg, *tensors, edges, zero, zero)
+    angle = torch.from_numpy(heading).unsqueeze(-1) + beam_angles(cfg)
+    want = cast_beams_torch(torch.from_numpy(robot), angle, torch.from_numpy(humans), torch.from_numpy(radius), edges)
+    want = want.clamp_max(cfg.range)
+    assert torch.equal(got == cfg.range, want == cfg.range) and (got == 0).any()
+    torch.testing.assert_close(got, want, rtol=0, atol=1e-9)
+
+
 def test_noise_has_its_spread_and_dropout_its_rate_and_no_return_stays_at_range():
     b, cfg = 200, LidarConfig(beams=360, range=10.0, noise=0.05, dropout=0.1)
     walls = tuple(torch.tensor(e, dtype=f64) for e in ([[5.0, -50.0]], [[5.0, 50.0]]))  # x = 5 m, long
@@ -102,6 +126,20 @@ def test_noise_has_its_spread_and_dropout_its_rate_and_no_return_stays_at_range(
     err = (out - exact)[hits & ~dropped]
     assert err.std().item() == pytest.approx(0.05, rel=0.03) and abs(err.mean().item()) < 0.002
     assert (out[(exact == 10.0).expand(b, -1)] == 10.0).all()  # no return: no noise
+
+
+def test_the_kernel_draws_the_noise_and_dropout_of_the_tensor_path():
+    b, cfg = 64, LidarConfig(beams=120, range=6.0, noise=0.05, dropout=0.1)
+    gen = np.random.default_rng(4)
+    starts, ends = ObstacleSet([PILLAR, WALL]).edges()
+    args = [torch.from_numpy(a) for a in (gen.uniform(-2, 2, (b, 2)), gen.uniform(-3, 3, b),
+                                          gen.uniform(-4, 4, (b, 5, 2)), gen.uniform(0.2, 0.5, (b, 5)))]  # fmt: skip
+    keys = (torch.arange(b) + 1000, torch.full((b,), 17))
+    edges = (torch.from_numpy(starts), torch.from_numpy(ends))
+    kernel = scan(cfg, *args, edges, *keys, compiled=True)
+    tensors = scan(cfg, *args, edges, *keys, compiled=False)
+    assert torch.equal(kernel == cfg.range, tensors == cfg.range) and (kernel < cfg.range).float().mean() > 0.2
+    torch.testing.assert_close(kernel, tensors, rtol=0, atol=1e-9)
 
 
 def test_draws_depend_on_the_seed_and_step_not_the_batch():

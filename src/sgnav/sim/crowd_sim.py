@@ -25,7 +25,8 @@ from torch import Tensor
 
 from sgnav.sim import lidar
 from sgnav.sim.config import CrowdNavConfig
-from sgnav.sim.drive import action_set, clip_command, move
+from sgnav.sim.drive import KINEMATICS, action_set, clip_command, command_bounds, move
+from sgnav.sim.drive_kernel import drive_scenes
 from sgnav.sim.hsfm import hsfm_velocities
 from sgnav.sim.human_models import HSFM, LINEAR, ORCA, SFM
 from sgnav.sim.kinematics import closest_approach, preferred_velocity, segment_distance
@@ -33,7 +34,8 @@ from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.orca import BACKENDS, orca_velocities
 from sgnav.sim.rewards import Outcome, outcome_and_reward
 from sgnav.sim.scenarios import SCENARIOS, Scenes, check_num_humans, check_walls, generate_scenes
-from sgnav.sim.sensor import observe, visible
+from sgnav.sim.sensor import kernel_params, observe, visible
+from sgnav.sim.sensor_kernel import sense_scenes
 from sgnav.sim.sfm import sample_edges, sfm_velocities
 
 STATE_DTYPE = torch.float64
@@ -186,9 +188,23 @@ class CrowdSim:
         ).to(self.device)
         partial = self.robot_visible and cfg.humans.reactivity < 1
         self._ints = np.array([cfg.orca.max_neighbors, int(self.robot_visible), int(partial)], dtype=np.int64)
-        self._state_np, self._scratch = None, {}
+        self._state_np, self._scratch, self._sense_np, self._drive_np = None, {}, None, None
         if backend == "numba":
+            if self.drive.has_heading or cfg.sensor.directional:
+                (lo0, lo1), (hi0, hi1) = command_bounds(cfg.robot, cfg.robot_v_pref)
+                limits = (cfg.robot.wheel_base, cfg.time_step, lo0, lo1, hi0, hi1)
+                kind = KINEMATICS.index(cfg.robot.kind)
+                self._drive_np = (kind, np.array(limits, dtype=np.float64), cfg.sensor.directional)
+                self._heading_np = self.robot_heading.numpy()
             self._state_np = tuple(t.numpy() for t in self._state())
+            # The compiled sensor's arguments but the observed states: views of the state, updated in place.
+            no_edges = np.zeros((0, 2))
+            starts, ends = self.obstacles.edges() if self.obstacles is not None else (no_edges, no_edges)
+            state = (self.robot_pos, self.robot_heading, self.human_pos, self.human_radius, self.human_present)
+            self._sense_np = (
+                kernel_params(cfg.sensor), cfg.sensor.occlusion, *(t.numpy() for t in state), starts, ends,
+                self.scenario_seed.numpy(), self.steps.numpy(),
+            )  # fmt: skip
 
     def _state(self) -> tuple[Tensor, ...]:
         return (
@@ -276,6 +292,9 @@ class CrowdSim:
         """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
         if not self.partial_view:
             return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
+        if self._sense_np is not None:
+            out, mask = sense_scenes(*self._sense_np, human_states.numpy())
+            return torch.from_numpy(out), torch.from_numpy(mask)
         seen = self.human_present
         if not self.sensor.exact:
             seen = seen & visible(
@@ -288,7 +307,7 @@ class CrowdSim:
         """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state."""
         return lidar.scan(
             self.sensor.lidar, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius, self.edges,
-            self.scenario_seed, self.steps,
+            self.scenario_seed, self.steps, compiled=self.backend == "numba",
         )  # fmt: skip
 
     def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor]:
@@ -396,7 +415,11 @@ class CrowdSim:
             raise ValueError(f"observation dtype must be torch.float32 or torch.float64, got {dtype}")
         command = command.to(device=self.device, dtype=STATE_DTYPE)
         robot_vel = command
-        if self.drive.has_heading:
+        if self._drive_np is not None:
+            kind, params, directional = self._drive_np
+            vel = drive_scenes(kind, params, directional, self._heading_np, command.contiguous().numpy())
+            robot_vel = torch.from_numpy(vel)
+        elif self.drive.has_heading:
             command = clip_command(self.drive, command, self.cfg.robot_v_pref)
             robot_vel, heading = move(self.drive, self.robot_heading, command, self.cfg.time_step)
             self.robot_heading.copy_(heading)

@@ -73,13 +73,25 @@ def _mix(x):
     return x ^ (x >> np.uint64(31))
 
 
+@numba.njit(cache=True, inline="always")
+def draw_key(seed, step):
+    """The key of one (scenario seed, step) pair's draws, uint64 ``seed`` and ``step``."""
+    return _mix(_mix(seed) ^ step)
+
+
+@numba.njit(cache=True, inline="always")
+def draw(key, index):
+    """Uniform draw ``index`` (uint64: item * streams + stream) in (0, 1) of a :func:`draw_key`."""
+    bits = _mix(key ^ _mix(index)) >> np.uint64(11)
+    return (np.float64(bits) + 0.5) * 2.0**-53
+
+
 @numba.njit(cache=True, parallel=True)
 def _uniforms_kernel(seed, step, out):
     """``uniforms`` into ``out`` [B, count, streams] for uint64 ``seed``, ``step`` [B]."""
     count, streams = out.shape[1], out.shape[2]
     for b in numba.prange(out.shape[0]):
-        key = _mix(_mix(seed[b]) ^ step[b])
+        key = draw_key(seed[b], step[b])
         for c in range(count):
             for s in range(streams):
-                bits = _mix(key ^ _mix(np.uint64(c * streams + s))) >> np.uint64(11)
-                out[b, c, s] = (np.float64(bits) + 0.5) * 2.0**-53
+                out[b, c, s] = draw(key, np.uint64(c * streams + s))

@@ -23,7 +23,7 @@ import torch
 from torch import Tensor
 
 from sgnav.sim.draws import normal_pair, uniforms
-from sgnav.sim.lidar_kernel import cast_beams
+from sgnav.sim.lidar_kernel import scan_beams
 
 # Keys the LiDAR's draws apart from the human sensor's, which use the scenario seed itself.
 _STREAM = 0x4C69444152  # "LiDAR"
@@ -113,24 +113,28 @@ def scan(
     edges: tuple[Tensor, Tensor] | None,
     seed: Tensor,
     step: Tensor,
+    compiled: bool | None = None,
 ) -> Tensor:
     """The LiDAR's ranges [B, beams] (m, in [0, range]), beams ordered by angle from the heading's right;
-    cast by the compiled kernel on the CPU (``sgnav.sim.lidar_kernel``), by tensor operations elsewhere.
+    ``compiled``: by the CPU kernel (``sgnav.sim.lidar_kernel``: casting, noise and dropout; None: on the
+    CPU), else by tensor operations.
 
     ``robot_pos`` [B, 2] (m), ``heading`` [B] (rad), ``human_pos`` [B, N, 2], ``human_radius`` [B, N] (m),
     ``edges``: the obstacles' edges (starts [E, 2], ends [E, 2]) or None; ``seed``, ``step`` [B] key the draws.
     """
     offsets = beam_angles(cfg, heading.dtype, heading.device)
-    if heading.device.type == "cpu":
+    seed = seed.to(torch.int64) ^ _STREAM
+    if heading.device.type == "cpu" if compiled is None else compiled:
         none = np.zeros((0, 2))
         starts, ends = (e.numpy() for e in edges) if edges is not None else (none, none)
         arrays = (t.numpy() for t in (robot_pos, heading, human_pos, human_radius))
-        hits = torch.from_numpy(cast_beams(*arrays, starts, ends, offsets.numpy())).to(heading.dtype)
-    else:
-        hits = cast_beams_torch(robot_pos, heading.unsqueeze(-1) + offsets, human_pos, human_radius, edges)
+        errors = (cfg.range, cfg.noise, cfg.dropout)
+        out = scan_beams(*arrays, starts, ends, offsets.numpy(), cfg.fov, errors, seed.numpy(), step.numpy())
+        return torch.from_numpy(out).to(heading.dtype)
+    hits = cast_beams_torch(robot_pos, heading.unsqueeze(-1) + offsets, human_pos, human_radius, edges)
     returned = hits <= cfg.range
     if cfg.noise > 0 or cfg.dropout > 0:
-        u = uniforms(seed.to(torch.int64) ^ _STREAM, step, cfg.beams, 3).to(hits.dtype)
+        u = uniforms(seed, step, cfg.beams, 3).to(hits.dtype)
         if cfg.noise > 0:
             z = normal_pair(u[..., 0], u[..., 1])[0]
             hits = (hits + cfg.noise * z).clamp(0.0, cfg.range)

@@ -8,7 +8,8 @@ disc and no obstacle edge crosses the line of sight from the robot's centre to i
 (``occlusion``), and when the detection is not dropped (probability ``dropout``). A seen human's
 position and velocity carry Gaussian noise (``position_noise`` m, ``velocity_noise`` m/s, each axis).
 The draws are a pure function of the scenario seed, the step and the human, so an episode observes the
-same whatever the batch.
+same whatever the batch. These are the tensor operations (any device); ``sgnav.sim.sensor_kernel`` does
+:func:`visible` and :func:`observe` in one compiled pass on the CPU.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -125,3 +127,9 @@ def observe(cfg: SensorConfig, seen: Tensor, human_states: Tensor, seed: Tensor,
         out[..., 2:4] += cfg.velocity_noise * z[..., 2:4]
     out = torch.where(mask.unsqueeze(-1), out, torch.zeros_like(out))
     return out, mask
+
+
+def kernel_params(cfg: SensorConfig) -> np.ndarray:
+    """``cfg`` as ``sgnav.sim.sensor_kernel.sense_scenes`` takes it: (fov rad, range m, position noise m,
+    velocity noise m/s, dropout), float64."""
+    return np.array([cfg.fov, cfg.range, cfg.position_noise, cfg.velocity_noise, cfg.dropout], dtype=np.float64)

@@ -23,6 +23,7 @@ from sgnav.sim.orca_kernel import (
     scratch,
     worker_threads,
 )
+from sgnav.sim.segment_kernel import segment_distance
 from sgnav.sim.sfm_kernel import sfm_velocity
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
@@ -129,7 +130,7 @@ def _scene_steps(
         # The static edges, from the robot's path over the step (the humans' distance is relative motion).
         wall = np.inf
         for e in range(edges.shape[0]):
-            wall = min(wall, _segment_distance(px, py, ex, ey, edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]))
+            wall = min(wall, segment_distance(px, py, ex, ey, edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]))
         wall = wall - r_radius
         closest = min(closest, wall)
         gdx, gdy = ex - gx, ey - gy
@@ -158,37 +159,6 @@ def _scene_steps(
         flags[0][s, 0], flags[1][s, 0], flags[2][s, 0] = ended, code == TIMEOUT, ended or code == TIMEOUT
         flags[3][s, 0] = code == COLLISION and wall < 0
         _write_observation(h_pos, h_vel, h_radius, r_pos, r_vel, params, s, robot_obs, human_obs)
-
-
-@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _point_segment(px, py, ax, ay, bx, by):
-    """Distance (m) from (px, py) to the segment a -> b, as ``sgnav.sim.kinematics`` computes it."""
-    abx, aby = bx - ax, by - ay
-    seg_sq = abx * abx + aby * aby
-    t = 0.0
-    if seg_sq > 0:
-        t = ((px - ax) * abx + (py - ay) * aby) / seg_sq
-        t = min(max(t, 0.0), 1.0)
-    dx, dy = px - (ax + t * abx), py - (ay + t * aby)
-    return np.sqrt(dx * dx + dy * dy)
-
-
-@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _orient(ax, ay, bx, by, cx, cy):
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _segment_distance(ax, ay, bx, by, cx, cy, dx, dy):
-    """``sgnav.sim.kinematics.segment_distance`` of the segments a -> b and c -> d, operation for operation."""
-    if (_orient(cx, cy, dx, dy, ax, ay) * _orient(cx, cy, dx, dy, bx, by) < 0) and (
-        _orient(ax, ay, bx, by, cx, cy) * _orient(ax, ay, bx, by, dx, dy) < 0
-    ):
-        return 0.0
-    return min(
-        min(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy)),
-        min(_point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by)),
-    )
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")

@@ -1,0 +1,86 @@
+"""The compiled sensor against the tensor path (``visible`` then ``observe``) on random scenes with walls,
+every option on: the same humans seen, the same reported states."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from sgnav.envs import CrowdNavEnv
+from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.sensor import SensorConfig, kernel_params, observe, visible
+from sgnav.sim.sensor_kernel import sense_scenes
+
+f64 = torch.float64
+WALLS = (torch.tensor([[2.0, -1.0], [-3.0, 1.0], [0.5, 2.5]], dtype=f64),
+         torch.tensor([[2.0, 1.0], [-1.0, 2.0], [1.5, 3.5]], dtype=f64))  # fmt: skip
+
+CONFIGS = [
+    SensorConfig(fov=2 * math.pi / 3, range=4.0, occlusion=True, position_noise=0.1, velocity_noise=0.2, dropout=0.1),
+    SensorConfig(fov=math.pi, occlusion=True),
+    SensorConfig(range=3.0, dropout=0.3),
+    SensorConfig(position_noise=0.05),
+    SensorConfig(),
+]
+
+
+def random_scenes(b: int, n: int, seed: int):
+    gen = torch.Generator().manual_seed(seed)
+    robot = torch.rand(b, 2, generator=gen, dtype=f64) * 4 - 2
+    heading = torch.rand(b, generator=gen, dtype=f64) * 2 * math.pi - math.pi
+    humans = torch.rand(b, n, 2, generator=gen, dtype=f64) * 10 - 5
+    radius = 0.2 + 0.2 * torch.rand(b, n, generator=gen, dtype=f64)
+    present = torch.rand(b, n, generator=gen) < 0.9
+    states = torch.cat((humans, torch.randn(b, n, 2, generator=gen, dtype=f64), radius.unsqueeze(-1)), -1)
+    return robot, heading, humans, radius, present, states, torch.arange(b) * 7 + seed, torch.full((b,), 11)
+
+
+@pytest.mark.parametrize("cfg", CONFIGS)
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_the_compiled_sensor_reports_what_the_tensor_path_does(cfg, dtype):
+    robot, heading, humans, radius, present, states, seed, step = random_scenes(300, 8, 3)
+    states = states.to(dtype)
+    seen = present & visible(cfg, robot, heading, humans, radius, WALLS if cfg.occlusion else None)
+    want, want_mask = observe(cfg, seen, states, seed, step)
+    arrays = (t.numpy() for t in (robot, heading, humans, radius, present))
+    got, mask = sense_scenes(kernel_params(cfg), cfg.occlusion, *arrays, *(w.numpy() for w in WALLS),
+                             seed.numpy(), step.numpy(), states.numpy())  # fmt: skip
+    assert np.array_equal(mask, want_mask.numpy())
+    assert 0 < mask.mean() < 1  # the scenes have humans seen and unseen
+    # Box-Muller's logarithm and cosine are the C library's here, torch's there: a unit in the last place.
+    atol = 1e-6 if dtype == torch.float32 else 1e-12
+    np.testing.assert_allclose(got, want.numpy(), rtol=0, atol=atol)
+    assert (got[~mask] == 0).all() and got.dtype == states.numpy().dtype
+
+
+def test_the_compiled_sensor_runs_in_parallel_as_alone():
+    cfg = CONFIGS[0]
+    robot, heading, humans, radius, present, states, seed, step = random_scenes(1024, 6, 5)
+    args = (kernel_params(cfg), True, *(t.numpy() for t in (robot, heading, humans, radius, present)),
+            *(w.numpy() for w in WALLS), seed.numpy(), step.numpy(), states.numpy())  # fmt: skip
+    torch.set_num_threads(2)
+    try:
+        both = sense_scenes(*args)
+    finally:
+        torch.set_num_threads(1)
+    one = sense_scenes(*args)
+    assert all(np.array_equal(a, b) for a, b in zip(both, one, strict=True))
+
+
+def test_both_backends_observe_alike_through_the_sensor():
+    cfg = CrowdNavConfig(sensor=CONFIGS[0])
+    envs = [CrowdNavEnv(16, 5, seed=1000, config=cfg, backend=b) for b in ("numba", "torch")]
+    gen = torch.Generator().manual_seed(2)
+    tds = [env.reset() for env in envs]
+    for _ in range(30):
+        action = torch.randint(0, 81, (16,), generator=gen)
+        outs = []
+        for i, env in enumerate(envs):
+            tds[i]["action"] = action
+            out, tds[i] = env.step_and_maybe_reset(tds[i])
+            outs.append(out["next"])
+        assert torch.equal(outs[0]["human_mask"], outs[1]["human_mask"])
+        torch.testing.assert_close(outs[0]["human_states"], outs[1]["human_states"], rtol=0, atol=1e-6)
