@@ -125,6 +125,25 @@ def test_sensing_cli_writes_its_own_table(tmp_path):
     assert not (tmp_path / "scenarios.md").exists()
 
 
+def test_only_evaluates_the_named_methods_and_reuses_the_others_stored_evaluations(tmp_path):
+    sarl = "sarl=experiments/checkpoints/sarl_circle5.pt"
+    base = ["sensing", "--policy", "orca", "--policy", sarl, "--scene", "sensor_range", "--out", str(tmp_path)]
+    with pytest.raises(FileNotFoundError, match="holds no evaluation to reuse"):
+        main([*base, "--episodes", "2", "--only", "sarl"])
+    main([*base, "--episodes", "2"])
+    orca = tmp_path / "sensing" / "sensor_range" / "orca" / "metrics.json"
+    first = orca.read_text()
+    orca.write_text(first.replace('"episodes": 2', '"episodes": 2, "marked": true'))  # was it read or rerun?
+    main([*base, "--episodes", "2", "--only", "sarl"])
+    assert '"marked": true' in orca.read_text()  # reused, not evaluated again
+    rows = list(csv.DictReader((tmp_path / "sensing.csv").open()))
+    assert [r["method"] for r in rows] == ["orca", "sarl"]
+    with pytest.raises(ValueError, match="evaluated with another config .*eval"):
+        main([*base, "--episodes", "3", "--only", "sarl"])  # orca's stored cell ran 2 episodes
+    with pytest.raises(SystemExit, match="--only sg_hdrl: not a method of this table"):
+        main([*base, "--only", "sg_hdrl"])
+
+
 def test_kinematics_cli_runs_each_policy_where_it_can_drive(tmp_path):
     sarl, sg_hdrl = "sarl=experiments/checkpoints/sarl_circle5.pt", "sg_hdrl=experiments/checkpoints/sg_hdrl_circle5.pt"
     kinds = ["--kinematics", "holonomic", "--kinematics", "unicycle"]

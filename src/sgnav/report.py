@@ -183,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
     )
     p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every new scene)")
+    p.add_argument("--only", action="append", default=None, metavar="NAME",
+                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
+                   "are reused, refused where missing or made otherwise")  # fmt: skip
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -191,6 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
     )
     p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every sensor_* one)")
+    p.add_argument("--only", action="append", default=None, metavar="NAME",
+                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
+                   "are reused, refused where missing or made otherwise")  # fmt: skip
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -201,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--kinematics", action="append", default=None, help="holonomic | unicycle | diff_drive (default: all)"
     )
+    p.add_argument("--only", action="append", default=None, metavar="NAME",
+                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
+                   "are reused, refused where missing or made otherwise")  # fmt: skip
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -276,6 +285,13 @@ def table2_configs(args: argparse.Namespace) -> dict[str, dict]:
     return cfgs
 
 
+def _check_only(args: argparse.Namespace, names: list[str]) -> None:
+    """Refuse an ``--only`` that names no method of the table."""
+    unknown = sorted(set(args.only or ()) - set(names))
+    if unknown:
+        raise SystemExit(f"--only {', '.join(unknown)}: not a method of this table ({', '.join(names)})")
+
+
 def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict[str, dict]:
     """The eval configs of a generalisation table (``table``: scenarios or sensing), ``{scene: {policy: cfg}}``:
     each ``--policy`` (default: the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene``
@@ -292,6 +308,7 @@ def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict
     for name in names:
         if names.count(name) > 1:
             raise SystemExit(f"--policy {name} given twice")
+    _check_only(args, names)
     cfgs: dict[str, dict] = {}
     for scene in args.scene or [option for option, _ in TABLES[table][1]]:
         cfgs[scene] = {
@@ -325,6 +342,7 @@ def kinematics_configs(args: argparse.Namespace) -> tuple[dict[str, dict], dict[
         for name, _ in TABLE1_METHODS
         if name != "sg_hdrl_paper_hp"
     ]
+    _check_only(args, [name for name, _ in policies])
     kinds = args.kinematics or list(KINEMATICS)
     for kind in kinds:
         if kind not in KINEMATICS:
@@ -449,16 +467,17 @@ def run(args: argparse.Namespace) -> list[Path]:
     elif args.command == "scenarios":
         from sgnav.eval.generalisation import generalisation_table
 
-        written += [generalisation_table(scenario_configs(args), args.out), args.out / "scenarios.csv"]
+        cfgs = scenario_configs(args)
+        written += [generalisation_table(cfgs, args.out, only=args.only), args.out / "scenarios.csv"]
     elif args.command == "sensing":
         from sgnav.eval.generalisation import generalisation_table
 
         cfgs = scenario_configs(args, "sensing")
-        written += [generalisation_table(cfgs, args.out, "sensing"), args.out / "sensing.csv"]
+        written += [generalisation_table(cfgs, args.out, "sensing", args.only), args.out / "sensing.csv"]
     elif args.command == "kinematics":
         from sgnav.eval.kinematics_table import kinematics_table
 
-        written += [kinematics_table(*kinematics_configs(args), args.out), args.out / "kinematics.csv"]
+        written += [kinematics_table(*kinematics_configs(args), args.out, args.only), args.out / "kinematics.csv"]
     elif args.command == "cross":
         from sgnav.eval.tables import cross_table
 

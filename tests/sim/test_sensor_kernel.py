@@ -50,8 +50,9 @@ def test_the_compiled_sensor_reports_what_the_tensor_path_does(cfg, dtype):
                              seed.numpy(), step.numpy(), states.numpy())  # fmt: skip
     assert np.array_equal(mask, want_mask.numpy())
     assert 0 < mask.mean() < 1  # the scenes have humans seen and unseen
-    # Box-Muller's logarithm and cosine are the C library's here, torch's there: a unit in the last place.
-    atol = 1e-6 if dtype == torch.float32 else 1e-12
+    # Box-Muller's logarithm and cosine are the C library's here, torch's there: they differ in the last
+    # place of a float64 now and then, which rounding to float32 hides.
+    atol = 0 if dtype == torch.float32 else 1e-12
     np.testing.assert_allclose(got, want.numpy(), rtol=0, atol=atol)
     assert (got[~mask] == 0).all() and got.dtype == states.numpy().dtype
 

@@ -8,11 +8,13 @@ collision split into humans and obstacles), their 95% bootstrap intervals for su
 from __future__ import annotations
 
 import csv
+from collections.abc import Collection
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from sgnav.eval.evaluate import evaluate
+from sgnav.eval.results import stored_metrics
 from sgnav.eval.tables import BOOTSTRAP_SAMPLES, TABLE1_METHODS, outcome_intervals
 from sgnav.policies.registry import get_policy
 
@@ -103,10 +105,16 @@ def generalisation_markdown(
     return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
-def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path, table: str = "scenarios") -> Path:
+def generalisation_table(
+    cfgs: dict[str, dict[str, DictConfig]],
+    out: str | Path,
+    table: str = "scenarios",
+    only: Collection[str] | None = None,
+) -> Path:
     """Evaluate ``{scene option: {method: eval cfg}}`` (results under ``out/<table>/<scene>/<method>/``),
     then write ``out/<table>.md`` and ``out/<table>.csv``; returns the markdown path. ``table``: one of
-    :data:`TABLES`."""
+    :data:`TABLES`; ``only``: evaluate these methods, take the others' stored evaluations of the same
+    configs (``sgnav.eval.results.stored_metrics``)."""
     if table not in TABLES:
         raise ValueError(f"unknown table {table!r}; expected one of {', '.join(TABLES)}")
     out = Path(out)
@@ -116,7 +124,7 @@ def generalisation_table(cfgs: dict[str, dict[str, DictConfig]], out: str | Path
         scenes[scene] = {}
         for method, cfg in methods.items():
             cfg.eval.out = str(out / table / scene / method)
-            metrics = evaluate(cfg)
+            metrics = evaluate(cfg) if only is None or method in only else stored_metrics(cfg)
             scenes[scene][method] = (metrics, outcome_intervals(Path(cfg.eval.out) / "episodes.csv"))
             checkpoints[method] = cfg.checkpoint
     md = out / f"{table}.md"

@@ -10,11 +10,13 @@ so each of their checkpoints runs on the kinematics it was trained on only. Each
 from __future__ import annotations
 
 import csv
+from collections.abc import Collection
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from sgnav.eval.evaluate import evaluate
+from sgnav.eval.results import stored_metrics
 from sgnav.eval.tables import BOOTSTRAP_SAMPLES, TABLE1_METHODS, outcome_intervals
 from sgnav.sim.drive import KINEMATICS
 
@@ -76,11 +78,15 @@ def kinematics_markdown(cells: dict[str, dict[str, tuple[dict, dict, str]]], ski
 
 
 def kinematics_table(
-    cfgs: dict[str, dict[str, tuple[DictConfig, str]]], skipped: dict[str, list[str]], out: str | Path
+    cfgs: dict[str, dict[str, tuple[DictConfig, str]]],
+    skipped: dict[str, list[str]],
+    out: str | Path,
+    only: Collection[str] | None = None,
 ) -> Path:
     """Evaluate ``{kinematics: {method: (eval cfg, the kinematics it was trained on or "-")}}`` (results
     under ``out/kinematics/<kinematics>/<method>/``); write ``out/kinematics.md`` and
-    ``out/kinematics.csv``; returns the markdown path."""
+    ``out/kinematics.csv``; returns the markdown path. ``only``: evaluate these methods, take the others'
+    stored evaluations of the same configs (``sgnav.eval.results.stored_metrics``)."""
     unknown = set(cfgs) - set(KINEMATICS)
     if unknown:
         raise ValueError(f"unknown kinematics {sorted(unknown)}; expected some of {', '.join(KINEMATICS)}")
@@ -90,7 +96,7 @@ def kinematics_table(
         cells[kind] = {}
         for method, (cfg, trained) in methods.items():
             cfg.eval.out = str(out / "kinematics" / kind / method)
-            metrics = evaluate(cfg)
+            metrics = evaluate(cfg) if only is None or method in only else stored_metrics(cfg)
             ci = outcome_intervals(Path(cfg.eval.out) / "episodes.csv")
             cells[kind][method] = (metrics, ci, trained)
     md = out / "kinematics.md"

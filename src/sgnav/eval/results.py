@@ -66,3 +66,18 @@ def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step
             )
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     return out
+
+
+def stored_metrics(cfg: DictConfig) -> dict:
+    """The metrics an earlier evaluation of this very ``cfg`` wrote to ``cfg.eval.out`` (its config.yaml
+    equal to ``cfg`` resolved), to rebuild a table without running it again. Raises FileNotFoundError
+    where there is none and ValueError where it was made with another config."""
+    out = Path(cfg.eval.out)
+    if not (out / "metrics.json").is_file() or not (out / "config.yaml").is_file():
+        raise FileNotFoundError(f"{out} holds no evaluation to reuse: evaluate it")
+    stored = OmegaConf.to_container(OmegaConf.load(out / "config.yaml"))
+    wanted = OmegaConf.to_container(cfg, resolve=True)
+    differ = sorted(k for k in stored.keys() | wanted.keys() if stored.get(k) != wanted.get(k))
+    if differ:
+        raise ValueError(f"{out} was evaluated with another config (keys {', '.join(differ)} differ): evaluate it")
+    return json.loads((out / "metrics.json").read_text())
