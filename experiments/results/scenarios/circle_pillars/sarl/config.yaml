@@ -2,11 +2,29 @@ env:
   scenario: circle_crossing
   condition: pillars
   num_humans: 5
+  num_humans_min: null
   robot_visible: false
   time_step: 0.25
   time_limit: 25.0
   robot_radius: 0.3
   robot_v_pref: 1.0
+  robot:
+    kinematics: holonomic
+    rotation_limit: 1.0471975511965976
+    wheel_base: 0.7
+  sensor:
+    fov: 6.283185307179586
+    range: null
+    occlusion: false
+    position_noise: 0.0
+    velocity_noise: 0.0
+    dropout: 0.0
+    lidar:
+      beams: 0
+      fov: 6.283185307179586
+      range: 10.0
+      noise: 0.0
+      dropout: 0.0
   human_radius: 0.3
   human_v_pref: 1.0
   circle_radius: 4.0
