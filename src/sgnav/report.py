@@ -104,6 +104,13 @@ def _int_at_least(text: str, low: int) -> int:
     return value
 
 
+def _add_only(p: argparse.ArgumentParser) -> None:
+    """A table command's ``--only``: which methods to evaluate, the others' stored evaluations reused."""
+    p.add_argument("--only", action="append", default=None, metavar="NAME",
+                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
+                   "are reused, refused where missing or made otherwise")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m sgnav.report", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -183,9 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
     )
     p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every new scene)")
-    p.add_argument("--only", action="append", default=None, metavar="NAME",
-                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
-                   "are reused, refused where missing or made otherwise")  # fmt: skip
+    _add_only(p)
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -194,9 +199,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
     )
     p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every sensor_* one)")
-    p.add_argument("--only", action="append", default=None, metavar="NAME",
-                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
-                   "are reused, refused where missing or made otherwise")  # fmt: skip
+    _add_only(p)
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
@@ -207,9 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--kinematics", action="append", default=None, help="holonomic | unicycle | diff_drive (default: all)"
     )
-    p.add_argument("--only", action="append", default=None, metavar="NAME",
-                   help="evaluate only this method (repeatable); the others' stored evaluations of the same config "
-                   "are reused, refused where missing or made otherwise")  # fmt: skip
+    _add_only(p)
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))

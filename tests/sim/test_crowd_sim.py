@@ -15,6 +15,8 @@ from sgnav.sim.obstacles import clearance
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import ScenarioConfig
 
+from .lockstep import lockstep
+
 KEYS = ("human_states", "robot_state", "reward", "d_min", "outcome", "done", "scenario_seed")
 UP = 1 + 4 * 5 + 4  # CrowdNav's action at heading pi/2 (rotation 4 of 16), fastest of 5 speeds
 
@@ -33,16 +35,9 @@ UP = 1 + 4 * 5 + 4  # CrowdNav's action at heading pi/2 (rotation 4 of 16), fast
 def test_compiled_and_tensor_steps_give_the_same_episodes(num_humans, scenario, visible, diversity):
     cfg = CrowdNavConfig(diversity=diversity)
     envs = [CrowdNavEnv(12, num_humans, scenario, visible, 1000, config=cfg, backend=b) for b in ("numba", "torch")]
-    tds = [env.reset() for env in envs]
     gen = torch.Generator().manual_seed(0)
     finished = 0
-    for _ in range(150):
-        action = torch.randint(0, 81, (12,), generator=gen)
-        outs = []
-        for i, env in enumerate(envs):
-            tds[i]["action"] = action
-            out, tds[i] = env.step_and_maybe_reset(tds[i])
-            outs.append(out["next"])
+    for outs in lockstep(envs, (torch.randint(0, 81, (12,), generator=gen) for _ in range(150))):
         for key in KEYS:
             torch.testing.assert_close(outs[0][key], outs[1][key], atol=0, rtol=0, msg=key)
         finished += int(outs[0]["done"].sum())
@@ -185,18 +180,16 @@ def test_both_steps_agree_on_collisions_with_humans_and_obstacles():
     pillar = ((-0.6, -0.6), (0.6, -0.6), (0.6, 0.6), (-0.6, 0.6))
     cfg = _walled(pillar, ((-3.0, -2.5), (-1.5, -2.0)), ((1.5, 2.0), (3.0, 2.5)))
     envs = [CrowdNavEnv(16, 5, seed=1000, config=cfg, backend=b) for b in ("numba", "torch")]
-    tds = [env.reset() for env in envs]
     gen = torch.Generator().manual_seed(1)
     hits = {True: 0, False: 0}
-    for _ in range(120):
+
+    def actions():
         # Half the time full speed towards the goal (+y), through the pillar's place; else at random.
-        action = torch.randint(0, 81, (16,), generator=gen)
-        action = torch.where(torch.rand(16, generator=gen) < 0.5, UP, action)
-        outs = []
-        for i, env in enumerate(envs):
-            tds[i]["action"] = action
-            out, tds[i] = env.step_and_maybe_reset(tds[i])
-            outs.append(out["next"])
+        for _ in range(120):
+            action = torch.randint(0, 81, (16,), generator=gen)
+            yield torch.where(torch.rand(16, generator=gen) < 0.5, UP, action)
+
+    for outs in lockstep(envs, actions()):
         for key in (*KEYS, "collision_obstacle"):
             torch.testing.assert_close(outs[0][key], outs[1][key], atol=0, rtol=0, msg=key)
         collided = outs[0]["outcome"] == Outcome.COLLISION

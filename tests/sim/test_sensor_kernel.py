@@ -14,6 +14,8 @@ from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.sensor import SensorConfig, kernel_params, observe, visible
 from sgnav.sim.sensor_kernel import sense_scenes
 
+from .lockstep import lockstep
+
 f64 = torch.float64
 WALLS = (torch.tensor([[2.0, -1.0], [-3.0, 1.0], [0.5, 2.5]], dtype=f64),
          torch.tensor([[2.0, 1.0], [-1.0, 2.0], [1.5, 3.5]], dtype=f64))  # fmt: skip
@@ -62,12 +64,14 @@ def test_the_compiled_sensor_runs_in_parallel_as_alone():
     robot, heading, humans, radius, present, states, seed, step = random_scenes(1024, 6, 5)
     args = (kernel_params(cfg), True, *(t.numpy() for t in (robot, heading, humans, radius, present)),
             *(w.numpy() for w in WALLS), seed.numpy(), step.numpy(), states.numpy())  # fmt: skip
-    torch.set_num_threads(2)
+    threads = torch.get_num_threads()
     try:
+        torch.set_num_threads(2)
         both = sense_scenes(*args)
-    finally:
         torch.set_num_threads(1)
-    one = sense_scenes(*args)
+        one = sense_scenes(*args)
+    finally:
+        torch.set_num_threads(threads)
     assert all(np.array_equal(a, b) for a, b in zip(both, one, strict=True))
 
 
@@ -75,13 +79,6 @@ def test_both_backends_observe_alike_through_the_sensor():
     cfg = CrowdNavConfig(sensor=CONFIGS[0])
     envs = [CrowdNavEnv(16, 5, seed=1000, config=cfg, backend=b) for b in ("numba", "torch")]
     gen = torch.Generator().manual_seed(2)
-    tds = [env.reset() for env in envs]
-    for _ in range(30):
-        action = torch.randint(0, 81, (16,), generator=gen)
-        outs = []
-        for i, env in enumerate(envs):
-            tds[i]["action"] = action
-            out, tds[i] = env.step_and_maybe_reset(tds[i])
-            outs.append(out["next"])
+    for outs in lockstep(envs, (torch.randint(0, 81, (16,), generator=gen) for _ in range(30))):
         assert torch.equal(outs[0]["human_mask"], outs[1]["human_mask"])
         torch.testing.assert_close(outs[0]["human_states"], outs[1]["human_states"], rtol=0, atol=1e-6)

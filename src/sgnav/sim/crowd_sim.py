@@ -194,8 +194,8 @@ class CrowdSim:
                 (lo0, lo1), (hi0, hi1) = command_bounds(cfg.robot, cfg.robot_v_pref)
                 limits = (cfg.robot.wheel_base, cfg.time_step, lo0, lo1, hi0, hi1)
                 kind = KINEMATICS.index(cfg.robot.kind)
-                self._drive_np = (kind, np.array(limits, dtype=np.float64), cfg.sensor.directional)
-                self._heading_np = self.robot_heading.numpy()
+                limits = np.array(limits, dtype=np.float64)
+                self._drive_np = (kind, limits, cfg.sensor.directional, self.robot_heading.numpy())
             self._state_np = tuple(t.numpy() for t in self._state())
             # The compiled sensor's arguments but the observed states: views of the state, updated in place.
             no_edges = np.zeros((0, 2))
@@ -416,9 +416,7 @@ class CrowdSim:
         command = command.to(device=self.device, dtype=STATE_DTYPE)
         robot_vel = command
         if self._drive_np is not None:
-            kind, params, directional = self._drive_np
-            vel = drive_scenes(kind, params, directional, self._heading_np, command.contiguous().numpy())
-            robot_vel = torch.from_numpy(vel)
+            robot_vel = torch.from_numpy(drive_scenes(*self._drive_np, command.contiguous().numpy()))
         elif self.drive.has_heading:
             command = clip_command(self.drive, command, self.cfg.robot_v_pref)
             robot_vel, heading = move(self.drive, self.robot_heading, command, self.cfg.time_step)

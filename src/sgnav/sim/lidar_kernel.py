@@ -154,24 +154,23 @@ def scan_beams(
     ends: np.ndarray,
     offsets: np.ndarray,
     fov: float,
-    errors: tuple[float, float, float] = (math.inf, 0.0, 0.0),
-    seed: np.ndarray | None = None,
-    step: np.ndarray | None = None,
+    errors: tuple[float, float, float],
+    seed: np.ndarray,
+    step: np.ndarray,
 ) -> np.ndarray:
     """Distance along each beam to the first disc or edge [B, R] (m), float64, as the LiDAR reports it.
 
     ``robot_pos`` [B, 2], ``heading`` [B] (rad), ``human_pos`` [B, N, 2], ``human_radius`` [B, N],
     ``starts``, ``ends`` [E, 2] (m), ``offsets`` [R] (rad, from the heading: ``sgnav.sim.lidar.beam_angles``
     of a scan over ``fov``); ``errors`` (range m, noise m, dropout) with ``seed``, ``step`` [B] (int64) keying
-    the draws; the default: the exact distances, inf where nothing is hit. On torch's thread count.
+    the draws. On torch's thread count.
     """
     f64 = [np.ascontiguousarray(a, dtype=np.float64) for a in (robot_pos, heading, human_pos, human_radius,
                                                                starts, ends, offsets)]  # fmt: skip
     b = f64[0].shape[0]
     out = np.empty((b, f64[6].shape[0]))
     offsets = f64.pop()
-    keys = [np.zeros(b, np.uint64) if k is None else np.ascontiguousarray(k, dtype=np.int64).view(np.uint64)
-            for k in (seed, step)]  # fmt: skip
+    keys = [np.ascontiguousarray(k, dtype=np.int64).view(np.uint64) for k in (seed, step)]
     on_threads(threads_for(b, MIN_SCANS_PER_THREAD), _scan, *f64, np.cos(offsets), np.sin(offsets), float(fov),
                np.array(errors, dtype=np.float64), *keys, out)  # fmt: skip
     return out
