@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 from PIL import Image
 
 from sgnav.checkpoint import load_checkpoint
@@ -138,6 +139,13 @@ def test_only_evaluates_the_named_methods_and_reuses_the_others_stored_evaluatio
     assert '"marked": true' in orca.read_text()  # reused, not evaluated again
     rows = list(csv.DictReader((tmp_path / "sensing.csv").open()))
     assert [r["method"] for r in rows] == ["orca", "sarl"]
+    # A stored config from before a key existed whose default is null is the same config.
+    stored_cfg = orca.parent / "config.yaml"
+    stored = OmegaConf.load(stored_cfg)
+    del stored.env.diversity.sfm
+    OmegaConf.save(stored, stored_cfg)
+    main([*base, "--episodes", "2", "--only", "sarl"])
+    assert '"marked": true' in orca.read_text()
     with pytest.raises(ValueError, match="evaluated with another config .*eval"):
         main([*base, "--episodes", "3", "--only", "sarl"])  # orca's stored cell ran 2 episodes
     with pytest.raises(SystemExit, match="--only sg_hdrl: not a method of this table"):

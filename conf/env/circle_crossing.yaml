@@ -52,6 +52,9 @@ diversity:
   radius: {mean: 0.3, std: 0.0, low: 0.3, high: 0.3}  # m: mean, std, low, high of each human's radius
   time_horizon: {mean: 5.0, std: 0.0, low: 5.0, high: 5.0}  # s: mean, std, low, high of each human's ORCA time horizon
   neighbor_dist: {mean: 10.0, std: 0.0, low: 10.0, high: 10.0}  # m: mean, std, low, high of each human's ORCA neighbour distance
+  # Each human's own social force parameters (gaussian mode only; null: env.humans' value for every human).
+  sfm: {relaxation_time: null, social_factor: null, obstacle_factor: null}  # s, -, -: each a {mean, std, low, high}
+  hsfm: {mass: null, tau: null, a: null, b: null}  # kg, s, N, m: each a {mean, std, low, high}
 # How the humans move (sgnav.sim.human_models): every human one model, or a mixture drawn per human and
 # episode from the scenario seed; which humans see the robot when robot_visible is on.
 humans:

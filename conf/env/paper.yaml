@@ -7,6 +7,13 @@
 # - radius (body; ORCA adds radius_margin): 0.3 +- 0.05 m in [0.2, 0.4], about shoulder half-widths.
 # - time_horizon, how early a human starts to avoid the others: 5 +- 1.5 s in [2, 8] (late to early reactors).
 # - neighbor_dist: 10 +- 2 m in [6, 14] (in a 4 m circle this rarely hides anyone).
+# The same diversity for the social force models' humans (env=paper env.humans.model=sfm | hsfm | mixture;
+# ORCA humans never read these, so the paper's ORCA scenes are unchanged): means are the models' defaults
+# (pysocialforce's, social-jym's HSFM), std a fifth of the mean, truncated at 2 std.
+# - sfm: relaxation_time (how quickly one returns to one's desired velocity) 0.5 +- 0.1 s in [0.3, 0.7],
+#   social_factor 5.1 +- 1.02 in [3.06, 7.14], obstacle_factor 10 +- 2 in [6, 14].
+# - hsfm: mass 75 +- 15 kg in [45, 105], tau 0.5 +- 0.1 s in [0.3, 0.7], the interaction's a 2000 +- 400 N in
+#   [1200, 2800] and b 0.08 +- 0.016 m in [0.048, 0.112].
 defaults:
   - circle_crossing
   - _self_
@@ -18,3 +25,12 @@ diversity:
   radius: {mean: 0.3, std: 0.05, low: 0.2, high: 0.4}
   time_horizon: {mean: 5.0, std: 1.5, low: 2.0, high: 8.0}
   neighbor_dist: {mean: 10.0, std: 2.0, low: 6.0, high: 14.0}
+  sfm:
+    relaxation_time: {mean: 0.5, std: 0.1, low: 0.3, high: 0.7}
+    social_factor: {mean: 5.1, std: 1.02, low: 3.06, high: 7.14}
+    obstacle_factor: {mean: 10.0, std: 2.0, low: 6.0, high: 14.0}
+  hsfm:
+    mass: {mean: 75.0, std: 15.0, low: 45.0, high: 105.0}
+    tau: {mean: 0.5, std: 0.1, low: 0.3, high: 0.7}
+    a: {mean: 2000.0, std: 400.0, low: 1200.0, high: 2800.0}
+    b: {mean: 0.08, std: 0.016, low: 0.048, high: 0.112}

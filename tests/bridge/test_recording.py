@@ -35,10 +35,12 @@ from sgnav.sim.rewards import Outcome
 EPISODE = {"policy": "sg_hdrl", "seed": 1000, "time_step": 0.25, "robot_radius": 0.3, "human_radius": 0.3}
 
 
-def write_episode(folder: Path, *, collide: bool = False, states: int = 161) -> None:
+def write_episode(folder: Path, *, collide: bool = False, states: int = 161, obstacles: str | None = None) -> None:
     """The robot drives from (0, -4) to the goal (0, 4) at 1 m/s, states at 20 Hz; a human stands at
-    (2, 0) (or, with ``collide``, at (0, 0), in its way)."""
-    bag = BagWriter(folder, EPISODE | {"goal_x": 0.0, "goal_y": 4.0})
+    (2, 0) (or, with ``collide``, at (0, 0), in its way); ``obstacles``: the scene's, as the recorder
+    writes them (JSON), or none recorded (recordings made before they were)."""
+    extra = {} if obstacles is None else {"obstacles": obstacles}
+    bag = BagWriter(folder, EPISODE | {"goal_x": 0.0, "goal_y": 4.0} | extra)
     for k in range(states):
         t = k * 0.05
         yaw = math.pi / 2  # heading +y: the body-frame twist is (1, 0)
@@ -111,6 +113,10 @@ def test_a_recording_is_an_episode_judged_by_crowdnavs_rules(tmp_path):
     hit = recording_trace(tmp_path / "hit")
     # the robot's disc first overlaps the human's (less than 0.6 m between centres) at 3.4 s: step 14 ends it
     assert hit.outcome == Outcome.COLLISION and hit.steps == 14
+    # A wall across its way at y = 1 m: the robot's disc (0.3 m) first touches it after 4.7 s, step 19.
+    write_episode(tmp_path / "wall", obstacles="[[[-2.0, 1.0], [2.0, 1.0]]]")
+    wall = recording_trace(tmp_path / "wall")
+    assert wall.outcome == Outcome.COLLISION and wall.steps == 19 and wall.obstacles == (((-2.0, 1.0), (2.0, 1.0)),)
 
 
 def test_report_draws_a_recording(tmp_path):

@@ -77,6 +77,28 @@ def test_sil_through_the_real_car_path(tmp_path):
     assert result["deviation"]["tracked_until"] >= 0.5
 
 
+@pytest.mark.realtime
+def test_sil_in_a_corridor_the_cars_keep_off_its_walls(tmp_path):
+    """A walled scene on the bridge: the ORCA cars avoid the corridor's walls as the simulator's humans do,
+    the ORCA robot (which the cars see) has them on its map, and the world judges contact with them."""
+    proc = subprocess.run(
+        [
+            sys.executable, "-m", "sgnav.bridge", "role=sil", "policy=orca", "env=corridor", "env.robot_visible=true",
+            "sil.recorder=false", f"out={tmp_path}", "seed=1000",
+        ],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads((tmp_path / "outcome.json").read_text())
+    assert result["outcome"] == "success" and result["collided_with"] is None, result
+    assert result["deviation"]["in_process_outcome"] == "success"
+    world = json.loads((tmp_path / "status_world.json").read_text())
+    walls = world["obstacles"]
+    assert [w[0][0] for w in walls] == [-1.5, 1.5]
+    pos = np.asarray(world["trajectory"]["pos"])  # [ticks, cars, 2]: the robot, then the cars
+    assert pos.shape[1] == 6 and np.abs(pos[..., 0]).max() < 1.5 - 0.3  # every disc (0.3 m) inside, all along
+
+
 def test_path_deviation_tracks_until_the_paths_part():
     steps = np.array([0.0, 0.25, 0.5, 0.75])
     reference = np.array([[0.0, 0.0], [0.0, 0.25], [0.0, 0.5], [0.0, 0.75]])

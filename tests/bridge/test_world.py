@@ -54,3 +54,16 @@ def test_noise_and_freezing():
     assert not node.pubs["car_1"].payloads  # frozen from t = 1.0 s on
     node.publish_states(0.5)
     assert node.pubs["car_1"].payloads
+
+
+def test_the_world_judges_contact_with_the_scenes_walls_apart_from_the_cars():
+    node = world("env=corridor")  # walls at x = -1.5 and 1.5 m (segments), the cars' starts inside
+    node.record["cmd"] = []
+    assert node.status()["obstacles"] == [[[-1.5, -6.0], [-1.5, 6.0]], [[1.5, -6.0], [1.5, 6.0]]]
+    node.pos[0] = (1.3, 0.0)  # robot radius 0.3 m: 0.1 m into the right wall
+    node.pos[1:] = ((-1.0, 3.0), (0.0, -3.0))
+    car_gap, wall_gap = node.gaps()
+    assert np.isclose(wall_gap, -0.1) and np.isclose(car_gap, np.hypot(1.3, 3.0) - 0.6)
+    node.pos[0] = (0.0, 0.0)
+    assert np.isclose(node.gaps()[1], 1.2)
+    assert world().gaps()[1] == np.inf  # circle crossing has no obstacles

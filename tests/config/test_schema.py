@@ -103,6 +103,11 @@ def test_the_table1_sweep_configs_validate(name):
             "env.diversity.radius.low = 0.0: must be > 0 (every drawn value must stay positive)",
         ),
         ("env.diversity.v_pref.mean=2", "env.diversity.v_pref.mean = 2.0: must lie in [low, high] = [1, 1]"),
+        (
+            "env.diversity.sfm.relaxation_time={mean: 0.5, std: 0.1, low: 0.3, high: 0.7}",
+            "env.diversity.sfm.relaxation_time = {'mean': 0.5, 'std': 0.1, 'low': 0.3, 'high': 0.7}: is drawn in "
+            "gaussian mode only: null, or mode gaussian",
+        ),
         ("eval.episodes=0", "eval.episodes = 0: must be >= 1"),
         ("eval.seed=-1", "eval.seed = -1: must be >= 0 and <= 4294967295"),
         ("eval.gamma=1.5", "eval.gamma = 1.5: must be > 0 and <= 1"),
@@ -118,6 +123,23 @@ def test_the_table1_sweep_configs_validate(name):
 )
 def test_bad_eval_inputs_are_refused_by_name(override, expected):
     assert problems("eval", "eval", "policy=orca", override) == [expected]
+
+
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        (
+            "env.diversity.hsfm.b.low=0",
+            "env.diversity.hsfm.b.low = 0.0: must be > 0 (every drawn value must stay positive)",
+        ),
+        (
+            "env.diversity.sfm.social_factor.low=-1",
+            "env.diversity.sfm.social_factor.low = -1.0: must be >= 0 (every drawn value must stay non-negative)",
+        ),
+    ],
+)
+def test_bad_social_force_spreads_are_refused_by_name(override, expected):
+    assert problems("eval", "eval", "policy=orca", "env=paper", override) == [expected]
 
 
 def test_a_crowd_that_does_not_fit_is_refused_before_any_work():
@@ -147,8 +169,10 @@ def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
     assert len(typed.env.obstacles) == 2 and typed.env.obstacle_points == 4
     (found,) = problems("eval", "eval", "policy=orca", "env.obstacle_points=-1")
     assert found.startswith("env.obstacle_points = -1: must be >= 0")
-    (found,) = problems("bridge", "bridge", "policy=orca", pillar)
-    assert found.endswith("the bridge's world and ORCA cars have none yet: leave it []")
+    assert validate_as(composed("bridge", "policy=orca", pillar), "bridge").env.obstacles
+    assert validate_as(composed("bridge", "policy=orca", "env=corridor"), "bridge").env.scenario == "corridor"
+    (found,) = problems("bridge", "bridge", "policy=orca", pillar, "env.obstacle_points=4")
+    assert found.endswith("the bridge's robot observes the cars only (no policy reads obstacle points yet): 0")
 
 
 def test_policy_keys_checkpoints_and_training_rules():

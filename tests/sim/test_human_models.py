@@ -1,6 +1,6 @@
 """The human models: the social force model against pysocialforce on random scenes with obstacles, a
 social force by hand, straight-line and standing humans, mixtures and reactivity drawn per episode from
-the scenario seed, and both simulator backends on mixed crowds."""
+the scenario seed, both simulator backends on mixed crowds, and each human's own social force parameters."""
 
 from __future__ import annotations
 
@@ -25,9 +25,11 @@ from sgnav.sim.human_models import (
     SfmConfig,
     draw_models,
 )
+from sgnav.sim.humans import DiversityConfig, HsfmSpread, SfmSpread, TruncatedGaussian
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
-from sgnav.sim.scene_reference import import_pysocialforce
+from sgnav.sim.scene_reference import SceneReference, import_pysocialforce
+from sgnav.sim.sfm_kernel import RELAX
 
 if importlib.util.find_spec("pysocialforce") is None:
     pytest.skip("needs pysocialforce (the dev extra)", allow_module_level=True)
@@ -254,3 +256,92 @@ def test_hsfm_a_neighbour_pushes_sideways_and_turns_the_heading(backend):
         h * c.k_o * push / c.mass,  # sideways velocity: the push across the heading, +x to the left of +y is -x
     ]
     np.testing.assert_allclose(sim.human_hsfm[0, 0].numpy(), expected, rtol=1e-12)
+
+
+def spread_config(scene=ScenarioConfig(), **humans):
+    """env=paper-like humans whose social force parameters differ per human."""
+    g = TruncatedGaussian
+    diversity = DiversityConfig(
+        mode="gaussian",
+        sfm=SfmSpread(g(0.5, 0.1, 0.3, 0.7), g(5.1, 1.0, 3.1, 7.1), g(10.0, 2.0, 6.0, 14.0)),
+        hsfm=HsfmSpread(g(75.0, 15.0, 45.0, 105.0), g(0.5, 0.1, 0.3, 0.7), g(2000.0, 400.0, 1200.0, 2800.0),
+                        g(0.08, 0.016, 0.048, 0.112)),
+    )  # fmt: skip
+    return CrowdNavConfig(scene=scene, diversity=diversity, humans=HumanModelConfig(**humans))
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_each_sfm_human_relaxes_towards_its_goal_with_its_own_relaxation_time(backend):
+    # Two humans at rest, 40 m apart (their social force is exp(-40 / 0.35)), each heading 10 m up.
+    sim = CrowdSim(1, 2, config=spread_config(model="sfm"), backend=backend)
+    sim.reset_rows(torch.arange(1), np.arange(1000, 1001))
+    relax = sim.human_sfm_params[0, :, RELAX].clone()
+    assert float((relax[0] - relax[1]).abs()) > 1e-3
+    sim.set_state(
+        human_pos=torch.tensor([[[-20.0, 0.0], [20.0, 0.0]]], dtype=F64),
+        human_goal=torch.tensor([[[-20.0, 10.0], [20.0, 10.0]]], dtype=F64),
+        human_vel=torch.zeros(1, 2, 2, dtype=F64), robot_pos=torch.tensor([[0.0, 50.0]], dtype=F64),
+    )  # fmt: skip
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    v_pref = sim.human_v_pref[0]
+    expected = torch.minimum(0.25 * v_pref / relax, v_pref)  # one Euler step of the desired force, capped
+    torch.testing.assert_close(sim.human_vel[0, :, 1], expected, rtol=1e-12, atol=1e-12)
+    torch.testing.assert_close(sim.human_vel[0, :, 0], torch.zeros(2, dtype=F64), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_each_hsfm_human_accelerates_with_its_own_tau(backend):
+    cfg = spread_config(model="hsfm")
+    sim = CrowdSim(1, 2, config=cfg, backend=backend)
+    sim.reset_rows(torch.arange(1), np.arange(1000, 1001))
+    tau = sim.human_hsfm_params[0, :, 1].clone()
+    assert float((tau[0] - tau[1]).abs()) > 1e-3
+    state = torch.zeros(1, 2, 4, dtype=F64)
+    state[0, :, 0] = math.pi / 2
+    sim.set_state(
+        human_pos=torch.tensor([[[-20.0, 0.0], [20.0, 0.0]]], dtype=F64),
+        human_goal=torch.tensor([[[-20.0, 10.0], [20.0, 10.0]]], dtype=F64),
+        human_vel=torch.zeros(1, 2, 2, dtype=F64), human_hsfm=state, robot_pos=torch.tensor([[0.0, 50.0]], dtype=F64),
+    )  # fmt: skip
+    sim.step(torch.zeros(1, 2, dtype=F64))
+    n, h = 25, 0.25 / 25
+    v_pref = sim.human_v_pref[0]
+    # Facing its goal, the forward speed follows v_k = v_pref (1 - q^k), q = 1 - h / tau (its own tau; the
+    # mass cancels), until the cap at v_pref; 40 m apart, the other's repulsion is exp(-40 / b) of a.
+    q = 1 - h / tau
+    forward = torch.minimum(v_pref * (1 - q**n), v_pref)
+    torch.testing.assert_close(sim.human_hsfm[0, :, 2], forward, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["numba", "torch"])
+def test_a_spread_of_zero_width_is_the_models_global_value(backend):
+    g = TruncatedGaussian
+    one = DiversityConfig(mode="gaussian", sfm=SfmSpread(relaxation_time=g(0.8, 0.0, 0.8, 0.8)),
+                          hsfm=HsfmSpread(tau=g(0.7, 0.0, 0.7, 0.7)))  # fmt: skip
+    mixture = {"model": "mixture", "mixture": (0.2, 0.4, 0.0, 0.0, 0.4)}
+    spread = CrowdNavConfig(diversity=one, humans=HumanModelConfig(**mixture))
+    whole = CrowdNavConfig(diversity=DiversityConfig(mode="gaussian"), humans=HumanModelConfig(
+        **mixture, sfm=SfmConfig(relaxation_time=0.8), hsfm=HsfmConfig(tau=0.7)))  # fmt: skip
+    sims = [CrowdSim(4, 6, config=c, robot_visible=True, backend=backend) for c in (spread, whole)]
+    for sim in sims:
+        sim.reset_rows(torch.arange(4), np.arange(1000, 1004))
+        for _ in range(20):
+            sim.step(torch.tensor([[0.0, 0.8]] * 4, dtype=F64))
+    torch.testing.assert_close(sims[0].human_pos, sims[1].human_pos, rtol=0, atol=0)
+
+
+def test_both_backends_agree_on_humans_with_their_own_parameters():
+    pillar = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
+    cfg = spread_config(ScenarioConfig(obstacles=(pillar,)), model="mixture", mixture=(0.2, 0.4, 0.0, 0.0, 0.4))
+    sims = [CrowdSim(8, 6, robot_visible=True, config=cfg, backend=backend) for backend in ("numba", "torch")]
+    for sim in sims:
+        sim.reset_rows(torch.arange(8), np.arange(1000, 1008))
+        for _ in range(60):
+            sim.step(torch.tensor([[0.0, 0.8]] * 8, dtype=F64))
+    torch.testing.assert_close(sims[0].human_pos, sims[1].human_pos, rtol=0, atol=1e-9)
+    assert float(sims[0].human_sfm_params[..., RELAX].std()) > 0.05
+
+
+def test_pysocialforce_reference_refuses_per_human_parameters():
+    with pytest.raises(ValueError, match="one set of parameters for every human"):
+        SceneReference("circle_crossing", 5, spread_config(model="sfm"))

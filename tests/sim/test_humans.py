@@ -1,12 +1,27 @@
-"""Diverse humans: deterministic per scenario seed, within their truncation, CrowdNav's uniform stream."""
+"""Diverse humans: deterministic per scenario seed, within their truncation, CrowdNav's uniform stream, and
+the social force models' per-human parameters drawn from a stream of their own."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 
-from sgnav.sim.humans import ATTRIBUTES, SALT, DiversityConfig, TruncatedGaussian, truncated_gaussian
+from sgnav.sim.hsfm_kernel import MASS, TAU
+from sgnav.sim.human_models import HsfmConfig, HumanModelConfig, SfmConfig
+from sgnav.sim.humans import (
+    ATTRIBUTES,
+    SALT,
+    SPREAD_SALT,
+    DiversityConfig,
+    HsfmSpread,
+    SfmSpread,
+    TruncatedGaussian,
+    truncated_gaussian,
+)
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes
+from sgnav.sim.sfm_kernel import OBST, RELAX, SOCIAL
 
 
 @pytest.mark.parametrize("scenario", ["circle_crossing", "square_crossing"])
@@ -98,3 +113,55 @@ def test_bad_diversity_is_named(kwargs, message):
 def test_bad_gaussian_is_named():
     with pytest.raises(ValueError, match="low <= mean <= high"):
         TruncatedGaussian(1.0, 0.1, 1.5, 2.0)
+
+
+MIXED = HumanModelConfig(model="mixture", mixture=(0.2, 0.4, 0.0, 0.0, 0.4))
+
+
+@pytest.mark.parametrize("diversity", ["paper"], indirect=True)
+def test_social_force_parameters_are_drawn_per_human_from_their_own_stream(diversity):
+    seeds = range(1000, 1200)
+    spread = generate_scenes("circle_crossing", seeds, 5, diversity=diversity, humans=MIXED)
+    plain = generate_scenes("circle_crossing", seeds, 5, diversity=dataclasses.replace(
+        diversity, sfm=SfmSpread(), hsfm=HsfmSpread()), humans=MIXED)  # fmt: skip
+    # The spreads move no other draw: the paper's scenes stay as they were.
+    np.testing.assert_array_equal(spread.human_pos, plain.human_pos)
+    np.testing.assert_array_equal(spread.model, plain.model)
+    for name in ATTRIBUTES:
+        np.testing.assert_array_equal(getattr(spread.attributes, name), getattr(plain.attributes, name))
+    # The first uniforms of RandomState([seed, SPREAD_SALT]) are relaxation_time's, one per human.
+    u = np.random.RandomState([1003, SPREAD_SALT]).random_sample(5)
+    np.testing.assert_allclose(spread.sfm_params[3, :, RELAX], truncated_gaussian(u, diversity.sfm.relaxation_time))
+    for params, index, dist in (
+        (spread.sfm_params, RELAX, diversity.sfm.relaxation_time),
+        (spread.sfm_params, SOCIAL, diversity.sfm.social_factor),
+        (spread.sfm_params, OBST, diversity.sfm.obstacle_factor),
+        (spread.hsfm_params, MASS, diversity.hsfm.mass),
+        (spread.hsfm_params, TAU, diversity.hsfm.tau),
+    ):
+        drawn = params[..., index]
+        assert drawn.min() >= dist.low and drawn.max() <= dist.high and drawn.std() > dist.std / 2
+    # Parameters nobody spreads are the model's for every human; scenario k is the same in any batch.
+    np.testing.assert_array_equal(plain.sfm_params, np.broadcast_to(SfmConfig().params(), plain.sfm_params.shape))
+    np.testing.assert_array_equal(plain.hsfm_params, np.broadcast_to(HsfmConfig().params(), plain.hsfm_params.shape))
+    alone = generate_scenes("circle_crossing", [1007], 5, diversity=diversity, humans=MIXED)
+    np.testing.assert_array_equal(alone.sfm_params[0], spread.sfm_params[7])
+    np.testing.assert_array_equal(alone.hsfm_params[0], spread.hsfm_params[7])
+    # ORCA humans carry no social force parameters at all.
+    assert generate_scenes("circle_crossing", seeds, 5, diversity=diversity).sfm_params is None
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"mode": "none", "sfm": SfmSpread(relaxation_time=TruncatedGaussian(0.5, 0.1, 0.3, 0.7))},
+         "sfm.relaxation_time is drawn in gaussian mode only"),
+        ({"mode": "gaussian", "hsfm": HsfmSpread(tau=TruncatedGaussian(0.5, 0.3, 0.0, 1.0))},
+         "hsfm.tau must stay > 0"),
+        ({"mode": "gaussian", "sfm": SfmSpread(social_factor=TruncatedGaussian(0.0, 1.0, -1.0, 2.0))},
+         "sfm.social_factor must stay >= 0"),
+    ],
+)  # fmt: skip
+def test_bad_social_force_spreads_are_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        DiversityConfig(**kwargs)

@@ -36,7 +36,9 @@ class RecorderNode(FleetListener):
             "human_radius": scene.human_radius,
             "goal_x": scene.robot_goal[0],
             "goal_y": scene.robot_goal[1],
+            "obstacles": json.dumps([[list(v) for v in polygon] for polygon in scene.obstacles]),
         }
+        self.obstacles = scene.obstacles
         self.bag = BagWriter(self.out / "recording", episode)
         self.paths: dict[str, list[tuple[float, float]]] = {}
 
@@ -75,7 +77,10 @@ class RecorderNode(FleetListener):
             self.file.close()
             self.bag.close()
             paths = {c: np.array(p) for c, p in self.paths.items() if p}
+        from sgnav.eval.plots import draw_obstacles
+
         fig, ax = plt.subplots(figsize=(5, 5))
+        draw_obstacles(ax, self.obstacles)
         for car, p in sorted(paths.items()):
             ax.plot(p[:, 0], p[:, 1], lw=2 if car == ROBOT else 1, label=car)
         ax.set_aspect("equal")

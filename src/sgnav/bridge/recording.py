@@ -8,6 +8,7 @@ Zenoh key ``sgnav/<car>/state`` is ROS topic ``/sgnav/<car>/state`` (zenoh-bridg
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,6 +20,7 @@ from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from sgnav.bridge.messages import ODOMETRY, decode_state
+from sgnav.sim.obstacles import clearance
 from sgnav.sim.rewards import Outcome
 
 if TYPE_CHECKING:
@@ -134,7 +136,8 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
     """A recording as a simulated episode's trace: every car's latest state at each multiple of the
     time step from the robot's first state. The outcome is judged by CrowdNav's rules on every recorded
     state of the robot (states come faster than steps): a collision where it first overlaps a car's
-    latest state, success where it first comes within its radius of the goal, else a time-out at its
+    latest state or an obstacle of the scene (recorded in the metadata; recordings made before have
+    none), success where it first comes within its radius of the goal, else a time-out at its
     last state; the trace ends at the first step at or after that moment. Rewards and d_min are not
     recorded (NaN). The verdict reads the states as recorded: the SIL world judges the goal on its own
     physics ticks and stops there, so its last published state may still be up to one state period
@@ -161,8 +164,10 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
             return np.zeros((len(times), 0, 4))
         return np.stack([at(paths[c], times) for c in humans], axis=1)
 
+    obstacles = tuple(tuple(tuple(v) for v in polygon) for polygon in json.loads(ep.get("obstacles", "[]")))
     gap = np.linalg.norm(humans_at(robot[:, 0])[..., :2] - robot[:, None, 1:3], axis=-1) - robot_radius - human_radius
-    hits = np.flatnonzero((gap < 0).any(axis=1))
+    wall = clearance(robot[:, 1:3], obstacles) - robot_radius if obstacles else np.full(len(robot), np.inf)
+    hits = np.flatnonzero((gap < 0).any(axis=1) | (wall < 0))
     arrivals = np.flatnonzero(np.linalg.norm(robot[:, 1:3] - goal, axis=-1) < robot_radius)
     first_hit = int(hits[0]) if hits.size else len(robot)
     first_arrival = int(arrivals[0]) if arrivals.size else len(robot)
@@ -189,6 +194,7 @@ def recording_trace(folder: str | Path) -> EpisodeTrace:
         human_vel=h[..., 2:],
         reward=np.full(steps, np.nan),
         d_min=np.full(steps, np.nan),
+        obstacles=obstacles,
     )
 
 

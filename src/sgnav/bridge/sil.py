@@ -215,6 +215,7 @@ def _supervise(cfg: DictConfig, procs: Fleet, endpoint: str, out: Path) -> dict:
         "outcome": outcome,
         "time": world.get("time"),
         "min_separation": world.get("min_separation"),
+        "collided_with": world.get("collided_with"),
         "commands_sent": status.get("robot", {}).get("commands_sent"),
         "commands_sent_all_cars": sum(s.get("commands_sent", 0) for s in status.values()),
         "decisions": status.get("robot", {}).get("decisions"),

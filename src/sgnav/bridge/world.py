@@ -16,6 +16,7 @@ from sgnav.bridge.messages import ODOMETRY, CarState, NodeStatus, decode_bool, e
 from sgnav.bridge.node import HEARTBEAT_KEY, Clock, StateListener, key, safety_config, status_values
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
+from sgnav.sim.obstacles import clearance
 from sgnav.sim.scenarios import generate_scenes
 
 log = logging.getLogger("sgnav.bridge")
@@ -25,7 +26,8 @@ class WorldNode(StateListener):
     """Simulation's stand-in for the cars and the motion capture: applies each car's commands through
     the car driver's safety (watchdog, heartbeat, e-stop, speed and acceleration limits), integrates
     them at ``physics_hz``, publishes every car's Odometry at ``state_hz`` (optional noise and
-    latency), ends the episode as CrowdNav does (goal, collision, time limit) and writes ``world.json``."""
+    latency), ends the episode as CrowdNav does (goal, collision with a car or with the scene's obstacles,
+    time limit) and writes ``world.json``."""
 
     def __init__(self, cfg: DictConfig) -> None:
         super().__init__(cfg, "world")
@@ -45,6 +47,14 @@ class WorldNode(StateListener):
         self.rng = np.random.default_rng(int(cfg.seed))
         self.record: dict[str, list] = {"t": [], "pos": [], "vel": [], "cmd": []}
         self.outcome: dict = {"outcome": "not_started", "time": 0.0}
+
+    def gaps(self) -> tuple[float, float]:
+        """The robot's smallest gap (m) now to a car and to the scene's obstacles (walls included),
+        negative in contact; inf where there is none."""
+        sep = np.linalg.norm(self.pos[1:] - self.pos[0], axis=-1) - self.radius[1:] - self.radius[0]
+        obstacles = self.env.scene.obstacles
+        wall = float(clearance(self.pos[:1], obstacles)[0]) - self.radius[0] if obstacles else math.inf
+        return (float(sep.min()) if sep.size else math.inf), wall
 
     def on_command(self, sample: zenoh.Sample) -> None:
         now = self.clock.now()
@@ -128,7 +138,7 @@ class WorldNode(StateListener):
         dt_phys = 1.0 / float(self.cfg.clock.physics_hz)
         state_every = max(int(round(float(self.cfg.clock.physics_hz) / float(self.cfg.clock.state_hz))), 1)
         goal = np.array(scene.robot_goal)
-        min_sep, outcome, k = math.inf, None, 0
+        min_sep, outcome, collided_with, k = math.inf, None, None, 0
         while outcome is None:
             t = k * dt_phys
             if not self.clock.sleep_until(t, self.stop):
@@ -147,17 +157,23 @@ class WorldNode(StateListener):
             self.record["cmd"].append(outputs)
             if k % state_every == 0:
                 self.publish_states(t)
-            sep = np.linalg.norm(self.pos[1:] - self.pos[0], axis=-1) - self.radius[1:] - self.radius[0]
-            min_sep = min(min_sep, float(sep.min())) if sep.size else min_sep
-            if sep.size and sep.min() < 0:
-                outcome = "collision"
+            car_gap, wall_gap = self.gaps()
+            min_sep = min(min_sep, car_gap, wall_gap)
+            if min(car_gap, wall_gap) < 0:
+                # As the simulator's collision_obstacle: a collision that touches an obstacle is the obstacle's.
+                outcome, collided_with = "collision", "obstacle" if wall_gap < 0 else "human"
             elif np.linalg.norm(self.pos[0] - goal) < scene.robot_radius:
                 outcome = "success"
             elif t >= cfg.time_limit:
                 outcome = "timeout"
             self.pos = self.pos + self.vel * dt_phys
             k += 1
-        self.outcome = {"outcome": outcome, "time": round(k * dt_phys - dt_phys, 6), "min_separation": min_sep}
+        self.outcome = {
+            "outcome": outcome,
+            "time": round(k * dt_phys - dt_phys, 6),
+            "min_separation": min_sep,
+            "collided_with": collided_with,
+        }
         log.info("world: %s at %.2f s (min separation %.3f m)", outcome, self.outcome["time"], min_sep)
 
     def shutdown(self) -> None:
@@ -182,6 +198,7 @@ class WorldNode(StateListener):
         with self.lock:
             out.update(
                 cars=self.cars,
+                obstacles=[[list(v) for v in polygon] for polygon in self.env.scene.obstacles],
                 trajectory={
                     "t": self.record["t"],
                     "pos": np.asarray(self.record["pos"]).tolist(),

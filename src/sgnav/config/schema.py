@@ -98,18 +98,47 @@ class GaussianSchema:
 
 
 @dataclass(frozen=True)
+class SfmSpreadSchema:
+    relaxation_time: GaussianSchema | None = spec(unit="s")
+    social_factor: GaussianSchema | None = spec()
+    obstacle_factor: GaussianSchema | None = spec()
+
+
+@dataclass(frozen=True)
+class HsfmSpreadSchema:
+    mass: GaussianSchema | None = spec(unit="kg")
+    tau: GaussianSchema | None = spec(unit="s")
+    a: GaussianSchema | None = spec(unit="N")
+    b: GaussianSchema | None = spec(unit="m")
+
+
+@dataclass(frozen=True)
 class DiversitySchema:
     mode: Literal["none", "uniform", "gaussian"] = spec()
     v_pref: GaussianSchema = spec()
     radius: GaussianSchema = spec()
     time_horizon: GaussianSchema = spec()
     neighbor_dist: GaussianSchema = spec()
+    sfm: SfmSpreadSchema = spec()
+    hsfm: HsfmSpreadSchema = spec()
 
     def rules(self, root: Any) -> Iterator[Problem]:
+        from sgnav.sim.humans import POSITIVE, SPREADS
+
         for name in ("v_pref", "radius", "time_horizon", "neighbor_dist"):
             low = getattr(self, name).low
             if low <= 0:
                 yield f"{name}.low", low, "must be > 0 (every drawn value must stay positive)"
+        for model, name in SPREADS:
+            dist = getattr(getattr(self, model), name)
+            if dist is None:
+                continue
+            if self.mode != "gaussian":
+                drawn = dataclasses.asdict(dist)
+                yield f"{model}.{name}", drawn, "is drawn in gaussian mode only: null, or mode gaussian"
+            elif dist.low < 0 or (name in POSITIVE and dist.low == 0):
+                bound, sign = ("> 0", "positive") if name in POSITIVE else (">= 0", "non-negative")
+                yield f"{model}.{name}.low", dist.low, f"must be {bound} (every drawn value must stay {sign})"
 
 
 @dataclass(frozen=True)
@@ -761,8 +790,12 @@ class BridgeConfig:
                 self.safety.state_timeout,
                 (f"must be > 1 / clock.state_hz ({1 / self.clock.state_hz:g} s), the state period"),
             )
-        if self.env.obstacles:
-            yield "env.obstacles", self.env.obstacles, "the bridge's world and ORCA cars have none yet: leave it []"
+        if self.env.obstacle_points:
+            yield (
+                "env.obstacle_points",
+                self.env.obstacle_points,
+                "the bridge's robot observes the cars only (no policy reads obstacle points yet): 0",
+            )
         if self.env.humans.model != "orca":
             yield "env.humans.model", self.env.humans.model, "the bridge's simulated cars run ORCA only: leave it orca"
         if self.env.humans.reactivity != 1:
@@ -771,8 +804,6 @@ class BridgeConfig:
                 self.env.humans.reactivity,
                 "the bridge's cars all see the robot or none does: 1",
             )
-        if self.env.scenario in WALLED_SCENARIOS:
-            yield "env.scenario", self.env.scenario, "has walls, which the bridge's world and ORCA cars do not have yet"
         if self.env.num_humans_min is not None:
             yield (
                 "env.num_humans_min",

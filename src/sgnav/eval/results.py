@@ -68,6 +68,19 @@ def write_results(out: str | Path, metrics: dict, rec: EpisodeRecords, time_step
     return out
 
 
+_ABSENT = object()
+
+
+def _same(stored: object, wanted: object) -> bool:
+    """Whether a stored config value equals the wanted one; a key the stored config lacks (added to the
+    configs since) counts as equal only where the wanted value is null (the key's default when it came)."""
+    if stored is _ABSENT:
+        return wanted is None
+    if isinstance(stored, dict) and isinstance(wanted, dict):
+        return all(_same(stored.get(k, _ABSENT), wanted.get(k)) for k in stored.keys() | wanted.keys())
+    return stored == wanted
+
+
 def stored_metrics(cfg: DictConfig) -> dict:
     """The metrics an earlier evaluation of this very ``cfg`` wrote to ``cfg.eval.out`` (its config.yaml
     equal to ``cfg`` resolved), to rebuild a table without running it again. Raises FileNotFoundError
@@ -77,7 +90,7 @@ def stored_metrics(cfg: DictConfig) -> dict:
         raise FileNotFoundError(f"{out} holds no evaluation to reuse: evaluate it")
     stored = OmegaConf.to_container(OmegaConf.load(out / "config.yaml"))
     wanted = OmegaConf.to_container(cfg, resolve=True)
-    differ = sorted(k for k in stored.keys() | wanted.keys() if stored.get(k) != wanted.get(k))
+    differ = sorted(k for k in stored.keys() | wanted.keys() if not _same(stored.get(k, _ABSENT), wanted.get(k)))
     if differ:
         raise ValueError(f"{out} was evaluated with another config (keys {', '.join(differ)} differ): evaluate it")
     return json.loads((out / "metrics.json").read_text())

@@ -8,7 +8,15 @@ from typing import Any
 
 from sgnav.sim.drive import DriveConfig
 from sgnav.sim.human_models import MODELS, HsfmConfig, HumanModelConfig, SfmConfig
-from sgnav.sim.humans import ATTRIBUTES, DiversityConfig, TruncatedGaussian
+from sgnav.sim.humans import (
+    ATTRIBUTES,
+    HSFM_SPREAD,
+    SFM_SPREAD,
+    DiversityConfig,
+    HsfmSpread,
+    SfmSpread,
+    TruncatedGaussian,
+)
 from sgnav.sim.lidar import LidarConfig
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.rewards import RewardConfig
@@ -84,10 +92,10 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
     div = env_cfg.diversity
     diversity = DiversityConfig(
         mode=str(div.mode),
-        **{
-            name: TruncatedGaussian(*(float(getattr(getattr(div, name), k)) for k in ("mean", "std", "low", "high")))
-            for name in ATTRIBUTES
-        },
+        **{name: _gaussian(getattr(div, name)) for name in ATTRIBUTES},
+        # Configs saved before the social force spreads existed (older checkpoints) have none.
+        sfm=SfmSpread(**{n: _gaussian(getattr(getattr(div, "sfm", None), n, None)) for n in SFM_SPREAD}),
+        hsfm=HsfmSpread(**{n: _gaussian(getattr(getattr(div, "hsfm", None), n, None)) for n in HSFM_SPREAD}),
     )
     # Configs saved before the human models existed (older checkpoints) have ORCA humans only.
     h = getattr(env_cfg, "humans", None)
@@ -116,6 +124,13 @@ def crowdnav_config(env_cfg: Any) -> CrowdNavConfig:
         robot=drive_config(getattr(env_cfg, "robot", None)),
         sensor=sensor_config(getattr(env_cfg, "sensor", None)),
     )
+
+
+def _gaussian(cfg: Any) -> TruncatedGaussian | None:
+    """A ``{mean, std, low, high}`` block as a truncated Gaussian; None stays None."""
+    if cfg is None:
+        return None
+    return TruncatedGaussian(*(float(getattr(cfg, k)) for k in ("mean", "std", "low", "high")))
 
 
 def sensor_config(sensor_cfg: Any) -> SensorConfig:

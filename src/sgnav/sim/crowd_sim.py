@@ -151,6 +151,12 @@ class CrowdSim:
         self.human_model = torch.full((b, n), ORCA, dtype=torch.long, device=self.device)
         self.human_sees_robot = torch.ones(b, n, dtype=torch.bool, device=self.device)
         self.human_hsfm = torch.zeros(b, n, 4, **kw)
+        # Each human's own social force parameters, for the models some human may follow ([1, 1, K] otherwise).
+        uses = cfg.humans.uses
+        self.human_sfm_params, self.human_hsfm_params = (
+            torch.tensor(model.params(), **kw).expand(*((b, n) if name in uses else (1, 1)), -1).clone()
+            for name, model in (("sfm", cfg.humans.sfm), ("hsfm", cfg.humans.hsfm))
+        )
         # Which humans take part in each episode; the others are padding (a crowd size per episode).
         self.human_present = torch.ones(b, n, dtype=torch.bool, device=self.device)
         self.padded = scene.num_humans_min is not None and scene.num_humans_min < n
@@ -249,6 +255,9 @@ class CrowdSim:
             for dst, src in zip((h_pos, h_goal, h_radius, h_v_pref, h_th, h_nd), new, strict=True):
                 dst[idx] = src
             h_model[idx], h_sees[idx] = sc.model, sc.sees_robot
+            for dst, src in ((self.human_sfm_params, sc.sfm_params), (self.human_hsfm_params, sc.hsfm_params)):
+                if src is not None:
+                    dst.numpy()[idx] = src
             h_hs[idx] = _facing_the_goal(sc.human_pos, sc.human_goal)
             h_vel[idx], r_pos[idx], r_vel[idx], steps[idx] = 0.0, self.cfg.scene.robot_start, 0.0, 0
             self.human_present[rows] = torch.from_numpy(sc.present)
@@ -270,6 +279,9 @@ class CrowdSim:
         self.human_sees_robot[rows] = torch.as_tensor(sc.sees_robot, device=self.device)
         self.human_present[rows] = torch.as_tensor(sc.present, device=self.device)
         self.human_hsfm[rows] = torch.as_tensor(_facing_the_goal(sc.human_pos, sc.human_goal), **kw)
+        for dst, src in ((self.human_sfm_params, sc.sfm_params), (self.human_hsfm_params, sc.hsfm_params)):
+            if src is not None:
+                dst[rows] = torch.as_tensor(src, **kw)
         self.human_vel[rows] = 0
         self.robot_pos[rows] = self.robot_start
         self.robot_vel[rows] = 0
@@ -349,7 +361,7 @@ class CrowdSim:
             feels = torch.ones(self.num_envs, n, n, dtype=torch.bool, device=self.device)
             sfm = sfm_velocities(
                 self.human_pos, self.human_vel, self.human_goal, self.human_radius, self.human_v_pref, feels,
-                self.robot_pos, self.robot_vel, seen, self.sfm_points, cfg.humans.sfm, cfg.time_step,
+                self.robot_pos, self.robot_vel, seen, self.sfm_points, self.human_sfm_params, cfg.time_step,
             )  # fmt: skip
             new_vel = torch.where((self.human_model == SFM).unsqueeze(-1), sfm, new_vel)
         if "linear" in uses:
@@ -363,7 +375,7 @@ class CrowdSim:
             mean_vel, state = hsfm_velocities(
                 self.human_pos, self.human_vel, self.human_goal, self.human_radius, self.human_v_pref,
                 self.human_hsfm, self.robot_pos, self.robot_vel, cfg.scene.robot_radius, seen, self.edges,
-                cfg.humans.hsfm, cfg.time_step,
+                self.human_hsfm_params, cfg.humans.hsfm.max_substep, cfg.time_step,
             )  # fmt: skip
             headed = self.human_model == HSFM
             new_vel = torch.where(headed.unsqueeze(-1), mean_vel, new_vel)
@@ -443,7 +455,7 @@ class CrowdSim:
                 o = self.obstacles.arrays(np.float32)
                 geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
                 edges = np.concatenate(self.obstacles.edges(), axis=1)
-            sfm = (self.cfg.humans.sfm.params(), self.sfm_points.cpu().numpy(), self.cfg.humans.hsfm.params())
+            sfm = (self.human_sfm_params.numpy(), self.sfm_points.cpu().numpy(), self.human_hsfm_params.numpy())
             self._scratch[threads] = (
                 step_scratch(
                     self.num_envs, n, self.cfg.orca.max_neighbors, self.robot_visible, threads, geometry, edges

@@ -13,12 +13,19 @@ environments finish. The scenario modules' crowds come from their own per-episod
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from sgnav.sim.human_models import STATIC, HumanModelConfig, draw_models
-from sgnav.sim.humans import UNIFORM_RADIUS, UNIFORM_V_PREF, DiversityConfig, HumanAttributes, human_attributes
+from sgnav.sim.humans import (
+    UNIFORM_RADIUS,
+    UNIFORM_V_PREF,
+    DiversityConfig,
+    HumanAttributes,
+    human_attributes,
+    spread_parameters,
+)
 from sgnav.sim.orca import OrcaConfig
 from sgnav.sim.scene_kernel import CIRCLE, SQUARE, place_humans, salted_uniforms
 from sgnav.sim.scenes import MODULES
@@ -61,8 +68,10 @@ class ScenarioConfig:
 @dataclass(frozen=True)
 class Scenes:
     """Start and goal positions of the humans of E episodes, [E, N, 2] (m), float64, their attributes,
-    each human's model code [E, N] (``sgnav.sim.human_models.MODELS``), whether it sees the robot [E, N]
-    and whether it takes part in the episode [E, N] (False: padding, :func:`park`)."""
+    each human's model code [E, N] (``sgnav.sim.human_models.MODELS``), whether it sees the robot [E, N],
+    whether it takes part in the episode [E, N] (False: padding, :func:`park`) and, where some human may
+    follow them, each human's social force (``SfmConfig.params()`` order) [E, N, 12] and headed social
+    force (``HsfmConfig.params()``) [E, N, 13] parameters (None where no human follows the model)."""
 
     human_pos: np.ndarray
     human_goal: np.ndarray
@@ -70,12 +79,16 @@ class Scenes:
     model: np.ndarray
     sees_robot: np.ndarray
     present: np.ndarray
+    sfm_params: np.ndarray | None = None
+    hsfm_params: np.ndarray | None = None
 
     def take(self, rows: np.ndarray) -> Scenes:
         """The episodes ``rows`` of these scenes."""
         return Scenes(
             self.human_pos[rows], self.human_goal[rows], self.attributes.take(rows), self.model[rows],
             self.sees_robot[rows], self.present[rows],
+            None if self.sfm_params is None else self.sfm_params[rows],
+            None if self.hsfm_params is None else self.hsfm_params[rows],
         )  # fmt: skip
 
 
@@ -135,11 +148,12 @@ def generate_scenes(
             radius (spacing) and v_pref (start noise), as CrowdNav does.
         orca: the humans' ORCA parameters; its time_horizon and neighbor_dist are theirs when ``diversity``
             does not draw them.
-        humans: which model each human follows and whether it sees the robot (drawn per episode).
+        humans: which model each human follows and whether it sees the robot (drawn per episode), and
+            the social force models' parameters (per human where ``diversity`` spreads them).
 
     Returns:
         human start and goal positions [E, num_humans, 2] (m), the humans' attributes, models and whether
-        they see the robot [E, num_humans].
+        they see the robot [E, num_humans], the social force models' parameters [E, num_humans, K].
     """
     check_num_humans(num_humans)
     check_walls(scenario, cfg)
@@ -169,7 +183,13 @@ def generate_scenes(
     # The first k humans of a crowd placed human after human are a crowd of k.
     present = np.arange(num_humans) < crowd_sizes(seeds, num_humans, cfg.num_humans_min)[:, None]
     park(pos, goal, model, present)
-    return Scenes(human_pos=pos, human_goal=goal, attributes=attrs, model=model, sees_robot=sees_robot, present=present)
+    sfm, hsfm = (
+        spread_parameters(seeds, num_humans, diversity, name, asdict(getattr(humans, name)))
+        if name in humans.uses
+        else None
+        for name in ("sfm", "hsfm")
+    )
+    return Scenes(pos, goal, attrs, model, sees_robot, present, sfm, hsfm)
 
 
 def _crowdnav_scenes(

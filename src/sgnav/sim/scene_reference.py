@@ -49,6 +49,8 @@ class SceneReference:
     def __init__(self, scenario: str, num_humans: int, cfg: CrowdNavConfig) -> None:
         if cfg.humans.model not in ("orca", "sfm"):
             raise ValueError(f"no per-scene reference for human model {cfg.humans.model!r} (orca or sfm)")
+        if cfg.humans.model == "sfm" and cfg.diversity.spreads:
+            raise ValueError("pysocialforce has one set of parameters for every human: no env.diversity.sfm spread")
         self.scenario, self.num_humans, self.cfg = scenario, num_humans, cfg
         self._toml = None
         if cfg.humans.model == "sfm":

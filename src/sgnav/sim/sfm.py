@@ -12,8 +12,20 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from sgnav.sim.human_models import SfmConfig
-from sgnav.sim.sfm_kernel import THETA_NOISE
+from sgnav.sim.sfm_kernel import (
+    GAMMA,
+    GOAL_THR,
+    LAMBDA,
+    N_PRIME,
+    OBST,
+    OBST_THR,
+    RELAX,
+    SIGMA,
+    SOCIAL,
+    STOP,
+    THETA_NOISE,
+    N,
+)
 
 
 def sample_edges(starts: np.ndarray, ends: np.ndarray, resolution: float) -> np.ndarray:
@@ -31,15 +43,16 @@ def _unit(v: Tensor) -> tuple[Tensor, Tensor]:
     return torch.where(norm.unsqueeze(-1) == 0, 0.0, v / norm.unsqueeze(-1)), norm
 
 
-def _social(pos: Tensor, vel: Tensor, other_pos: Tensor, other_vel: Tensor, cfg: SfmConfig) -> Tensor:
-    """The social force on agents at ``pos`` [..., 2] moving ``vel`` from agents ``other_*`` [..., 2]."""
+def _social(pos: Tensor, vel: Tensor, other_pos: Tensor, other_vel: Tensor, p: Tensor) -> Tensor:
+    """The social force on agents at ``pos`` [..., 2] moving ``vel`` from agents ``other_*`` [..., 2], each
+    felt with the parameters ``p`` [..., 12] of the agent it acts on."""
     e, d = _unit(pos - other_pos)
-    t, tl = _unit(cfg.lambda_importance * (other_vel - vel) + e)
+    t, tl = _unit(p[..., LAMBDA, None] * (other_vel - vel) + e)
     theta = torch.atan2(t[..., 1], t[..., 0]) - torch.atan2(e[..., 1], e[..., 0])
     theta = torch.where(theta.abs() < THETA_NOISE, 0.0, theta)
-    b = cfg.gamma * tl
-    f_v = torch.exp(-1.0 * d / b - (cfg.n_prime * b * theta) ** 2)
-    f_a = -torch.sign(theta) * torch.exp(-1.0 * d / b - (cfg.n * b * theta) ** 2)
+    b = p[..., GAMMA] * tl
+    f_v = torch.exp(-1.0 * d / b - (p[..., N_PRIME] * b * theta) ** 2)
+    f_a = -torch.sign(theta) * torch.exp(-1.0 * d / b - (p[..., N] * b * theta) ** 2)
     left = torch.stack((-t[..., 1], t[..., 0]), -1)
     return f_v.unsqueeze(-1) * t + f_a.unsqueeze(-1) * left
 
@@ -55,7 +68,7 @@ def sfm_velocities(
     robot_vel: Tensor,
     robot_seen: Tensor,
     points: Tensor,
-    cfg: SfmConfig,
+    params: Tensor,
     dt: float,
 ) -> Tensor:
     """Every human's velocity after one SFM step of ``dt`` (s), [B, N, 2] (m/s).
@@ -65,27 +78,30 @@ def sfm_velocities(
         feels: [B, N, N] bool, ``feels[b, i, j]``: human i feels human j (the diagonal is ignored).
         robot_pos, robot_vel: [B, 2]; robot_seen: [B, N] bool, the robot acts on human i as one more agent.
         points: the obstacles' sampled points [P, 2] (``sample_edges``).
+        params: each human's parameters [B, N, 12] (``SfmConfig.params()`` order; [1, 1, 12]: one for all).
     """
     n = pos.shape[1]
+    p = params.expand(*pos.shape[:2], -1)
     direction, dist = _unit(goal - pos)
     desired = (
-        torch.where((dist > cfg.goal_threshold).unsqueeze(-1), direction * top_speed.unsqueeze(-1) - vel, -1.0 * vel)
-        / cfg.relaxation_time
+        torch.where((dist > p[..., GOAL_THR]).unsqueeze(-1), direction * top_speed.unsqueeze(-1) - vel, -1.0 * vel)
+        / p[..., RELAX, None]
     )
-    pair = _social(pos.unsqueeze(2), vel.unsqueeze(2), pos.unsqueeze(1), vel.unsqueeze(1), cfg)  # [B, N, N, 2]
+    pair = _social(pos.unsqueeze(2), vel.unsqueeze(2), pos.unsqueeze(1), vel.unsqueeze(1), p.unsqueeze(2))
     mask = feels & ~torch.eye(n, dtype=torch.bool, device=pos.device)
     social = torch.where(mask.unsqueeze(-1), pair, 0.0).sum(2)
-    from_robot = _social(pos, vel, robot_pos.unsqueeze(1), robot_vel.unsqueeze(1), cfg)
+    from_robot = _social(pos, vel, robot_pos.unsqueeze(1), robot_vel.unsqueeze(1), p)
     social = social + torch.where(robot_seen.unsqueeze(-1), from_robot, 0.0)
     obstacle = torch.zeros_like(pos)
     if points.shape[0]:
         u, d = _unit(pos.unsqueeze(2) - points)  # [B, N, P]
         d = d - radius.unsqueeze(-1)
-        near = d < cfg.obstacle_threshold + radius.unsqueeze(-1)
-        obstacle = torch.where(near.unsqueeze(-1), u * torch.exp(-d / cfg.obstacle_sigma).unsqueeze(-1), 0.0).sum(2)
-    force = desired + social * cfg.social_factor + obstacle * cfg.obstacle_factor
+        near = d < (p[..., OBST_THR] + radius).unsqueeze(-1)
+        push = u * torch.exp(-d / p[..., SIGMA, None]).unsqueeze(-1)
+        obstacle = torch.where(near.unsqueeze(-1), push, 0.0).sum(2)
+    force = desired + social * p[..., SOCIAL, None] + obstacle * p[..., OBST, None]
     new = vel + dt * force
     speed = torch.sqrt(new[..., 0] * new[..., 0] + new[..., 1] * new[..., 1])
     factor = torch.where(speed == 0, 0.0, torch.minimum(torch.ones_like(speed), top_speed / speed))
-    factor = torch.where(dist < cfg.stop_distance, 0.0, factor)
+    factor = torch.where(dist < p[..., STOP], 0.0, factor)
     return new * factor.unsqueeze(-1)

@@ -95,12 +95,12 @@ def _scene_steps(
             elif model == SFM:
                 new_vel[c, i, 0], new_vel[c, i, 1] = sfm_velocity(
                     h_pos, h_vel, h_goal, h_radius, h_v_pref, s, i, everyone, r_pos[s, 0], r_pos[s, 1],
-                    r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p, dt,
+                    r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p[s, i], dt,
                 )  # fmt: skip
             elif model == HSFM:
                 new_vel[c, i, 0], new_vel[c, i, 1] = hsfm_velocity(
                     h_pos, h_vel, h_goal, h_radius, h_v_pref, h_hs, s, i, r_pos[s, 0], r_pos[s, 1], r_vel[s, 0],
-                    r_vel[s, 1], r_radius, visible and h_sees[s, i], edges, hsfm_p, dt,
+                    r_vel[s, 1], r_radius, visible and h_sees[s, i], edges, hsfm_p[s, i], dt,
                 )  # fmt: skip
             elif model == LINEAR:
                 lx, ly = h_goal[s, i, 0] - h_pos[s, i, 0], h_goal[s, i, 1] - h_pos[s, i, 1]
@@ -225,19 +225,24 @@ def step_scratch(
 def model_scratch(
     num_envs: int, num_humans: int, robot_visible: bool, threads: int, params: tuple[np.ndarray, ...]
 ) -> tuple[np.ndarray, ...]:
-    """The human models' arrays of ``step_scenes``: the social force model's parameters
-    (``SfmConfig.params()``) and obstacle points [P, 2], ORCA's per-chunk view of the robot (for humans
-    blind to the visible robot), an all-true mask of the humans, and the headed social force model's
-    parameters (``HsfmConfig.params()``); ``params`` = (sfm params, sfm points, hsfm params)."""
+    """The human models' arrays of ``step_scenes``: each human's social force model parameters [B, N, 12]
+    (``SfmConfig.params()`` order) and the obstacle points [P, 2], ORCA's per-chunk view of the robot (for
+    humans blind to the visible robot), an all-true mask of the humans, and each human's headed social force
+    model parameters [B, N, 13] (``HsfmConfig.params()``); ``params`` = (sfm params, sfm points, hsfm
+    params). The parameter arrays are taken as they are (views of the simulator's state, updated in place
+    at every reset); [1, 1, K] where no human follows the model."""
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     agents = num_humans + int(robot_visible)
     sfm_p, points, hsfm_p = params
+    for p in (sfm_p, hsfm_p):
+        if p.dtype != np.float64 or p.ndim != 3 or not p.flags.c_contiguous:
+            raise ValueError(f"the models' parameters must be C-contiguous float64 [B, N, K], got {p.dtype} {p.shape}")
     return (
-        np.ascontiguousarray(sfm_p, np.float64),
+        sfm_p,
         np.ascontiguousarray(points, np.float64),
         np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
         np.ones(num_humans + PAD, np.bool_),
-        np.ascontiguousarray(hsfm_p, np.float64),
+        hsfm_p,
     )
 
 
