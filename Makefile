@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -83,25 +83,32 @@ cross: $(STAMP)
 	$(PY) -m sgnav.report cross
 
 # What the intrinsic reward buys (issue 29): SG-HDRL with train.alpha 0, the default 0.1 and 0.5, 15-minute
-# runs on both cores, each tested on the 500 test episodes, then compared (hierarchical bootstrap) and the
-# high level's subgoals counted. ALPHA_SEEDS: the training seeds of every alpha; a run already evaluated is kept.
+# runs on both cores, each tested on the 500 test episodes (its training log and config kept beside), then
+# compared (hierarchical bootstrap) and the high level's subgoals counted. ALPHA_SEEDS: the training seeds of
+# every alpha; a run already evaluated is kept. The first seed's checkpoints are shipped (ALPHA_SHIPPED), so
+# that the figures can be redrawn from a clean clone.
 ALPHA_SEEDS ?= 0 1
 ALPHA_RUNS ?= outputs/alpha
+ALPHA_SHIPPED ?= experiments/checkpoints/alpha
+ALPHA_FIRST := $(firstword $(ALPHA_SEEDS))
 alpha: $(STAMP)
+	mkdir -p $(ALPHA_SHIPPED)
 	for a in 0.0 0.1 0.5; do for s in $(ALPHA_SEEDS); do \
-		if [ -f experiments/results/alpha/alpha$${a}_seed$$s/metrics.json ]; then \
-			echo "alpha $$a seed $$s: evaluated already, kept"; continue; fi; \
+		run=$(ALPHA_RUNS)/alpha$${a}_seed$$s; res=experiments/results/alpha/alpha$${a}_seed$$s; \
+		if [ -f $$res/metrics.json ]; then echo "alpha $$a seed $$s: evaluated already, kept"; continue; fi; \
 		$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$$s train.alpha=$$a train.collector=async \
-			train.time_budget_min=15 train.out=$(ALPHA_RUNS)/alpha$${a}_seed$$s && \
-		$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$(ALPHA_RUNS)/alpha$${a}_seed$$s/best.pt env.num_humans=5 \
-			eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=experiments/results/alpha/alpha$${a}_seed$$s \
-			|| exit 1; \
+			train.time_budget_min=15 train.snapshots=true train.out=$$run || exit 1; \
+		ckpt=$$run/best.pt; \
+		if [ $$s = $(ALPHA_FIRST) ]; then ckpt=$(ALPHA_SHIPPED)/alpha$${a}_seed$$s.pt; cp $$run/best.pt $$ckpt || exit 1; fi; \
+		$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$$ckpt env.num_humans=5 \
+			eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=$$res && \
+		cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml || exit 1; \
 	done; done
 	$(PY) -m sgnav.report compare $(foreach a,0.1 0.0 0.5,--group 'alpha $(a)' $(foreach s,$(ALPHA_SEEDS),experiments/results/alpha/alpha$(a)_seed$(s))) \
 		--out experiments/results/alpha
-	$(PY) -m sgnav.report subgoals $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt --label 'alpha $(a)') \
+	$(PY) -m sgnav.report subgoals $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_SHIPPED)/alpha$(a)_seed$(ALPHA_FIRST).pt --label 'alpha $(a)') \
 		--out experiments/results/alpha
-	$(PY) -m sgnav.report trajectories $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_RUNS)/alpha$(a)_seed$(firstword $(ALPHA_SEEDS))/best.pt) \
+	$(PY) -m sgnav.report trajectories $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_SHIPPED)/alpha$(a)_seed$(ALPHA_FIRST).pt) \
 		--seed 1001 --out experiments/results/alpha/trajectories_seed1001.png
 
 # SG-HDRL on a unicycle robot (issue 27): the default recipe and budget, shipped beside the holonomic
@@ -156,6 +163,11 @@ demo: $(STAMP)
 
 sil: $(STAMP)
 	$(PY) -m sgnav.bridge role=sil checkpoint=experiments/checkpoints/sg_hdrl_circle5.pt seed=1000 out=experiments/results/sil/seed_1000
+
+# A walled scene on the bridge: the corridor, its ORCA cars keeping off the walls, the ORCA robot (which the cars see).
+sil-corridor: $(STAMP)
+	$(PY) -m sgnav.bridge role=sil policy=orca env=corridor env.robot_visible=true seed=1000 \
+		out=experiments/results/sil/corridor_seed_1000
 
 # The same episode over mutual TLS with the router's access-control list (certificates in certs/, issued if missing)
 sil-tls: $(STAMP)

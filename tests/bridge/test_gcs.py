@@ -159,3 +159,10 @@ def test_the_page_shows_the_fleet_and_its_estop_stops_the_robot(tmp_path):
         codes = procs.stop_in_order()
     assert not thread.is_alive()
     assert all(code == 0 for code in codes.values()), codes
+
+
+def test_the_page_gets_the_scenes_walls():
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("bridge", ["env=corridor", "env.num_humans=2", "role=gcs"])
+    walls = GcsNode(cfg).snapshot()["obstacles"]
+    assert walls == [[[-1.5, -6.0], [-1.5, 6.0]], [[1.5, -6.0], [1.5, 6.0]]]

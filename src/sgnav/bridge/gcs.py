@@ -34,6 +34,7 @@ from sgnav.bridge.listener import FleetListener
 from sgnav.bridge.messages import BOOL, CarState, NodeStatus, encode_bool
 from sgnav.bridge.node import FLEET_ENGAGE_KEY, FLEET_ESTOP_KEY, ROBOT, SERVICE_NODES
 from sgnav.bridge.recording import BagWriter
+from sgnav.sim.config import crowdnav_config
 
 log = logging.getLogger("sgnav.bridge")
 
@@ -57,6 +58,8 @@ class GcsNode(FleetListener):
         self.bag: BagWriter | None = None
         self.recordings = 0
         self.url: str | None = None  # set once the server listens
+        # The scene's static polygons (m), walls included, drawn under the cars.
+        self.obstacles = [[list(v) for v in polygon] for polygon in crowdnav_config(cfg.env).scene.obstacles]
 
     # --- what the bus says -------------------------------------------------------------------------
     def keep_state(self, car: str, state: CarState, now: float) -> None:
@@ -155,6 +158,7 @@ class GcsNode(FleetListener):
                 "robot": ROBOT,
                 "cars": cars,
                 "subgoal": self.subgoal,
+                "obstacles": self.obstacles,
                 "attention": None if self.attention is None else dict(zip(self.cars[1:], self.attention, strict=True)),
                 "services": {n: self._report(n, now) for n in sorted(self.reports) if n in SERVICE_NODES},
                 "estop": self.estop_engaged,

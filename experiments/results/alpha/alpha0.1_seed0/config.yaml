@@ -2,11 +2,29 @@ env:
   scenario: circle_crossing
   condition: circle
   num_humans: 5
+  num_humans_min: null
   robot_visible: false
   time_step: 0.25
   time_limit: 25.0
   robot_radius: 0.3
   robot_v_pref: 1.0
+  robot:
+    kinematics: holonomic
+    rotation_limit: 1.0471975511965976
+    wheel_base: 0.7
+  sensor:
+    fov: 6.283185307179586
+    range: null
+    occlusion: false
+    position_noise: 0.0
+    velocity_noise: 0.0
+    dropout: 0.0
+    lidar:
+      beams: 0
+      fov: 6.283185307179586
+      range: 10.0
+      noise: 0.0
+      dropout: 0.0
   human_radius: 0.3
   human_v_pref: 1.0
   circle_radius: 4.0
@@ -47,6 +65,15 @@ env:
       std: 0.0
       low: 10.0
       high: 10.0
+    sfm:
+      relaxation_time: null
+      social_factor: null
+      obstacle_factor: null
+    hsfm:
+      mass: null
+      tau: null
+      a: null
+      b: null
   humans:
     model: orca
     mixture:
@@ -102,7 +129,7 @@ policy:
   value_net: null
   local_map: null
   lookahead: null
-checkpoint: outputs/alpha/alpha0.1_seed0/best.pt
+checkpoint: experiments/checkpoints/alpha/alpha0.1_seed0.pt
 device: cpu
 eval:
   episodes: 500
