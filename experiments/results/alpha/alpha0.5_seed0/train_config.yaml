@@ -65,6 +65,15 @@ env:
       std: 0.0
       low: 10.0
       high: 10.0
+    sfm:
+      relaxation_time: null
+      social_factor: null
+      obstacle_factor: null
+    hsfm:
+      mass: null
+      tau: null
+      a: null
+      b: null
   humans:
     model: orca
     mixture:
@@ -127,7 +136,7 @@ logger:
 seed: 0
 device: cpu
 train:
-  out: /work/main/outputs/issue29/r15/alpha0.5_seed0
+  out: outputs/alpha/alpha0.5_seed0
   resume: null
   save_buffers: false
   time_budget_min: 15
@@ -161,7 +170,7 @@ train:
   threads: 1
   parallel_levels: false
   snapshots: true
-  progress: false
+  progress: true
   imitation:
     episodes: 3000
     safety_space: 0.15
