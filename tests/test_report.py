@@ -148,6 +148,10 @@ def test_only_evaluates_the_named_methods_and_reuses_the_others_stored_evaluatio
     assert '"marked": true' in orca.read_text()
     with pytest.raises(ValueError, match="evaluated with another config .*eval"):
         main([*base, "--episodes", "3", "--only", "sarl"])  # orca's stored cell ran 2 episodes
+    del stored.env.humans.sfm  # a group with values set is not a key added since with a null default
+    OmegaConf.save(stored, stored_cfg)
+    with pytest.raises(ValueError, match="evaluated with another config .*env"):
+        main([*base, "--episodes", "2", "--only", "sarl"])
     with pytest.raises(SystemExit, match="--only sg_hdrl: not a method of this table"):
         main([*base, "--only", "sg_hdrl"])
 

@@ -73,9 +73,10 @@ _ABSENT = object()
 
 def _same(stored: object, wanted: object) -> bool:
     """Whether a stored config value equals the wanted one; a key the stored config lacks (added to the
-    configs since) counts as equal only where the wanted value is null (the key's default when it came)."""
+    configs since) counts as equal only where the wanted value is null (the key's default when it came),
+    or a group whose every value is null."""
     if stored is _ABSENT:
-        return wanted is None
+        return wanted is None or (isinstance(wanted, dict) and all(_same(_ABSENT, v) for v in wanted.values()))
     if isinstance(stored, dict) and isinstance(wanted, dict):
         return all(_same(stored.get(k, _ABSENT), wanted.get(k)) for k in stored.keys() | wanted.keys())
     return stored == wanted
