@@ -32,7 +32,7 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.listener import FleetListener
 from sgnav.bridge.messages import BOOL, CarState, NodeStatus, encode_bool
-from sgnav.bridge.node import FLEET_ENGAGE_KEY, FLEET_ESTOP_KEY, ROBOT, SERVICE_NODES
+from sgnav.bridge.node import FLEET_ENGAGE_KEY, FLEET_ESTOP_KEY, ROBOT, SERVICE_NODES, polygon_lists
 from sgnav.bridge.recording import BagWriter
 from sgnav.sim.config import crowdnav_config
 
@@ -59,7 +59,7 @@ class GcsNode(FleetListener):
         self.recordings = 0
         self.url: str | None = None  # set once the server listens
         # The scene's static polygons (m), walls included, drawn under the cars.
-        self.obstacles = [[list(v) for v in polygon] for polygon in crowdnav_config(cfg.env).scene.obstacles]
+        self.obstacles = polygon_lists(crowdnav_config(cfg.env).scene.obstacles)
 
     # --- what the bus says -------------------------------------------------------------------------
     def keep_state(self, car: str, state: CarState, now: float) -> None:

@@ -110,6 +110,11 @@ class Clock:
         return not stop.wait(max(t - self.now(), 0.0) / self.scale)
 
 
+def polygon_lists(polygons: tuple) -> list[list[list[float]]]:
+    """The scene's obstacles (``env.scene.obstacles``: polygons of (x, y) vertices, m) as JSON-ready lists."""
+    return [[list(v) for v in polygon] for polygon in polygons]
+
+
 def zenoh_config(cfg: DictConfig, mode: str, identity: str | None = None) -> zenoh.Config:
     """``zenoh.config_file`` if set (multicast scouting forced off), else: the router listens on
     ``zenoh.endpoint``, everyone else connects to it, multicast scouting off. With ``zenoh.tls.enabled``

@@ -26,11 +26,16 @@ class OrcaNode(CarNode):
         self.index = int(car_id.split("_")[1])
         scenes = generate_scenes(cfg.env.scenario, [int(cfg.seed)], int(cfg.env.num_humans), self.env.scene)
         self.goal = torch.as_tensor(scenes.human_goal[0, self.index], dtype=torch.float64)
-        self.obstacles = ObstacleSet(self.env.scene.obstacles) if self.env.scene.obstacles else None
+        self.obstacles = scene_obstacles(self.env)
 
     def decide(self, own: CarState, others: dict[str, CarState]) -> tuple[float, float]:
         seen = [others[c] for c in self.cars if c in others and (c != ROBOT or self.cfg.env.robot_visible)]
         return orca_command([own, *seen], self.goal, self.env, self.obstacles)
+
+
+def scene_obstacles(env: CrowdNavConfig) -> ObstacleSet | None:
+    """The scene's obstacles as RVO2 processes them (``env.scene.obstacles``); None where it has none."""
+    return ObstacleSet(env.scene.obstacles) if env.scene.obstacles else None
 
 
 def orca_command(
@@ -69,5 +74,4 @@ def compile_orca(env: CrowdNavConfig) -> None:
     afterwards load it instead of each compiling it at the same time (from a cold cache, three cars
     compiling side by side on a loaded 2-core machine outlasted the world's 60 s start timeout)."""
     agents = [CarState("car_0", 0.0, 0.0, 0.0, 0.0, 0.0), CarState(ROBOT, 0.0, 1.0, 0.0, 0.0, 0.0)]
-    obstacles = ObstacleSet(env.scene.obstacles) if env.scene.obstacles else None
-    orca_command(agents, torch.zeros(2, dtype=torch.float64), env, obstacles)
+    orca_command(agents, torch.zeros(2, dtype=torch.float64), env, scene_obstacles(env))

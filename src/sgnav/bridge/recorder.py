@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.listener import FleetListener
 from sgnav.bridge.messages import CarState
-from sgnav.bridge.node import ROBOT
+from sgnav.bridge.node import ROBOT, polygon_lists
 from sgnav.bridge.recording import BagWriter
 from sgnav.sim.config import crowdnav_config
 
@@ -36,7 +36,7 @@ class RecorderNode(FleetListener):
             "human_radius": scene.human_radius,
             "goal_x": scene.robot_goal[0],
             "goal_y": scene.robot_goal[1],
-            "obstacles": json.dumps([[list(v) for v in polygon] for polygon in scene.obstacles]),
+            "obstacles": json.dumps(polygon_lists(scene.obstacles)),
         }
         self.obstacles = scene.obstacles
         self.bag = BagWriter(self.out / "recording", episode)

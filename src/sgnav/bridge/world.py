@@ -13,7 +13,15 @@ from omegaconf import DictConfig
 
 from sgnav.bridge.commands import command_format
 from sgnav.bridge.messages import ODOMETRY, CarState, NodeStatus, decode_bool, encode_state
-from sgnav.bridge.node import HEARTBEAT_KEY, Clock, StateListener, key, safety_config, status_values
+from sgnav.bridge.node import (
+    HEARTBEAT_KEY,
+    Clock,
+    StateListener,
+    key,
+    polygon_lists,
+    safety_config,
+    status_values,
+)
 from sgnav.bridge.safety import CarSafety
 from sgnav.sim.config import crowdnav_config
 from sgnav.sim.obstacles import clearance
@@ -198,7 +206,7 @@ class WorldNode(StateListener):
         with self.lock:
             out.update(
                 cars=self.cars,
-                obstacles=[[list(v) for v in polygon] for polygon in self.env.scene.obstacles],
+                obstacles=polygon_lists(self.env.scene.obstacles),
                 trajectory={
                     "t": self.record["t"],
                     "pos": np.asarray(self.record["pos"]).tolist(),
