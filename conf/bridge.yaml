@@ -74,6 +74,8 @@ safety:
   heartbeat_timeout: 0.5   # no ground-station heartbeat this long -> stop (car driver)
   max_speed: 1.5           # m/s, every command is clamped to this speed, keeping its direction
   max_accel: 8.0         # car driver's acceleration limit (m/s^2)
+  release_hold: 0.3      # policy node: command zero this long after an e-stop release, so that every driver
+                         #   has the release before a non-zero command (which makes it refuse one) reaches it
 
 world:
   noise_std: 0.0         # Gaussian noise on published positions (m)

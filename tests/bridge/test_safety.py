@@ -101,6 +101,21 @@ def test_estop_latches_and_release_needs_zero_command():
     assert latch.engaged  # releasing the fleet e-stop leaves the car's own latched
 
 
+def test_a_node_commands_zero_for_the_hold_after_a_release():
+    car = live(SafetyConfig(heartbeat_timeout=None, release_hold=0.25))
+    run(car, 0.0, 0.5, feed=("state", "command"))
+    car.on_estop(fleet=True, value=True, now=0.5)
+    run(car, 0.55, 0.95, feed=("state",))
+    car.on_command(0.0, 0.0, 1.0)  # what the car node does on a release: it starts from standstill
+    assert car.on_estop(fleet=True, value=False, now=1.0)
+    out = run(car, 1.0, 1.2, feed=("state", "command"))
+    assert all(v == (0.0, 0.0) for _, v in out) and car.reason == "estop_release_hold"
+    assert car.next_deadline(1.2) == 1.25  # before the own state's 1.5 s
+    assert car.stop_reason(1.25) is None  # the hold is over at its end
+    car.on_command(1.0, 0.0, 1.25)
+    assert car.output(1.25)[0] == pytest.approx(0.2)  # resumes under the acceleration limit
+
+
 def test_next_deadline_is_the_first_timeout_or_the_braking_start():
     car = live(needs_neighbours=True)  # own state and heartbeat at 0: stale after 0.3 and 0.5 s
     car.on_neighbour_state("car_1", 0.1)  # stale after 0.85 s
@@ -136,4 +151,6 @@ def test_config_validation():
         SafetyConfig(max_speed=0)
     with pytest.raises(ValueError, match="heartbeat_timeout"):
         SafetyConfig(heartbeat_timeout=-1)
+    with pytest.raises(ValueError, match="release_hold"):
+        SafetyConfig(release_hold=-0.1)
     assert SafetyConfig(heartbeat_timeout=None).heartbeat_timeout is None

@@ -177,7 +177,8 @@ def wait_for_subscriber(pub: zenoh.Publisher, timeout: float) -> bool:
 
 
 def safety_config(cfg: DictConfig, *, driver: bool) -> SafetyConfig:
-    """The car driver's limits (watchdog, heartbeat, acceleration) or a policy node's (state ages)."""
+    """The car driver's limits (watchdog, heartbeat, acceleration) or a policy node's (state ages, the
+    hold after an e-stop release)."""
     s = cfg.safety
     return SafetyConfig(
         cmd_timeout=float(s.cmd_timeout),
@@ -186,6 +187,7 @@ def safety_config(cfg: DictConfig, *, driver: bool) -> SafetyConfig:
         heartbeat_timeout=float(s.heartbeat_timeout) if driver and s.heartbeat_timeout is not None else None,
         max_speed=float(s.max_speed),
         max_accel=float(s.max_accel) if driver else 1e9,
+        release_hold=0.0 if driver else float(s.release_hold),
     )
 
 

@@ -8,7 +8,10 @@ monotonic clock) instead of reading a clock, so the tests drive time by hand.
   whatever the output times were, and streams zeros after;
 - own state older than ``state_timeout``, a neighbour's state older than the policy's history window,
   a latched e-stop (fleet-wide or this car's) or a missing ground-station heartbeat -> zero at once;
-- speed clamp to ``max_speed`` keeping the direction, and an acceleration limit on every output.
+- speed clamp to ``max_speed`` keeping the direction, and an acceleration limit on every output;
+- after an e-stop release a policy node commands zero for ``release_hold``: the drivers refuse a release
+  while a non-zero command is in force, and the release reaches each driver and each node by its own
+  path, so a node that resumed at once could reach a driver first and have the release refused there.
 
 Output loops ask :meth:`CarSafety.next_deadline` when the output next changes on its own and wake then,
 so a stop is sent at its deadline, not at the next period of the loop.
@@ -30,11 +33,14 @@ class SafetyConfig:
     heartbeat_timeout: float | None = 0.5
     max_speed: float = 1.5
     max_accel: float = 4.0
+    release_hold: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("cmd_timeout", "state_timeout", "neighbour_timeout", "max_speed", "max_accel"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not self.release_hold >= 0:
+            raise ValueError(f"release_hold must be >= 0, got {self.release_hold}")
         if self.heartbeat_timeout is not None and not self.heartbeat_timeout > 0:
             raise ValueError(f"heartbeat_timeout must be > 0 or None, got {self.heartbeat_timeout}")
 
@@ -112,6 +118,7 @@ class CarSafety:
     velocity: tuple[float, float] = (0.0, 0.0)
     output_time: float | None = None
     braked_command: float | None = None  # the time of the command whose braking has begun
+    release_time: float | None = None  # the last e-stop release applied
     stops: dict[str, int] = field(default_factory=dict)
     reason: str | None = "no_command"
 
@@ -131,17 +138,22 @@ class CarSafety:
 
     def on_estop(self, fleet: bool, value: bool, now: float) -> bool:
         """An e-stop message; a release is refused while a fresh non-zero command is in force (the car
-        would jump) or the car still moves."""
+        would jump) or the car still moves; an applied release starts the ``release_hold``."""
         commanded = (
             math.hypot(*self.last_command) if is_fresh(self.last_command_time, now, self.config.cmd_timeout) else 0.0
         )
-        return self.estop.set(fleet, value, max(commanded, math.hypot(*self.velocity)))
+        applied = self.estop.set(fleet, value, max(commanded, math.hypot(*self.velocity)))
+        if applied and not value:
+            self.release_time = now
+        return applied
 
     def stop_reason(self, now: float) -> str | None:
         """Why the car must stop at once now (None: it may follow its command)."""
         c = self.config
         if self.estop.engaged:
             return "estop"
+        if is_fresh(self.release_time, now, c.release_hold):
+            return "estop_release_hold"
         if c.heartbeat_timeout is not None and not is_fresh(self.heartbeat_time, now, c.heartbeat_timeout):
             return "heartbeat"
         if not is_fresh(self.own_state_time, now, c.state_timeout):
@@ -180,8 +192,9 @@ class CarSafety:
 
     def next_deadline(self, now: float) -> float | None:
         """The earliest time after ``now`` (s) at which :meth:`output` changes with no new input: a
-        timeout of the own state, the heartbeat, a neighbour's state or the command, or the start of the
-        braking before the command's timeout; None when none is pending."""
+        timeout of the own state, the heartbeat, a neighbour's state or the command, the end of the hold
+        after a release, or the start of the braking before the command's timeout; None when none is
+        pending."""
         c = self.config
         times = []
         if self.own_state_time is not None:
@@ -190,6 +203,8 @@ class CarSafety:
             times.append(self.heartbeat_time + c.heartbeat_timeout)
         if self.needs_neighbours:
             times += [t + c.neighbour_timeout for t in self.neighbour_times.values()]
+        if self.release_time is not None:
+            times.append(self.release_time + c.release_hold)
         if self.last_command_time is not None:
             end = self.last_command_time + c.cmd_timeout
             times.append(end)

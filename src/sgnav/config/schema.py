@@ -559,6 +559,7 @@ class SafetySchema:
     heartbeat_timeout: float = spec(gt=0, unit="s")
     max_speed: float = spec(gt=0, unit="m/s")
     max_accel: float = spec(gt=0, unit="m/s^2")
+    release_hold: float = spec(ge=0, unit="s")
 
 
 @dataclass(frozen=True)
