@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen full-schedule certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -110,6 +110,19 @@ alpha: $(STAMP)
 		--out experiments/results/alpha
 	$(PY) -m sgnav.report trajectories $(foreach a,0.0 0.1 0.5,--policy sg_hdrl=$(ALPHA_SHIPPED)/alpha$(a)_seed$(ALPHA_FIRST).pt) \
 		--seed 1001 --out experiments/results/alpha/trajectories_seed1001.png
+
+# The whole 4.8M-frame schedule inside the 60-minute budget (issue 29 item 2): the default recipe on both
+# cores with the levels' gradient steps at once (train.collector=async train.parallel_levels=true), a seed
+# no run has used; best.pt (the selection rule) on the 500 test episodes, the run's log and config kept.
+FULL_SEED ?= 6
+FULL_RUNS ?= outputs/full_schedule
+full-schedule: $(STAMP)
+	run=$(FULL_RUNS)/seed$(FULL_SEED); res=experiments/results/sg_hdrl_schedule/async_levels_60min_seed$(FULL_SEED); \
+	$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$(FULL_SEED) train.collector=async \
+		train.parallel_levels=true train.snapshots=true train.out=$$run && \
+	$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$$run/best.pt env.num_humans=5 \
+		eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=$$res && \
+	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml
 
 # SG-HDRL in 15 minutes on both cores (issue 29 item 4), the default recipe with its schedule fitted to the
 # budget: lr decays over 1.2M frames (about what both cores collect in 15 minutes) and epsilon over the
