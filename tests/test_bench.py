@@ -41,11 +41,13 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     assert len(ref) == 1 and [(r["backend"], r["num_envs"]) for r in env] == [("numba", 1), ("numba", 3), ("torch", 1)]
     assert len(prof) == 1 and prof[0]["backend"] == "torch"
     floor = next(r for r in records if r["name"] == "torchrl_trivial_env")
+    # Ratios are of the unrounded rates, printed to 0.01; the printed rates are rounded to 0.1 step/s, so
+    # a ratio recomputed from them may round the other way (1.72 printed where they give 1.7149).
     assert [r["trivial_env_ratio"] for r in env if r["num_envs"] == 1] == [
-        round(r["value"] / floor["value"], 2) for r in env if r["num_envs"] == 1
+        pytest.approx(r["value"] / floor["value"], abs=0.006) for r in env if r["num_envs"] == 1
     ]
     gym = next(r for r in records if r["name"] == "gym_env")
-    assert gym["ratio"] == round(gym["value"] / gym["reference"], 2)
+    assert gym["ratio"] == pytest.approx(gym["value"] / gym["reference"], abs=0.006)
     layers = next(r for r in records if r["name"] == "crowdnav_env_layers")
     assert layers["num_envs"] == 3 and layers["reset_rows"] == 1
     assert all(layers[k] > 0 for k in ("sim_step", "env_step", "torchrl_step", "env_reset", "torchrl_reset"))
@@ -73,7 +75,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         assert sum(r[p] for p in phases) <= r["env.step_and_maybe_reset"]
     for r in env:
         assert r["unit"] == "env steps/s" and r["value"] > 0 and r["sim_step_us"] > 0
-        assert r["ratio"] == round(r["value"] / r["reference"], 2)
+        assert r["ratio"] == pytest.approx(r["value"] / r["reference"], abs=0.006)
     scene_refs = {r["scene"]: r for r in records if r["name"] == "scene_reference"}
     assert {s: r["reference_kind"] for s, r in scene_refs.items()} == {
         "doorway": "pyrvo, one simulator per scene", "sfm_humans": "pysocialforce",
