@@ -1,6 +1,7 @@
 # The robot heads straight for its goal at v_pref, ignoring the humans.
 name: linear
 safety_space: null
+obstacle_nodes: null  # for the learned networks only
 history: null
 option_period: null
 subgoal_distance: null

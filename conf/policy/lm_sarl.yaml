@@ -1,6 +1,7 @@
 # LM-SARL (CrowdNav's OM-SARL): SARL's value network plus a local map around each human; one-step lookahead.
 name: lm_sarl
 safety_space: null
+obstacle_nodes: null  # true: the network also reads env.obstacle_points, each point a static human of radius 0 (null: humans only)
 history: null
 option_period: null
 subgoal_distance: null

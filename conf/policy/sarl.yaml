@@ -1,6 +1,7 @@
 # SARL (CrowdNav): value network with attention pooling over the humans; one-step lookahead.
 name: sarl
 safety_space: null
+obstacle_nodes: null  # true: the network also reads env.obstacle_points, each point a static human of radius 0 (null: humans only)
 history: null
 option_period: null
 subgoal_distance: null

@@ -1,6 +1,7 @@
 # SG-HDRL: high level picks one of 6 subgoals every option_period steps, low level one of 81 actions.
 name: sg_hdrl              # the registry name this option builds (python -m sgnav.eval policy=NAME)
 safety_space: null
+obstacle_nodes: null  # true: the network also reads env.obstacle_points, each point a static human of radius 0 (null: humans only)
 history: 3                 # T: frames t-T .. t of the humans
 option_period: 2           # c: the high level picks a subgoal every this many steps
 subgoal_distance: 2.0      # m: 5 subgoals this far away, from 90 deg right to 90 deg left of the goal direction, and one at the robot

@@ -1,6 +1,7 @@
 # SG-HDRL-L (the paper's RN-ST-GANet): the low level alone, extrinsic reward only.
 name: sg_hdrl_l
 safety_space: null
+obstacle_nodes: null  # true: the network also reads env.obstacle_points, each point a static human of radius 0 (null: humans only)
 history: 3                 # T: frames t-T .. t of the humans
 option_period: null
 subgoal_distance: null

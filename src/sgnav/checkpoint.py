@@ -36,6 +36,16 @@ class Checkpoint:
     version: str
     format_version: int = FORMAT_VERSION
 
+    def check_obstacle_nodes(self, policy_cfg: DictConfig) -> None:
+        """Refuse to act without the obstacle points a network was trained to read (``policy.obstacle_nodes``):
+        it would take every wall for open space. The other way round, a network trained without them may
+        read them (as static humans)."""
+        if self.config.policy.get("obstacle_nodes") and not policy_cfg.get("obstacle_nodes"):
+            raise ValueError(
+                f"{self.path} was trained reading the obstacle points as static humans: set "
+                "policy.obstacle_nodes=true (and env.obstacle_points as in training)"
+            )
+
     def load_nets(self, nets: dict[str, nn.Module]) -> None:
         """Load the networks' weights; a shape mismatch names the network, the expected and found shapes."""
         for name, net in nets.items():

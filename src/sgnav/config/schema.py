@@ -40,6 +40,8 @@ REQUIRED = {
     "sg_hdrl_l": ("history", "embed_dim", "hidden_dim", "head_sizes"),
 }
 """The policy keys each policy reads (the others are null in its option file)."""
+LEARNED_NETWORKS = ("lm_sarl", "sarl", "sg_hdrl", "sg_hdrl_l")
+"""The policies whose networks can read the obstacle points as static humans (``policy.obstacle_nodes``)."""
 
 
 @dataclass(frozen=True)
@@ -333,6 +335,7 @@ class LookaheadSchema:
 class PolicySchema:
     name: str = spec()
     safety_space: float | None = spec(ge=0, unit="m")
+    obstacle_nodes: bool | None = spec()
     history: int | None = spec(ge=1)
     option_period: int | None = spec(ge=1)
     subgoal_distance: float | None = spec(gt=0, unit="m")
@@ -357,6 +360,8 @@ class PolicySchema:
         for key in REQUIRED[self.name]:
             if getattr(self, key) is None:
                 yield key, None, f"must be set for policy {self.name}"
+        if self.obstacle_nodes and self.name not in LEARNED_NETWORKS:
+            yield "obstacle_nodes", True, f"is for the learned networks ({', '.join(LEARNED_NETWORKS)}): null"
 
 
 @dataclass(frozen=True)
@@ -702,6 +707,12 @@ def learns(policy: str) -> bool:
     return policy in available_policies() and get_policy(policy).needs_checkpoint
 
 
+def obstacle_node_problems(policy: PolicySchema, env: EnvSchema) -> Iterator[Problem]:
+    """``policy.obstacle_nodes`` reads the env's obstacle points, so the env must give some."""
+    if policy.obstacle_nodes and not env.obstacle_points:
+        yield "policy.obstacle_nodes", True, "reads env.obstacle_points: set env.obstacle_points > 0 (e.g. 4)"
+
+
 def checkpoint_problems(policy: str, checkpoint: str | None) -> Iterator[Problem]:
     """A learned policy needs an existing checkpoint file."""
     if learns(policy) and checkpoint is None:
@@ -726,6 +737,14 @@ class TrainConfig:
             yield "policy.name", self.policy.name, "must be a learned policy (one that runs from a checkpoint)"
         if self.policy.name in ("sg_hdrl", "sg_hdrl_l") and self.train.gamma_l is None:
             yield "train.gamma_l", None, f"must be set: policy {self.policy.name} learns with a per-step discount"
+        if self.policy.obstacle_nodes and self.policy.name in ("lm_sarl", "sarl"):
+            yield (
+                "policy.obstacle_nodes",
+                True,
+                f"{self.policy.name} trains with obstacle nodes from no demonstrator yet (its ORCA imitation would "
+                "take the points for humans): null, or train sg_hdrl / sg_hdrl_l",
+            )
+        yield from obstacle_node_problems(self.policy, self.env)
         yield from device_problems(self.device)
 
 
@@ -742,6 +761,7 @@ class EvalConfig:
 
     def rules(self, root: Any) -> Iterator[Problem]:
         yield from checkpoint_problems(self.policy.name, self.checkpoint)
+        yield from obstacle_node_problems(self.policy, self.env)
         yield from device_problems(self.device)
 
 

@@ -1,5 +1,5 @@
-"""Environment transforms: what the robot last saw of each human, the T+1-frame history of the humans,
-the LiDAR's stacked scans,
+"""Environment transforms: the obstacle points as static humans, what the robot last saw of each human,
+the T+1-frame history of the humans, the LiDAR's stacked scans,
 the subgoal clock of SG-HDRL, and the humans' true next states for CrowdNav's query_env lookahead."""
 
 from __future__ import annotations
@@ -11,6 +11,54 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Transform, UnsqueezeTransform
 
 from sgnav.sim.kinematics import subgoal_offsets, subgoal_position
+
+
+class ObstacleNodes(Transform):
+    """Appends the K obstacle points the robot observes (``obstacle_points`` [B, K, 3]) to the humans, so a
+    network that reads humans only reads the walls too: each point becomes a static human of radius 0
+    (position, velocity 0, radius 0) in ``human_states`` [B, N + K, 5], seen where the point is real
+    (``human_mask`` [B, N + K]), and in ``human_next_states`` where that key is present (a point stays put).
+
+    A robot of radius r touches a point at distance r, as it touches a human of radius R at r + R, so the
+    networks' features (offset, velocity, radius, distance, radius sum) keep their meaning. The humans
+    alone stay in ``human_states_true`` [B, N, 5] (set here where no sensor set it), which the metrics and
+    figures read. Put it after :class:`NextHumanStates` and before every transform that reads the humans.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(in_keys=["obstacle_points"], out_keys=["human_states", "human_mask"])
+
+    def _nodes(self, out: TensorDictBase) -> TensorDictBase:
+        points = out["obstacle_points"]
+        humans = out["human_states"]
+        nodes = torch.cat((points[..., :2], torch.zeros_like(points[..., :2]), torch.zeros_like(points[..., :1])), -1)
+        if "human_states_true" not in out.keys():
+            out.set("human_states_true", humans)
+        out.set("human_states", torch.cat((humans, nodes.to(humans.dtype)), -2))
+        out.set("human_mask", torch.cat((out["human_mask"], points[..., 2] > 0), -1))
+        if "human_next_states" in out.keys():
+            out.set("human_next_states", torch.cat((out["human_next_states"], nodes.to(humans.dtype)), -2))
+        return out
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._nodes(tensordict_reset)
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        return self._nodes(next_tensordict)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        if "obstacle_points" not in observation_spec.keys():
+            raise ValueError("ObstacleNodes needs the env's obstacle points: set env.obstacle_points > 0")
+        k = observation_spec["obstacle_points"].shape[-2]
+        humans = observation_spec["human_states"]
+        if "human_states_true" not in observation_spec.keys():
+            observation_spec["human_states_true"] = humans.clone()
+        b, n, dev = humans.shape[:-2], humans.shape[-2], humans.device
+        for key in ("human_states", "human_next_states"):
+            if key in observation_spec.keys():
+                observation_spec[key] = Unbounded(shape=(*b, n + k, 5), dtype=humans.dtype, device=dev)
+        observation_spec["human_mask"] = Categorical(2, shape=(*b, n + k), dtype=torch.bool, device=dev)
+        return observation_spec
 
 
 class LastSeen(Transform):

@@ -60,7 +60,8 @@ def _row(method: str, metrics: dict, ci: dict) -> str:
         return f"{100 * x:.1f}"
 
     time = "n/a" if metrics["time_to_goal_mean"] is None else f"{metrics['time_to_goal_mean']:.2f}"
-    sees = "yes" if get_policy(metrics["policy"]).sees_obstacles else "no"
+    # evaluations from before the key came: the policy's registry entry (no network read obstacles then)
+    sees = "yes" if metrics.get("sees_obstacles", get_policy(metrics["policy"]).sees_obstacles) else "no"
     lo, hi = ci["success"]
     return (
         f"| {dict(TABLE1_METHODS).get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"

@@ -19,7 +19,7 @@ from torchrl.envs import Transform
 from torchrl.modules import EGreedyModule
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.envs.transforms import NextHumanStates
+from sgnav.envs.transforms import NextHumanStates, ObstacleNodes
 from sgnav.models.sarl import SARLValue, local_maps
 from sgnav.policies.registry import register_policy
 from sgnav.sim.config import CrowdNavConfig, drive_config
@@ -155,14 +155,17 @@ def lookahead_policy(
 
 
 def env_transforms(policy_cfg: DictConfig) -> list[Transform]:
-    """With ``lookahead.query_env`` the env adds the humans' true next states; otherwise nothing."""
-    return [NextHumanStates()] if policy_cfg.lookahead.query_env else []
+    """With ``lookahead.query_env`` the env adds the humans' true next states, with ``obstacle_nodes`` the
+    obstacle points as static humans (after them, so the points stay put in the next states too)."""
+    out: list[Transform] = [NextHumanStates()] if policy_cfg.lookahead.query_env else []
+    return out + ([ObstacleNodes()] if policy_cfg.get("obstacle_nodes") else [])
 
 
 def _build(name: str, policy_cfg: DictConfig, env_cfg: CrowdNavConfig, checkpoint: str | None):
     if checkpoint is None:
         raise ValueError(f"policy {name!r} is learned: pass checkpoint=PATH")
     ckpt = load_checkpoint(checkpoint, expected_policy=name)
+    ckpt.check_obstacle_nodes(policy_cfg)
     # V(s) carries over to other kinematics: the lookahead moves the robot by this env's. A network
     # trained on a holonomic robot reads no heading.
     value = build_value(ckpt.config.policy, drive_config(getattr(ckpt.config.env, "robot", None)).has_heading)

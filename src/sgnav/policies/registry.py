@@ -32,6 +32,11 @@ class PolicyEntry:
     needs_checkpoint: bool = False
     sees_obstacles: bool = False
 
+    def observes_obstacles(self, policy_cfg: DictConfig) -> bool:
+        """Whether this policy, configured by ``policy_cfg``, takes the static obstacles into account:
+        from its map, or as the obstacle points its network reads (``policy.obstacle_nodes``)."""
+        return self.sees_obstacles or bool(policy_cfg.get("obstacle_nodes"))
+
 
 _REGISTRY: dict[str, PolicyEntry] = {}
 

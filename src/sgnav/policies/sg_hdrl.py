@@ -13,7 +13,7 @@ from torchrl.envs import Transform
 from torchrl.modules import EGreedyModule, QValueModule
 
 from sgnav.checkpoint import load_checkpoint
-from sgnav.envs.transforms import OptionClock, held_subgoal, human_history
+from sgnav.envs.transforms import ObstacleNodes, OptionClock, held_subgoal, human_history
 from sgnav.models import STGANetQ
 from sgnav.policies.registry import register_policy
 from sgnav.sim.config import CrowdNavConfig, check_kinematics
@@ -110,8 +110,10 @@ def build_modules(policy_cfg: DictConfig, heading: bool = False) -> SGHDRLModule
 
 
 def env_transforms(policy_cfg: DictConfig) -> list[Transform]:
-    """The env transforms these policies read: the human history and, for SG-HDRL, the subgoal clock."""
-    out: list[Transform] = [human_history(int(policy_cfg.history))]
+    """The env transforms these policies read: with ``obstacle_nodes`` the obstacle points as static humans,
+    the human history and, for SG-HDRL, the subgoal clock."""
+    out: list[Transform] = [ObstacleNodes()] if policy_cfg.get("obstacle_nodes") else []
+    out.append(human_history(int(policy_cfg.history)))
     if hierarchical(policy_cfg):
         out.append(OptionClock(int(policy_cfg.option_period), float(policy_cfg.subgoal_distance)))
     return out
@@ -121,6 +123,7 @@ def _build_from_checkpoint(name: str, policy_cfg: DictConfig, env_cfg: CrowdNavC
     if checkpoint is None:
         raise ValueError(f"policy {name!r} is learned: pass checkpoint=PATH")
     ckpt = load_checkpoint(checkpoint, expected_policy=name)
+    ckpt.check_obstacle_nodes(policy_cfg)
     drive = check_kinematics(ckpt.config.env, env_cfg, checkpoint)
     modules = build_modules(ckpt.config.policy, heading=drive.has_heading)
     ckpt.load_nets(modules.nets())

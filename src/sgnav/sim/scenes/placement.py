@@ -71,7 +71,7 @@ def _blocked(px, py, margin, edges, owner, inside):
     return False
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(parallel=True)
 def _place(
     candidate, seeds, num_humans, g, uniform_mode, ranges, v_pref, radius, robot, discomfort, edges, owner, closed,
     max_tries, salt, pos, goal, failed,
