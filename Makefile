@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen full-schedule obstacle-policy certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen full-schedule obstacle-policy certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -126,15 +126,17 @@ full-schedule: $(STAMP)
 	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml && \
 	$(PY) -m sgnav.report pick $$res/train_log.csv.gz --margin 0.005 --out $$res/pick  # train.select_margin
 
-# SG-HDRL trained in the corridor reading the obstacle points as static humans (issue 26: a learned
-# policy that sees walls): env.obstacle_points=4, policy.obstacle_nodes=true, seed 7 (unused before),
+# SG-HDRL trained among the pillars reading the obstacle points as static humans (issue 26: a learned
+# policy that sees obstacles): env.obstacle_points=4, policy.obstacle_nodes=true, seed 7 (unused before),
 # both cores, a 2.4M-frame schedule (epsilon over its first 300k, as the default) in at most 50 minutes.
-# Its best.pt is shipped as experiments/checkpoints/sg_hdrl_corridor5_obstacles.pt.
+# Its best.pt is shipped as experiments/checkpoints/sg_hdrl_pillars5_obstacles.pt. OBST_ENV=corridor is the
+# first attempt, stopped at 0.89M frames with no success (experiments/results/obstacle_policy/).
 OBST_SEED ?= 7
-OBST_RUN ?= outputs/obstacle_policy/seed$(OBST_SEED)
-OBST_CKPT ?= experiments/checkpoints/sg_hdrl_corridor5_obstacles
+OBST_ENV ?= circle_pillars
+OBST_RUN ?= outputs/obstacle_policy/$(OBST_ENV)_seed$(OBST_SEED)
+OBST_CKPT ?= experiments/checkpoints/sg_hdrl_pillars5_obstacles
 obstacle-policy: $(STAMP)
-	$(PY) -m sgnav.train policy=sg_hdrl env=corridor env.obstacle_points=4 policy.obstacle_nodes=true \
+	$(PY) -m sgnav.train policy=sg_hdrl env=$(OBST_ENV) env.obstacle_points=4 policy.obstacle_nodes=true \
 		seed=$(OBST_SEED) train.collector=async train.parallel_levels=true train.total_frames=2400000 \
 		train.eps_fraction=0.125 train.time_budget_min=50 train.out=$(OBST_RUN) && \
 	cp $(OBST_RUN)/best.pt $(OBST_CKPT).pt && cp $(OBST_RUN)/config.yaml $(OBST_CKPT).config.yaml && \
@@ -180,6 +182,11 @@ sensing: $(STAMP)
 # The generalisation table: the shipped policies, zero-shot, on the new scenes (experiments/results/scenarios.md).
 scenarios: $(STAMP)
 	$(PY) -m sgnav.report scenarios
+
+# The obstacles table: the learned policies reading the obstacle points in the scenes with obstacles, the shipped
+# ones zero-shot and the one make obstacle-policy trains (experiments/results/obstacles.md).
+obstacles: $(STAMP)
+	$(PY) -m sgnav.report obstacles
 
 # A single-node SLURM cluster on this machine (root; installs slurm-wlm and munge with apt when missing).
 slurm-up:

@@ -29,6 +29,7 @@ nav:
       - Table 2 (generalisation): results/table2.md
       - Table 2 under the paper's conditions: results/table2-paper.md
       - Other scenes (zero-shot): results/scenarios.md
+      - Reading the obstacles: results/obstacles.md
       - Limited sensing (zero-shot): results/sensing.md
       - Robot kinematics: results/kinematics.md
       - The training runs: results/runs.md

@@ -266,6 +266,22 @@ def test_scenarios_cli_evaluates_each_policy_on_each_scene(tmp_path):
         main(["scenarios", "--policy", "orca", "--policy", "orca", "--out", str(tmp_path)])
 
 
+def test_obstacles_cli_has_the_learned_policies_read_the_obstacle_points(tmp_path):
+    main(["obstacles", "--scene", "corridor", "--episodes", "2", "--out", str(tmp_path)])
+    md = (tmp_path / "obstacles.md").read_text()
+    assert md.startswith("# Reading the obstacles\n") and "`env=corridor`" in md
+    assert md.count("| yes |") == 6 and "| SG-HDRL, trained in the corridor | yes |" in md
+    methods = ["orca", "lm_sarl", "sarl", "sg_hdrl_l", "sg_hdrl", "sg_hdrl_corridor"]
+    assert [r["method"] for r in csv.DictReader((tmp_path / "obstacles.csv").open())] == methods
+    for method in methods:
+        cfg = (tmp_path / "obstacles" / "corridor" / method / "config.yaml").read_text()
+        assert "obstacle_points: 4" in cfg and ("obstacle_nodes: true" in cfg) == (method != "orca")
+        m = json.loads((tmp_path / "obstacles" / "corridor" / method / "metrics.json").read_text())
+        assert m["sees_obstacles"] is True and m["method"] == method
+    with pytest.raises(SystemExit, match="--only sarl_x: not a method of this table"):
+        main(["obstacles", "--only", "sarl_x", "--out", str(tmp_path)])
+
+
 @pytest.mark.parametrize(
     "args, expected",
     [

@@ -15,6 +15,7 @@
     python -m sgnav.report cross [--results experiments/results] [--out experiments/results]
     python -m sgnav.report scenarios [--policy NAME=CKPT ...] [--scene corridor ...] [--episodes 500]
         [--out experiments/results]
+    python -m sgnav.report obstacles [--scene corridor ...] [--episodes 500] [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
     python -m sgnav.report pick RUN_OR_CURVE [...] --margin 0.005 --out DIR
     python -m sgnav.report subgoals --policy sg_hdrl=CKPT [--policy sg_hdrl=CKPT2 --label A --label B] --out DIR
@@ -194,6 +195,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=count, default=500)
     p.add_argument("--seed", type=index, default=1000)
     p.add_argument("--out", type=Path, default=Path("experiments/results"))
+    p = add("obstacles", "the learned policies reading the obstacle points, in the walled scenes (the obstacles table)")
+    p.add_argument("--scene", action="append", default=None, help="a conf/env option (default: every walled one)")
+    _add_only(p)
+    p.add_argument("--episodes", type=count, default=500)
+    p.add_argument("--seed", type=index, default=1000)
+    p.add_argument("--out", type=Path, default=Path("experiments/results"))
     p = add("sensing", "shipped policies, zero-shot, through limited and noisy sensors (the sensing table)")
     p.add_argument(
         "--policy", type=parse_policy, action="append", help="NAME[=CHECKPOINT] (default: the five shipped methods)"
@@ -325,6 +332,38 @@ def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict
                 ]
             )
             for name, checkpoint in policies
+        }
+    return cfgs
+
+
+def obstacle_configs(args: argparse.Namespace) -> dict[str, dict]:
+    """The eval configs of the obstacles table, ``{scene: {method: cfg}}``: the shipped ORCA, LM-SARL, SARL,
+    SG-HDRL-L and SG-HDRL and the SG-HDRL trained in the corridor (``make obstacle-policy``) on each ``--scene``
+    (default: every walled one), the learned ones reading the obstacle points as static humans."""
+    from sgnav.eval.generalisation import OBSTACLE_POINTS, TABLES, TRAINED_WITH_OBSTACLES
+    from sgnav.eval.tables import TABLE1_METHODS
+
+    methods = [(name, name, None if name == "orca" else SHIPPED / f"{name}_circle5.pt")
+               for name, _ in TABLE1_METHODS if name != "sg_hdrl_paper_hp"]  # fmt: skip
+    methods.append((TRAINED_WITH_OBSTACLES[0], "sg_hdrl", SHIPPED / "sg_hdrl_corridor5_obstacles.pt"))
+    _check_only(args, [method for method, _, _ in methods])
+    cfgs: dict[str, dict] = {}
+    for scene in args.scene or [option for option, _ in TABLES["obstacles"][1]]:
+        cfgs[scene] = {
+            method: eval_config(
+                [
+                    f"env={scene}",
+                    f"env.obstacle_points={OBSTACLE_POINTS}",
+                    f"policy={name}",
+                    *([] if checkpoint is None else [f"checkpoint={checkpoint}", "policy.obstacle_nodes=true"]),
+                    f"eval.method={method}",
+                    f"eval.episodes={args.episodes}",
+                    f"eval.seed={args.seed}",
+                    "eval.progress=false",
+                    *args.overrides,
+                ]
+            )
+            for method, name, checkpoint in methods
         }
     return cfgs
 
@@ -470,6 +509,11 @@ def run(args: argparse.Namespace) -> list[Path]:
 
         cfgs = scenario_configs(args)
         written += [generalisation_table(cfgs, args.out, only=args.only), args.out / "scenarios.csv"]
+    elif args.command == "obstacles":
+        from sgnav.eval.generalisation import generalisation_table
+
+        cfgs = obstacle_configs(args)
+        written += [generalisation_table(cfgs, args.out, "obstacles", args.only), args.out / "obstacles.csv"]
     elif args.command == "sensing":
         from sgnav.eval.generalisation import generalisation_table
 

@@ -172,7 +172,7 @@ def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
     assert validate_as(composed("bridge", "policy=orca", pillar), "bridge").env.obstacles
     assert validate_as(composed("bridge", "policy=orca", "env=corridor"), "bridge").env.scenario == "corridor"
     (found,) = problems("bridge", "bridge", "policy=orca", pillar, "env.obstacle_points=4")
-    assert found.endswith("the bridge's robot observes the cars only (no policy reads obstacle points yet): 0")
+    assert found.endswith("the bridge's robot observes the cars only (the fleet publishes car states, no obstacle points): 0")
 
 
 def test_policy_keys_checkpoints_and_training_rules():
@@ -205,6 +205,20 @@ def test_policy_keys_checkpoints_and_training_rules():
     assert problems("bridge", "bridge", "role=world", "world.freeze_car=car_0") == [
         "world.freeze_at = null: must be set together with world.freeze_car (both or neither)"
     ]
+
+
+def test_obstacle_nodes_need_obstacle_points_a_learned_network_and_a_dqn_to_train():
+    assert problems("train", "config", "env=corridor", "policy.obstacle_nodes=true") == [
+        "policy.obstacle_nodes = true: reads env.obstacle_points: set env.obstacle_points > 0 (e.g. 4)"
+    ]
+    assert problems("eval", "eval", "policy=orca", "env.obstacle_points=4", "policy.obstacle_nodes=true") == [
+        "policy.obstacle_nodes = true: is for the learned networks (lm_sarl, sarl, sg_hdrl, sg_hdrl_l): null"
+    ]
+    (found,) = problems("train", "config", "policy=sarl", "env.obstacle_points=4", "policy.obstacle_nodes=true")
+    assert found.startswith("policy.obstacle_nodes = true: sarl trains with obstacle nodes from no demonstrator yet")
+    ok = ("env=corridor", "env.obstacle_points=4", "policy.obstacle_nodes=true")
+    validate_as(composed("config", *ok), "train")
+    validate_as(composed("eval", *ok, "policy=sg_hdrl", f"checkpoint={SG_HDRL}"), "eval")
 
 
 def test_an_output_folder_that_cannot_be_written_is_refused(tmp_path):

@@ -60,6 +60,20 @@ def test_train_writes_a_checkpoint_that_eval_loads(tmp_path, policy):
     assert json.loads((tmp_path / "eval" / "metrics.json").read_text())["episodes"] == 3
 
 
+def test_a_network_trained_on_the_obstacle_points_acts_only_with_them(tmp_path):
+    out, nodes = tmp_path / "run", ["env.obstacle_points=4", "policy.obstacle_nodes=true"]
+    run("sgnav.train", "policy=sg_hdrl_l", "env=corridor", *nodes, f"train.out={out}", "train.time_budget_min=0.05",
+        *TINY)  # fmt: skip
+    ev = ["sgnav.eval", "policy=sg_hdrl_l", f"checkpoint={out / 'last.pt'}", "env=corridor", "eval.episodes=2",
+          f"eval.out={tmp_path / 'eval'}", "eval.progress=false"]  # fmt: skip
+    proc = subprocess.run([sys.executable, "-m", *ev], capture_output=True, text=True, timeout=600)
+    assert proc.returncode != 0 and "set policy.obstacle_nodes=true" in proc.stderr
+    assert not (tmp_path / "eval").exists()
+    run(*ev, *nodes)
+    metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert metrics["sees_obstacles"] is True and metrics["episodes"] == 2
+
+
 def test_resume_continues_counters_epsilon_and_log(tmp_path):
     out = tmp_path / "run"
     run(

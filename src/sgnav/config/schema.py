@@ -815,7 +815,7 @@ class BridgeConfig:
             yield (
                 "env.obstacle_points",
                 self.env.obstacle_points,
-                "the bridge's robot observes the cars only (no policy reads obstacle points yet): 0",
+                "the bridge's robot observes the cars only (the fleet publishes car states, no obstacle points): 0",
             )
         if self.env.humans.model != "orca":
             yield "env.humans.model", self.env.humans.model, "the bridge's simulated cars run ORCA only: leave it orca"

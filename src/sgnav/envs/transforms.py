@@ -28,7 +28,11 @@ class ObstacleNodes(Transform):
     def __init__(self) -> None:
         super().__init__(in_keys=["obstacle_points"], out_keys=["human_states", "human_mask"])
 
+    MISSING = "ObstacleNodes needs the env's obstacle points: set env.obstacle_points > 0"
+
     def _nodes(self, out: TensorDictBase) -> TensorDictBase:
+        if "obstacle_points" not in out.keys():
+            raise ValueError(self.MISSING)
         points = out["obstacle_points"]
         humans = out["human_states"]
         nodes = torch.cat((points[..., :2], torch.zeros_like(points[..., :2]), torch.zeros_like(points[..., :1])), -1)
@@ -48,7 +52,7 @@ class ObstacleNodes(Transform):
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         if "obstacle_points" not in observation_spec.keys():
-            raise ValueError("ObstacleNodes needs the env's obstacle points: set env.obstacle_points > 0")
+            raise ValueError(self.MISSING)
         k = observation_spec["obstacle_points"].shape[-2]
         humans = observation_spec["human_states"]
         if "human_states_true" not in observation_spec.keys():

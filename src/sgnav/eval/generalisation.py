@@ -38,9 +38,16 @@ SENSING = (
     ("sensor_onboard", "circle crossing, an onboard sensor (120°, 4 m, occlusion, noise, dropout)"),
 )
 """The sensing table's conditions (``env.sensor``): the robot sees less than every human exactly."""
+OBSTACLE_SCENES = tuple((option, label) for option, label in SCENES if option in ("corridor", "doorway", "circle_pillars"))
+"""The obstacles table's scenes: those with walls or pillars."""
+OBSTACLE_POINTS = 4
+"""How many obstacle points the learned networks read in the obstacles table (``env.obstacle_points``)."""
+TRAINED_WITH_OBSTACLES = ("sg_hdrl_corridor", "SG-HDRL, trained in the corridor")
+"""The obstacles table's method trained with the obstacle points (``make obstacle-policy``) and its label."""
 TABLES = {
     "scenarios": ("Generalisation to other scenes and humans", SCENES),
     "sensing": ("Limited and noisy sensing", SENSING),
+    "obstacles": ("Reading the obstacles", OBSTACLE_SCENES),
 }
 """Each table this module writes: its title and its scenes."""
 
@@ -63,8 +70,9 @@ def _row(method: str, metrics: dict, ci: dict) -> str:
     # evaluations from before the key came: the policy's registry entry (no network read obstacles then)
     sees = "yes" if metrics.get("sees_obstacles", get_policy(metrics["policy"]).sees_obstacles) else "no"
     lo, hi = ci["success"]
+    labels = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
     return (
-        f"| {dict(TABLE1_METHODS).get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"
+        f"| {labels.get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"
         f" | {pct(metrics['collision_human_rate'])} | {pct(metrics['collision_obstacle_rate'])}"
         f" | {pct(metrics['timeout_rate'])} | {time} |"
     )
@@ -87,7 +95,10 @@ def generalisation_markdown(
         )
         blocks.append("\n".join([head, *(_row(m, metrics, ci) for m, (metrics, ci) in methods.items())]))
     first = next(iter(next(iter(scenes.values())).values()))[0]
-    trained = "; ".join(f"{dict(TABLE1_METHODS).get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
+    names = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
+    trained = "; ".join(f"{names.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
+    if table == "obstacles":
+        return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + _obstacle_notes(first, trained)
     notes = (
         f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
         f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
@@ -104,6 +115,20 @@ def generalisation_markdown(
             "SARL over those seen now; ORCA avoids those seen now).\n"
         )
     return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + notes
+
+
+def _obstacle_notes(first: dict, trained: str) -> str:
+    return (
+        f"\nEvery learned method reads the {OBSTACLE_POINTS} obstacle points the robot observes (the closest "
+        f"point of each of its {OBSTACLE_POINTS} nearest obstacle edges, `env.obstacle_points={OBSTACLE_POINTS}`) "
+        "as static humans of radius 0 (`policy.obstacle_nodes=true`); ORCA has the obstacles on its map. "
+        f"{TRAINED_WITH_OBSTACLES[1]} was trained that way in the corridor (`make obstacle-policy`); the others "
+        f"are the shipped circle-crossing policies, trained without obstacles, here zero-shot ({trained}). "
+        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans ORCA "
+        "with an invisible robot. A collision with a wall or a pillar counts under obstacles (also when a human "
+        f"is touched in the same step). Brackets: 95% percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} "
+        "resamples). Time to goal: mean over successful episodes.\n"
+    )
 
 
 def generalisation_table(
