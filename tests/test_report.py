@@ -270,8 +270,8 @@ def test_obstacles_cli_has_the_learned_policies_read_the_obstacle_points(tmp_pat
     main(["obstacles", "--scene", "corridor", "--episodes", "2", "--out", str(tmp_path)])
     md = (tmp_path / "obstacles.md").read_text()
     assert md.startswith("# Reading the obstacles\n") and "`env=corridor`" in md
-    assert md.count("| yes |") == 6 and "| SG-HDRL, trained in the corridor | yes |" in md
-    methods = ["orca", "lm_sarl", "sarl", "sg_hdrl_l", "sg_hdrl", "sg_hdrl_corridor"]
+    assert md.count("| yes |") == 6 and "| SG-HDRL, trained among the pillars | yes |" in md
+    methods = ["orca", "lm_sarl", "sarl", "sg_hdrl_l", "sg_hdrl", "sg_hdrl_pillars"]
     assert [r["method"] for r in csv.DictReader((tmp_path / "obstacles.csv").open())] == methods
     for method in methods:
         cfg = (tmp_path / "obstacles" / "corridor" / method / "config.yaml").read_text()

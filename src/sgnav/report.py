@@ -338,14 +338,14 @@ def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict
 
 def obstacle_configs(args: argparse.Namespace) -> dict[str, dict]:
     """The eval configs of the obstacles table, ``{scene: {method: cfg}}``: the shipped ORCA, LM-SARL, SARL,
-    SG-HDRL-L and SG-HDRL and the SG-HDRL trained in the corridor (``make obstacle-policy``) on each ``--scene``
+    SG-HDRL-L and SG-HDRL and the SG-HDRL trained among the pillars (``make obstacle-policy``) on each ``--scene``
     (default: every walled one), the learned ones reading the obstacle points as static humans."""
     from sgnav.eval.generalisation import OBSTACLE_POINTS, TABLES, TRAINED_WITH_OBSTACLES
     from sgnav.eval.tables import TABLE1_METHODS
 
     methods = [(name, name, None if name == "orca" else SHIPPED / f"{name}_circle5.pt")
                for name, _ in TABLE1_METHODS if name != "sg_hdrl_paper_hp"]  # fmt: skip
-    methods.append((TRAINED_WITH_OBSTACLES[0], "sg_hdrl", SHIPPED / "sg_hdrl_corridor5_obstacles.pt"))
+    methods.append((TRAINED_WITH_OBSTACLES[0], "sg_hdrl", SHIPPED / "sg_hdrl_pillars5_obstacles.pt"))
     _check_only(args, [method for method, _, _ in methods])
     cfgs: dict[str, dict] = {}
     for scene in args.scene or [option for option, _ in TABLES["obstacles"][1]]:

@@ -172,7 +172,9 @@ def test_bad_obstacle_geometry_and_blocked_spawns_are_refused():
     assert validate_as(composed("bridge", "policy=orca", pillar), "bridge").env.obstacles
     assert validate_as(composed("bridge", "policy=orca", "env=corridor"), "bridge").env.scenario == "corridor"
     (found,) = problems("bridge", "bridge", "policy=orca", pillar, "env.obstacle_points=4")
-    assert found.endswith("the bridge's robot observes the cars only (the fleet publishes car states, no obstacle points): 0")
+    assert found.endswith(
+        "the bridge's robot observes the cars only (the fleet publishes car states, no obstacle points): 0"
+    )
 
 
 def test_policy_keys_checkpoints_and_training_rules():

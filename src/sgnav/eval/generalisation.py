@@ -38,11 +38,13 @@ SENSING = (
     ("sensor_onboard", "circle crossing, an onboard sensor (120°, 4 m, occlusion, noise, dropout)"),
 )
 """The sensing table's conditions (``env.sensor``): the robot sees less than every human exactly."""
-OBSTACLE_SCENES = tuple((option, label) for option, label in SCENES if option in ("corridor", "doorway", "circle_pillars"))
+OBSTACLE_SCENES = tuple(
+    (option, label) for option, label in SCENES if option in ("corridor", "doorway", "circle_pillars")
+)
 """The obstacles table's scenes: those with walls or pillars."""
 OBSTACLE_POINTS = 4
 """How many obstacle points the learned networks read in the obstacles table (``env.obstacle_points``)."""
-TRAINED_WITH_OBSTACLES = ("sg_hdrl_corridor", "SG-HDRL, trained in the corridor")
+TRAINED_WITH_OBSTACLES = ("sg_hdrl_pillars", "SG-HDRL, trained among the pillars")
 """The obstacles table's method trained with the obstacle points (``make obstacle-policy``) and its label."""
 TABLES = {
     "scenarios": ("Generalisation to other scenes and humans", SCENES),
@@ -122,8 +124,9 @@ def _obstacle_notes(first: dict, trained: str) -> str:
         f"\nEvery learned method reads the {OBSTACLE_POINTS} obstacle points the robot observes (the closest "
         f"point of each of its {OBSTACLE_POINTS} nearest obstacle edges, `env.obstacle_points={OBSTACLE_POINTS}`) "
         "as static humans of radius 0 (`policy.obstacle_nodes=true`); ORCA has the obstacles on its map. "
-        f"{TRAINED_WITH_OBSTACLES[1]} was trained that way in the corridor (`make obstacle-policy`); the others "
-        f"are the shipped circle-crossing policies, trained without obstacles, here zero-shot ({trained}). "
+        f"{TRAINED_WITH_OBSTACLES[1]} was trained that way on circle crossing with pillars "
+        "(`make obstacle-policy`); the others are the shipped circle-crossing policies, trained without "
+        f"obstacles, here zero-shot ({trained}). "
         f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans ORCA "
         "with an invisible robot. A collision with a wall or a pillar counts under obstacles (also when a human "
         f"is touched in the same step). Brackets: 95% percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} "
