@@ -23,8 +23,8 @@ SHIPPED_NAMES = {
     for policy in ("lm_sarl", "sarl", "sg_hdrl", "sg_hdrl_l")
     for condition in ("circle", "paper")
     for seed in (0, 1, 2)
-} | {"sg_hdrl_circle5_paperhp"}
-ENVS = {"circle": "circle_crossing", "paper": "paper"}
+} | {"sg_hdrl_circle5_paperhp", "sg_hdrl_pillars5_obstacles"}
+ENVS = {"circle": "circle_crossing", "paper": "paper", "pillars": "circle_pillars"}
 """The condition a shipped checkpoint's name gives (``<policy>_<condition>5...``) -> its env preset."""
 
 
@@ -103,7 +103,7 @@ def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
     from sgnav.eval.evaluate import evaluate
 
     ckpt = load_checkpoint(path)
-    named = re.fullmatch(rf"{ckpt.policy}_(circle|paper)5(_seed\d+|_paperhp|_unicycle)?", path.stem)
+    named = re.fullmatch(rf"{ckpt.policy}_(circle|paper|pillars)5(_seed\d+|_paperhp|_unicycle|_obstacles)?", path.stem)
     assert ckpt.format_version == FORMAT_VERSION and named, f"{path.stem} is not a run name of {ckpt.policy}"
     env = ENVS[named.group(1)]
     assert (ckpt.config.env.diversity.mode if "diversity" in ckpt.config.env else "none") == (
@@ -113,6 +113,8 @@ def test_shipped_checkpoint_loads_and_drives(path, tmp_path):
         overrides = [f"env={env}", f"policy={ckpt.policy}", f"checkpoint={path}", "eval.episodes=8"]
         # a variant for another robot is named for it and driven on it
         overrides += ["env.robot.kinematics=unicycle"] if named.group(2) == "_unicycle" else []
+        # a variant reading the obstacle points is named for it and reads them
+        overrides += ["env.obstacle_points=4", "policy.obstacle_nodes=true"] if named.group(2) == "_obstacles" else []
         cfg = compose("eval", [*overrides, f"eval.out={tmp_path}"])
     metrics = evaluate(cfg)
     assert metrics["episodes"] == 8 and metrics["success_rate"] >= 0.5

@@ -100,7 +100,7 @@ def generalisation_markdown(
     names = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
     trained = "; ".join(f"{names.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
     if table == "obstacles":
-        return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + _obstacle_notes(first, trained)
+        return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + _obstacle_notes(first, checkpoints, names)
     notes = (
         f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
         f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
@@ -119,14 +119,17 @@ def generalisation_markdown(
     return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
-def _obstacle_notes(first: dict, trained: str) -> str:
+def _obstacle_notes(first: dict, checkpoints: dict[str, str | None], names: dict[str, str]) -> str:
+    method = TRAINED_WITH_OBSTACLES[0]
+    shipped = "; ".join(f"{names.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c and m != method)
+    trained = f" (`{checkpoints[method]}`)" if checkpoints.get(method) else ""
     return (
         f"\nEvery learned method reads the {OBSTACLE_POINTS} obstacle points the robot observes (the closest "
         f"point of each of its {OBSTACLE_POINTS} nearest obstacle edges, `env.obstacle_points={OBSTACLE_POINTS}`) "
         "as static humans of radius 0 (`policy.obstacle_nodes=true`); ORCA has the obstacles on its map. "
-        f"{TRAINED_WITH_OBSTACLES[1]} was trained that way on circle crossing with pillars "
+        f"The last row's SG-HDRL{trained} was trained that way on circle crossing with pillars "
         "(`make obstacle-policy`); the others are the shipped circle-crossing policies, trained without "
-        f"obstacles, here zero-shot ({trained}). "
+        f"obstacles, here zero-shot ({shipped}). "
         f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans ORCA "
         "with an invisible robot. A collision with a wall or a pillar counts under obstacles (also when a human "
         f"is touched in the same step). Brackets: 95% percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} "
