@@ -25,10 +25,10 @@ class ObstacleNodes(Transform):
     figures read. Put it after :class:`NextHumanStates` and before every transform that reads the humans.
     """
 
+    MISSING = "ObstacleNodes needs the env's obstacle points: set env.obstacle_points > 0"
+
     def __init__(self) -> None:
         super().__init__(in_keys=["obstacle_points"], out_keys=["human_states", "human_mask"])
-
-    MISSING = "ObstacleNodes needs the env's obstacle points: set env.obstacle_points > 0"
 
     def _nodes(self, out: TensorDictBase) -> TensorDictBase:
         if "obstacle_points" not in out.keys():
