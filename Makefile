@@ -129,12 +129,12 @@ full-schedule: $(STAMP)
 # SG-HDRL trained among the pillars reading the obstacle points as static humans (issue 26: a learned
 # policy that sees obstacles): env.obstacle_points=4, policy.obstacle_nodes=true, seed 7 (unused before),
 # both cores, a 2.4M-frame schedule (epsilon over its first 300k, as the default) in at most 50 minutes.
-# Its best.pt is shipped as experiments/checkpoints/sg_hdrl_pillars5_obstacles.pt. OBST_ENV=corridor is the
-# first attempt, stopped at 0.89M frames with no success (experiments/results/obstacle_policy/).
+# Its best.pt is shipped as experiments/checkpoints/sg_hdrl_pillars5_obstacles.pt (named for the scene, so
+# OBST_ENV=corridor, the first attempt, stopped at 0.89M frames with no success, would not overwrite it).
 OBST_SEED ?= 7
 OBST_ENV ?= circle_pillars
 OBST_RUN ?= outputs/obstacle_policy/$(OBST_ENV)_seed$(OBST_SEED)
-OBST_CKPT ?= experiments/checkpoints/sg_hdrl_pillars5_obstacles
+OBST_CKPT ?= experiments/checkpoints/sg_hdrl_$(subst circle_,,$(OBST_ENV))5_obstacles
 obstacle-policy: $(STAMP)
 	$(PY) -m sgnav.train policy=sg_hdrl env=$(OBST_ENV) env.obstacle_points=4 policy.obstacle_nodes=true \
 		seed=$(OBST_SEED) train.collector=async train.parallel_levels=true train.total_frames=2400000 \

@@ -300,27 +300,22 @@ def _check_only(args: argparse.Namespace, names: list[str]) -> None:
         raise SystemExit(f"--only {', '.join(unknown)}: not a method of this table ({', '.join(names)})")
 
 
-def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict[str, dict]:
-    """The eval configs of a generalisation table (``table``: scenarios or sensing), ``{scene: {policy: cfg}}``:
-    each ``--policy`` (default: the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene``
-    (default: every one of the table's)."""
-    from sgnav.eval.generalisation import TABLES
+def _shipped_methods() -> list[tuple[str, str | None]]:
+    """The shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL, as (policy, checkpoint or None)."""
     from sgnav.eval.tables import TABLE1_METHODS
 
-    policies = args.policy or [
-        (name, None if name == "orca" else str(SHIPPED / f"{name}_circle5.pt"))
-        for name, _ in TABLE1_METHODS
-        if name != "sg_hdrl_paper_hp"
-    ]
-    names = [name for name, _ in policies]
-    for name in names:
-        if names.count(name) > 1:
-            raise SystemExit(f"--policy {name} given twice")
-    _check_only(args, names)
-    cfgs: dict[str, dict] = {}
-    for scene in args.scene or [option for option, _ in TABLES[table][1]]:
-        cfgs[scene] = {
-            name: eval_config(
+    return [(name, None if name == "orca" else str(SHIPPED / f"{name}_circle5.pt"))
+            for name, _ in TABLE1_METHODS if name != "sg_hdrl_paper_hp"]  # fmt: skip
+
+
+def _table_configs(
+    args: argparse.Namespace, scenes: list[str], methods: list[tuple[str, str, str | None, list[str]]]
+) -> dict[str, dict]:
+    """``{scene: {method: eval cfg}}`` for ``methods`` as (method, policy, checkpoint or None, overrides)."""
+    _check_only(args, [method for method, *_ in methods])
+    return {
+        scene: {
+            method: eval_config(
                 [
                     f"env={scene}",
                     f"policy={name}",
@@ -328,12 +323,29 @@ def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict
                     f"eval.episodes={args.episodes}",
                     f"eval.seed={args.seed}",
                     "eval.progress=false",
+                    *overrides,
                     *args.overrides,
                 ]
             )
-            for name, checkpoint in policies
+            for method, name, checkpoint, overrides in methods
         }
-    return cfgs
+        for scene in scenes
+    }
+
+
+def scenario_configs(args: argparse.Namespace, table: str = "scenarios") -> dict[str, dict]:
+    """The eval configs of a generalisation table (``table``: scenarios or sensing), ``{scene: {policy: cfg}}``:
+    each ``--policy`` (default: the shipped ORCA, LM-SARL, SARL, SG-HDRL-L and SG-HDRL) on each ``--scene``
+    (default: every one of the table's)."""
+    from sgnav.eval.generalisation import TABLES
+
+    policies = args.policy or _shipped_methods()
+    names = [name for name, _ in policies]
+    for name in names:
+        if names.count(name) > 1:
+            raise SystemExit(f"--policy {name} given twice")
+    scenes = args.scene or [option for option, _ in TABLES[table][1]]
+    return _table_configs(args, scenes, [(name, name, checkpoint, []) for name, checkpoint in policies])
 
 
 def obstacle_configs(args: argparse.Namespace) -> dict[str, dict]:
@@ -341,31 +353,16 @@ def obstacle_configs(args: argparse.Namespace) -> dict[str, dict]:
     SG-HDRL-L and SG-HDRL and the SG-HDRL trained among the pillars (``make obstacle-policy``) on each ``--scene``
     (default: every walled one), the learned ones reading the obstacle points as static humans."""
     from sgnav.eval.generalisation import OBSTACLE_POINTS, TABLES, TRAINED_WITH_OBSTACLES
-    from sgnav.eval.tables import TABLE1_METHODS
 
-    methods = [(name, name, None if name == "orca" else SHIPPED / f"{name}_circle5.pt")
-               for name, _ in TABLE1_METHODS if name != "sg_hdrl_paper_hp"]  # fmt: skip
-    methods.append((TRAINED_WITH_OBSTACLES[0], "sg_hdrl", SHIPPED / "sg_hdrl_pillars5_obstacles.pt"))
-    _check_only(args, [method for method, _, _ in methods])
-    cfgs: dict[str, dict] = {}
-    for scene in args.scene or [option for option, _ in TABLES["obstacles"][1]]:
-        cfgs[scene] = {
-            method: eval_config(
-                [
-                    f"env={scene}",
-                    f"env.obstacle_points={OBSTACLE_POINTS}",
-                    f"policy={name}",
-                    *([] if checkpoint is None else [f"checkpoint={checkpoint}", "policy.obstacle_nodes=true"]),
-                    f"eval.method={method}",
-                    f"eval.episodes={args.episodes}",
-                    f"eval.seed={args.seed}",
-                    "eval.progress=false",
-                    *args.overrides,
-                ]
-            )
-            for method, name, checkpoint in methods
-        }
-    return cfgs
+    def row(method: str, name: str, checkpoint: str | None) -> tuple[str, str, str | None, list[str]]:
+        # each row names its method (eval.method): two of them run the same policy
+        reads = [] if checkpoint is None else ["policy.obstacle_nodes=true"]
+        return method, name, checkpoint, [f"env.obstacle_points={OBSTACLE_POINTS}", *reads, f"eval.method={method}"]
+
+    methods = [row(name, name, checkpoint) for name, checkpoint in _shipped_methods()]
+    methods.append(row(TRAINED_WITH_OBSTACLES[0], "sg_hdrl", str(SHIPPED / "sg_hdrl_pillars5_obstacles.pt")))
+    scenes = args.scene or [option for option, _ in TABLES["obstacles"][1]]
+    return _table_configs(args, scenes, methods)
 
 
 def kinematics_configs(args: argparse.Namespace) -> tuple[dict[str, dict], dict[str, list[str]]]:
@@ -377,11 +374,7 @@ def kinematics_configs(args: argparse.Namespace) -> tuple[dict[str, dict], dict[
     from sgnav.sim.config import drive_config
     from sgnav.sim.drive import KINEMATICS
 
-    policies = args.policy or [
-        (name, None if name == "orca" else str(SHIPPED / f"{name}_circle5.pt"))
-        for name, _ in TABLE1_METHODS
-        if name != "sg_hdrl_paper_hp"
-    ]
+    policies = args.policy or _shipped_methods()
     _check_only(args, [name for name, _ in policies])
     kinds = args.kinematics or list(KINEMATICS)
     for kind in kinds:

@@ -22,11 +22,9 @@ def env(num_envs: int, k: int, *transforms, obstacles=WALLS, num_humans: int = 5
     return TransformedEnv(base, Compose(*transforms)) if transforms else base
 
 
-@pytest.mark.parametrize("query", [False, True])
-def test_specs_hold_with_the_history_and_the_next_states(query):
+def test_specs_hold_with_the_history_and_the_next_states():
     check_env_specs(env(3, 4, ObstacleNodes(), human_history(3)))
-    if query:
-        check_env_specs(env(3, 4, NextHumanStates(), ObstacleNodes()))
+    check_env_specs(env(3, 4, NextHumanStates(), ObstacleNodes()))
 
 
 def test_the_points_follow_the_humans_as_static_humans_of_radius_zero():

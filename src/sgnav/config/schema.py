@@ -40,8 +40,6 @@ REQUIRED = {
     "sg_hdrl_l": ("history", "embed_dim", "hidden_dim", "head_sizes"),
 }
 """The policy keys each policy reads (the others are null in its option file)."""
-LEARNED_NETWORKS = ("lm_sarl", "sarl", "sg_hdrl", "sg_hdrl_l")
-"""The policies whose networks can read the obstacle points as static humans (``policy.obstacle_nodes``)."""
 
 
 @dataclass(frozen=True)
@@ -360,8 +358,9 @@ class PolicySchema:
         for key in REQUIRED[self.name]:
             if getattr(self, key) is None:
                 yield key, None, f"must be set for policy {self.name}"
-        if self.obstacle_nodes and self.name not in LEARNED_NETWORKS:
-            yield "obstacle_nodes", True, f"is for the learned networks ({', '.join(LEARNED_NETWORKS)}): null"
+        if self.obstacle_nodes and not learns(self.name):
+            learned = ", ".join(name for name in available_policies() if learns(name))
+            yield "obstacle_nodes", True, f"is for the learned networks ({learned}): null"
 
 
 @dataclass(frozen=True)

@@ -33,15 +33,15 @@ class ObstacleNodes(Transform):
     def _nodes(self, out: TensorDictBase) -> TensorDictBase:
         if "obstacle_points" not in out.keys():
             raise ValueError(self.MISSING)
-        points = out["obstacle_points"]
-        humans = out["human_states"]
-        nodes = torch.cat((points[..., :2], torch.zeros_like(points[..., :2]), torch.zeros_like(points[..., :1])), -1)
+        points, humans = out["obstacle_points"], out["human_states"]
+        # (x, y, then velocity 0 and radius 0)
+        nodes = torch.cat((points[..., :2], points.new_zeros(*points.shape[:-1], 3)), -1).to(humans.dtype)
         if "human_states_true" not in out.keys():
             out.set("human_states_true", humans)
-        out.set("human_states", torch.cat((humans, nodes.to(humans.dtype)), -2))
+        out.set("human_states", torch.cat((humans, nodes), -2))
         out.set("human_mask", torch.cat((out["human_mask"], points[..., 2] > 0), -1))
         if "human_next_states" in out.keys():
-            out.set("human_next_states", torch.cat((out["human_next_states"], nodes.to(humans.dtype)), -2))
+            out.set("human_next_states", torch.cat((out["human_next_states"], nodes), -2))
         return out
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:

@@ -172,7 +172,8 @@ def evaluate(cfg: DictConfig) -> dict:
     base = base_env(env)
     policy = entry.build(cfg.policy, base.cfg, cfg.checkpoint)
     obstacles = base.cfg.scene.obstacles  # the scenario's walls and env.obstacles
-    if obstacles and not entry.observes_obstacles(cfg.policy):
+    sees_obstacles = entry.observes_obstacles(cfg.policy)
+    if obstacles and not sees_obstacles:
         log.warning("%s does not observe the scene's %d obstacles (it may drive into them)", entry.name,
                     len(obstacles))  # fmt: skip
     start = time.perf_counter()
@@ -182,7 +183,7 @@ def evaluate(cfg: DictConfig) -> dict:
     metrics.update(
         policy=entry.name,
         method=cfg.eval.method or entry.name,
-        sees_obstacles=entry.observes_obstacles(cfg.policy),
+        sees_obstacles=sees_obstacles,
         scenario=cfg.env.scenario,
         condition=cfg.env.condition,
         num_humans=int(cfg.env.num_humans),

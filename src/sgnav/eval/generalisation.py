@@ -46,6 +46,8 @@ OBSTACLE_POINTS = 4
 """How many obstacle points the learned networks read in the obstacles table (``env.obstacle_points``)."""
 TRAINED_WITH_OBSTACLES = ("sg_hdrl_pillars", "SG-HDRL, trained among the pillars")
 """The obstacles table's method trained with the obstacle points (``make obstacle-policy``) and its label."""
+METHOD_LABELS = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
+"""How the tables name each method (``eval.method``)."""
 TABLES = {
     "scenarios": ("Generalisation to other scenes and humans", SCENES),
     "sensing": ("Limited and noisy sensing", SENSING),
@@ -72,9 +74,8 @@ def _row(method: str, metrics: dict, ci: dict) -> str:
     # evaluations from before the key came: the policy's registry entry (no network read obstacles then)
     sees = "yes" if metrics.get("sees_obstacles", get_policy(metrics["policy"]).sees_obstacles) else "no"
     lo, hi = ci["success"]
-    labels = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
     return (
-        f"| {labels.get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"
+        f"| {METHOD_LABELS.get(method, method)} | {sees} | {pct(metrics['success_rate'])} [{pct(lo)}, {pct(hi)}]"
         f" | {pct(metrics['collision_human_rate'])} | {pct(metrics['collision_obstacle_rate'])}"
         f" | {pct(metrics['timeout_rate'])} | {time} |"
     )
@@ -97,18 +98,13 @@ def generalisation_markdown(
         )
         blocks.append("\n".join([head, *(_row(m, metrics, ci) for m, (metrics, ci) in methods.items())]))
     first = next(iter(next(iter(scenes.values())).values()))[0]
-    names = dict((*TABLE1_METHODS, TRAINED_WITH_OBSTACLES))
-    trained = "; ".join(f"{names.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
     if table == "obstacles":
-        return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + _obstacle_notes(first, checkpoints, names)
+        return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + _obstacle_notes(first, checkpoints)
+    trained = "; ".join(f"{METHOD_LABELS.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c)
     notes = (
         f"\nZero-shot: every learned method was trained on circle crossing with 5 of CrowdNav's ORCA humans and "
         f"no obstacles ({trained}), and none of them observes obstacles; ORCA has the obstacles on its map. "
-        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..); the humans "
-        "ORCA with an invisible robot, as in CrowdNav, but where the scene says otherwise. A collision with a wall "
-        "or a pillar counts under obstacles (also when a human is touched in the same step). Brackets: 95% "
-        f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over "
-        "successful episodes.\n"
+        f"{_cells_note(first)}\n"
     )
     if table == "sensing":
         notes += (
@@ -119,9 +115,20 @@ def generalisation_markdown(
     return f"# {title}\n\n" + "\n\n".join(blocks) + "\n" + notes
 
 
-def _obstacle_notes(first: dict, checkpoints: dict[str, str | None], names: dict[str, str]) -> str:
+def _cells_note(first: dict) -> str:
+    """What every table's cells are: the episodes, the humans, the outcomes' split, the intervals, the time."""
+    return (
+        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..); the humans "
+        "ORCA with an invisible robot, as in CrowdNav, but where the scene says otherwise. A collision with a wall "
+        "or a pillar counts under obstacles (also when a human is touched in the same step). Brackets: 95% "
+        f"percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} resamples). Time to goal: mean over "
+        "successful episodes."
+    )
+
+
+def _obstacle_notes(first: dict, checkpoints: dict[str, str | None]) -> str:
     method = TRAINED_WITH_OBSTACLES[0]
-    shipped = "; ".join(f"{names.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c and m != method)
+    shipped = "; ".join(f"{METHOD_LABELS.get(m, m)}: `{c}`" for m, c in checkpoints.items() if c and m != method)
     trained = f" (`{checkpoints[method]}`)" if checkpoints.get(method) else ""
     return (
         f"\nEvery learned method reads the {OBSTACLE_POINTS} obstacle points the robot observes (the closest "
@@ -129,11 +136,7 @@ def _obstacle_notes(first: dict, checkpoints: dict[str, str | None], names: dict
         "as static humans of radius 0 (`policy.obstacle_nodes=true`); ORCA has the obstacles on its map. "
         f"The last row's SG-HDRL{trained} was trained that way on circle crossing with pillars "
         "(`make obstacle-policy`); the others are the shipped circle-crossing policies, trained without "
-        f"obstacles, here zero-shot ({shipped}). "
-        f"{first['episodes']} test episodes per cell (scenario seeds {first['first_seed']}..), the humans ORCA "
-        "with an invisible robot. A collision with a wall or a pillar counts under obstacles (also when a human "
-        f"is touched in the same step). Brackets: 95% percentile bootstrap over episodes ({BOOTSTRAP_SAMPLES} "
-        "resamples). Time to goal: mean over successful episodes.\n"
+        f"obstacles, here zero-shot ({shipped}). {_cells_note(first)}\n"
     )
 
 
