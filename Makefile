@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen full-schedule obstacle-policy certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels full-schedule obstacle-policy certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -147,20 +147,29 @@ obstacle-policy: $(STAMP)
 # default's 300k; each run's best.pt on the 500 test episodes and its snapshots' test-set curve.
 FIFTEEN_SEEDS ?= 0 1 2
 FIFTEEN_RUNS ?= outputs/fifteen
+FIFTEEN_NAME ?= fitted
+FIFTEEN_ARGS ?= train.total_frames=1200000 train.eps_fraction=0.25
 fifteen: $(STAMP)
 	for s in $(FIFTEEN_SEEDS); do \
-		run=$(FIFTEEN_RUNS)/seed$$s; res=experiments/results/sg_hdrl_schedule/fitted_15min_seed$$s; \
+		run=$(FIFTEEN_RUNS)/seed$$s; res=experiments/results/sg_hdrl_schedule/$(FIFTEEN_NAME)_15min_seed$$s; \
 		if [ -f $$res/metrics.json ]; then echo "seed $$s: evaluated already, kept"; continue; fi; \
 		$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$$s train.collector=async train.time_budget_min=15 \
-			train.total_frames=1200000 train.eps_fraction=0.25 train.snapshots=true train.out=$$run || exit 1; \
+			$(FIFTEEN_ARGS) train.snapshots=true train.out=$$run || exit 1; \
 		$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$$run/best.pt env.num_humans=5 \
 			eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=$$res && \
 		cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml || exit 1; \
 	done
 	for s in $(FIFTEEN_SEEDS); do \
 		$(PY) -m sgnav.report learning-curve $(FIFTEEN_RUNS)/seed$$s --episodes 500 --seed 1000 --every 3 \
-			--out experiments/results/sg_hdrl_schedule/fitted_15min_seed$$s || exit 1; \
+			--out experiments/results/sg_hdrl_schedule/$(FIFTEEN_NAME)_15min_seed$$s || exit 1; \
 	done
+
+# The second 15-minute recipe (fixed before its runs): the two levels' updates at once as well
+# (train.parallel_levels=true: 1.55x serial sync in make bench-train, against 1.34x in turn), and the schedule
+# fitted to what that collects in 15 minutes: lr over 1.3M frames, epsilon over the default's first 300k.
+fifteen-levels: $(STAMP)
+	$(MAKE) fifteen FIFTEEN_NAME=levels FIFTEEN_RUNS=outputs/fifteen_levels \
+		FIFTEEN_ARGS="train.parallel_levels=true train.total_frames=1300000 train.eps_fraction=0.23"
 
 # SG-HDRL on a unicycle robot (issue 27): the default recipe and budget, shipped beside the holonomic
 # checkpoints; then the kinematics table: every method on every kinematics it can drive.
