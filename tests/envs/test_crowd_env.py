@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
-from torchrl.envs import TransformedEnv, check_env_specs
+from torchrl.envs import EnvBase, TransformedEnv, check_env_specs
 
 from sgnav.envs import CrowdNavEnv, human_history
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
+from sgnav.sim.scenarios import ScenarioConfig
 
 
 def step(env, td, action):
@@ -266,3 +267,52 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
             assert torch.isfinite(out["next", "d_min"][done]).all()
             assert (td["outcome"][done] == Outcome.RUNNING).all()
     assert finished >= 4
+
+
+class TorchRLPath(CrowdNavEnv):
+    """CrowdNavEnv stepped by TorchRL's generic ``step`` and ``step_and_maybe_reset``."""
+
+    step = EnvBase.step
+    step_and_maybe_reset = EnvBase.step_and_maybe_reset
+
+
+WALLS = (((-1.5, -6.0), (-1.5, 6.0)), ((1.5, -6.0), (1.5, 6.0)))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"config": CrowdNavConfig(scene=ScenarioConfig(obstacles=WALLS), obstacle_points=3)},
+        {"config": CrowdNavConfig(scene=ScenarioConfig(num_humans_min=2))},
+        {"action_type": "continuous"},
+    ],
+    ids=["plain", "walls", "crowd_range", "continuous"],
+)
+def test_the_lean_step_gives_torchrls_outputs(kwargs):
+    lean, generic = (cls(3, 5, seed=1000, **kwargs) for cls in (CrowdNavEnv, TorchRLPath))
+    gen = torch.Generator().manual_seed(0)
+    td_lean, td_generic = lean.reset(), generic.reset()
+    resets = 0
+    for _ in range(110):  # past the 97-step time-out: every row resets at least once
+        action = lean.action_spec.rand() if kwargs.get("action_type") else torch.randint(81, (3,), generator=gen)
+        for td in (td_lean, td_generic):
+            td["action"] = action.clone()
+            td["action_value"] = torch.ones(3, 81)  # a policy's output: kept in the root, as TorchRL keeps it
+        out_lean, td_lean = lean.step_and_maybe_reset(td_lean)
+        out_generic, td_generic = generic.step_and_maybe_reset(td_generic)
+        for a, b in ((out_lean, out_generic), (td_lean, td_generic)):
+            assert set(a.keys(True, True)) == set(b.keys(True, True))
+            for key in b.keys(True, True):
+                assert a[key].dtype == b[key].dtype, key
+                torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, equal_nan=True, msg=str(key))
+        resets += int(out_generic["next", "done"].sum())
+    assert resets >= 3
+    # What the lean path leaves to TorchRL's: a preset "next" (its keys the step does not write are kept), a
+    # batch of another size.
+    td = td_lean.clone()
+    td["action"] = action
+    td["next"] = TensorDict(note=torch.full((3, 1), 7.0), batch_size=[3])
+    assert torch.equal(lean.step(td)["next", "note"], torch.full((3, 1), 7.0))
+    with pytest.raises(RuntimeError, match="batch"):
+        lean.step(td_lean[:2].clone())

@@ -82,3 +82,28 @@ def test_traces_and_social_metrics_take_the_true_humans_through_a_limited_sensor
     ]
     for key, values in social[0].items():
         np.testing.assert_array_equal(values, social[1][key], err_msg=key)
+
+
+def test_a_trace_of_a_policy_reading_the_obstacle_points_keeps_their_weights_and_positions():
+    # The shipped SG-HDRL trained among the pillars, with a crowd of 3-5 humans: its attention covers the
+    # padded humans (dropped from the trace) and the 4 points after them (kept).
+    ckpt = SG_HDRL.with_name("sg_hdrl_pillars5_obstacles.pt")
+    cfg = eval_cfg("policy=sg_hdrl", "env=circle_pillars", "env.obstacle_points=4", "policy.obstacle_nodes=true",
+                   "+env.num_humans_min=3")  # fmt: skip
+    from sgnav.eval.trace import trace_policy
+
+    traces = trace_policy(cfg.env, cfg.policy, str(ckpt), 1000, 3)
+    assert sorted({t.human_pos.shape[1] for t in traces}) != [5]  # some episode has fewer than 5 humans
+    for t in traces:
+        n = t.human_pos.shape[1]
+        assert t.attention.shape == (t.steps, n + 4) and t.obstacle_points.shape == (t.steps, 4, 2)
+        # ST-GANet's weights over robot, humans and points sum to 1 with the robot's own: the points get some.
+        assert (t.attention.sum(-1) < 1).all() and (t.attention[:, n:] > 0).any()
+        # Each point lies on a pillar's boundary (a square of 0.6 m side centred on a pillar's position)...
+        pts = t.obstacle_points[~np.isnan(t.obstacle_points[..., 0])]
+        corners = np.array([v for poly in t.obstacles for v in poly])
+        assert pts.shape[0] > 0 and (np.abs(pts[:, None] - corners[None]).max(-1).min(-1) <= 0.6 + 1e-6).all()
+        # ... and the first is the robot's nearest in state k.
+        nearest = np.linalg.norm(t.obstacle_points[:, 0] - t.robot_pos[:-1], axis=-1)
+        others = np.linalg.norm(t.obstacle_points[:, 1:] - t.robot_pos[:-1, None], axis=-1)
+        assert (nearest[:, None] <= np.nan_to_num(others, nan=np.inf) + 1e-6).all()

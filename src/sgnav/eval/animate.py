@@ -23,9 +23,13 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
 
     Velocities are arrows (m/s x ``arrow_scale`` -> m), the subgoal held during step k a star and, where
     the policy has attention, each human's weight in the robot's current-slice attention a label and
-    the disc's shading (relative to the largest). ``draw`` returns the artists it changed.
+    the disc's shading (relative to the largest). The robot's nearest obstacle points, where the env gives
+    them, are grey crosses, labelled with their weights for a policy that reads them. ``draw`` returns the
+    artists it changed.
     """
     n = trace.human_pos.shape[1]
+    k_points = 0 if trace.obstacle_points is None else trace.obstacle_points.shape[1]
+    read_points = trace.attention is not None and trace.attention.shape[1] == n + k_points
     colors = human_colors(n)
     fig, ax = plt.subplots(figsize=(6, 6))
     pts = np.concatenate(
@@ -53,6 +57,9 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
         angles="xy", scale_units="xy", scale=1.0 / arrow_scale, width=0.004, zorder=4,
     )  # fmt: skip
     subgoal = ax.scatter([], [], marker="*", s=120, color="tab:purple", zorder=5, label="subgoal")
+    legend = "obstacle points" if k_points else "_nolegend_"
+    points = ax.scatter([], [], marker="x", s=30, color="tab:gray", zorder=5, label=legend)
+    point_labels = [ax.text(0, 0, "", fontsize=7, ha="left", va="bottom", zorder=6) for _ in range(k_points)]
     clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top")
     ax.legend(loc="lower right", fontsize=7)
 
@@ -71,9 +78,16 @@ def episode_frames(trace: EpisodeTrace, *, arrow_scale: float = 1.0) -> tuple[Fi
                 labels[j].set_text(f"{w:.2f}")
         if trace.subgoal_pos is not None:
             subgoal.set_offsets(trace.subgoal_pos[step][None])
+        if k_points:
+            seen = trace.obstacle_points[step]
+            points.set_offsets(seen[~np.isnan(seen[:, 0])])
+            for j, label in enumerate(point_labels):
+                shown = read_points and not np.isnan(seen[j, 0])
+                label.set_position(seen[j] if shown else (0.0, 0.0))
+                label.set_text(f"{trace.attention[step, n + j]:.2f}" if shown else "")
         note = "   (labels: attention weights)" if trace.attention is not None else ""
         clock.set_text(f"t = {k * trace.time_step:.2f} s{note}")
-        return [robot, path, arrows, subgoal, clock, *humans, *labels]
+        return [robot, path, arrows, subgoal, points, clock, *humans, *labels, *point_labels]
 
     return fig, draw
 

@@ -48,6 +48,11 @@ class EpisodeTrace:
     subgoal_value: np.ndarray | None = None
     decision: np.ndarray | None = None
     attention: np.ndarray | None = None
+    """The robot's attention [S, N] over the humans; [S, N + K] for a policy reading the K obstacle points
+    (``policy.obstacle_nodes``), their weights after the humans'."""
+    obstacle_points: np.ndarray | None = None
+    """The robot's K nearest obstacle points [S, K, 2] in state k (m; NaN in rows beyond the scene's edges),
+    where the env gives them (``env.obstacle_points``)."""
     obstacles: tuple = ()
     """The scene's static polygons (``sgnav.sim.scenarios.ScenarioConfig.obstacles``; m)."""
     collision_obstacle: bool = False
@@ -99,6 +104,9 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
             step["decision"] = td["option_step"].squeeze(-1) == 0
         if attention is not None:
             step["attention"] = attention(td)
+        if "obstacle_points" in td.keys():
+            points = td["obstacle_points"]
+            step["obstacle_points"] = torch.where(points[..., 2:] > 0, points[..., :2], torch.nan)
         td = env.step(td)
         nxt = td["next"]
         step["reward"] = nxt["reward"].squeeze(-1)
@@ -127,8 +135,10 @@ def record_episodes(env: EnvBase, policy: TensorDictModuleBase, name: str) -> li
         opt = {key: arrays[key][i, :s] for key in arrays if key not in ends}
         if opt["action"].ndim > 1:  # velocity actions: no index
             opt.pop("action")
-        if "attention" in opt:
-            opt["attention"] = opt["attention"][:, cols]
+        if "attention" in opt and present is not None:
+            # The obstacle points' columns, after the humans', are never padding.
+            nodes = np.ones(opt["attention"].shape[1] - present.shape[1], dtype=bool)
+            opt["attention"] = opt["attention"][:, np.concatenate((present[i], nodes))]
         traces.append(
             EpisodeTrace(
                 policy=name,
