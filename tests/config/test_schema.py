@@ -209,17 +209,16 @@ def test_policy_keys_checkpoints_and_training_rules():
     ]
 
 
-def test_obstacle_nodes_need_obstacle_points_a_learned_network_and_a_dqn_to_train():
+def test_obstacle_nodes_need_obstacle_points_and_a_learned_network():
     assert problems("train", "config", "env=corridor", "policy.obstacle_nodes=true") == [
         "policy.obstacle_nodes = true: reads env.obstacle_points: set env.obstacle_points > 0 (e.g. 4)"
     ]
     assert problems("eval", "eval", "policy=orca", "env.obstacle_points=4", "policy.obstacle_nodes=true") == [
         "policy.obstacle_nodes = true: is for the learned networks (lm_sarl, sarl, sg_hdrl, sg_hdrl_l): null"
     ]
-    (found,) = problems("train", "config", "policy=sarl", "env.obstacle_points=4", "policy.obstacle_nodes=true")
-    assert found.startswith("policy.obstacle_nodes = true: sarl trains with obstacle nodes from no demonstrator yet")
     ok = ("env=corridor", "env.obstacle_points=4", "policy.obstacle_nodes=true")
-    validate_as(composed("config", *ok), "train")
+    for policy in ("sg_hdrl", "sg_hdrl_l", "lm_sarl", "sarl"):
+        validate_as(composed("config", *ok, f"policy={policy}"), "train")
     validate_as(composed("eval", *ok, "policy=sg_hdrl", f"checkpoint={SG_HDRL}"), "eval")
 
 

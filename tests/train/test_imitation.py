@@ -47,3 +47,27 @@ def test_pretraining_fits_the_targets():
     value = build_value(OmegaConf.load(f"{_conf.CONF_DIR}/policy/sarl.yaml"))
     losses = pretrain(value, demos, epochs=6, lr=0.01, momentum=0.9, batch_size=100)
     assert len(losses) == 6 and losses[-1] < 0.5 * losses[0]
+
+
+def test_demonstrations_with_obstacle_nodes_are_the_same_episodes_with_the_points_after_the_humans():
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(_conf.CONF_DIR, version_base="1.3"):
+        walls = compose("config", ["env=corridor", "env.obstacle_points=4"]).env
+    kw = {"safety_space": 0.15, "gamma": 0.9, "reward_scale": 0.1, "num_envs": 4}
+    plain = collect_demonstrations(walls, 8, 2000, **kw)
+    nodes = collect_demonstrations(walls, 8, 2000, obstacle_nodes=True, **kw)
+    assert plain.shape[0] > 0 and nodes.shape == plain.shape
+    # The demonstrator is not misled by the points: the same robot states, rewards and targets ...
+    for key in ("robot_state", ("next", "robot_state"), ("next", "reward"), "value_target"):
+        torch.testing.assert_close(nodes[key], plain[key], rtol=0, atol=0)
+    # ... and the network's inputs are the humans, then the robot's 4 nearest wall points, as in training.
+    for prefix in ((), ("next",)):
+        n = plain[(*prefix, "human_states")].shape[1]
+        torch.testing.assert_close(nodes[(*prefix, "human_states")][:, :n], plain[(*prefix, "human_states")])
+        points = nodes[(*prefix, "human_states")][:, n:]
+        assert points.shape[1] == 4 and (points[..., 2:] == 0).all()  # static, radius 0
+        # The corridor's two walls, segments at x = +-1.5 m: two points each state, the other two rows padding.
+        seen = nodes[(*prefix, "human_mask")][:, n:]
+        assert (seen.sum(-1) == 2).all()
+        torch.testing.assert_close(points[..., 0][seen].abs(), torch.full((int(seen.sum()),), 1.5))

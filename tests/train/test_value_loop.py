@@ -96,6 +96,22 @@ def test_train_imitation_then_td_writes_a_checkpoint_that_eval_loads(tmp_path, p
     assert json.loads((tmp_path / "eval" / "metrics.json").read_text())["episodes"] == 3
 
 
+def test_sarl_trains_reading_the_obstacle_points_and_its_checkpoint_needs_them(tmp_path):
+    out, nodes = tmp_path / "run", ["env=corridor", "env.obstacle_points=4", "policy.obstacle_nodes=true"]
+    run("sgnav.train", "policy=sarl", *nodes, f"train.out={out}", "train.value.total_frames=32", *TINY)
+    ckpt = load_checkpoint(out / "last.pt", expected_policy="sarl")
+    assert ckpt.state["counters"]["imitation_states"] > 0 and ckpt.config.policy.obstacle_nodes
+    evaluated = tmp_path / "eval"
+    args = ["policy=sarl", f"checkpoint={out / 'best.pt'}", "eval.episodes=2", "eval.progress=false"]
+    run("sgnav.eval", *args, *nodes, f"eval.out={evaluated}")
+    assert json.loads((evaluated / "metrics.json").read_text())["sees_obstacles"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "sgnav.eval", *args, "env=corridor", f"eval.out={tmp_path / 'x'}"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode != 0 and "obstacle_nodes" in proc.stderr
+
+
 def test_resume_skips_imitation_and_continues_counters(tmp_path):
     out = tmp_path / "run"
     base = ["policy=sarl", f"train.out={out}", "train.value.eps_fraction=1.0", *TINY, "train.save_buffers=true"]

@@ -736,13 +736,6 @@ class TrainConfig:
             yield "policy.name", self.policy.name, "must be a learned policy (one that runs from a checkpoint)"
         if self.policy.name in ("sg_hdrl", "sg_hdrl_l") and self.train.gamma_l is None:
             yield "train.gamma_l", None, f"must be set: policy {self.policy.name} learns with a per-step discount"
-        if self.policy.obstacle_nodes and self.policy.name in ("lm_sarl", "sarl"):
-            yield (
-                "policy.obstacle_nodes",
-                True,
-                f"{self.policy.name} trains with obstacle nodes from no demonstrator yet (its ORCA imitation would "
-                "take the points for humans): null, or train sg_hdrl / sg_hdrl_l",
-            )
         yield from obstacle_node_problems(self.policy, self.env)
         yield from device_problems(self.device)
 

@@ -17,7 +17,8 @@ from tensordict import TensorDict
 from torch import nn
 from tqdm import tqdm
 
-from sgnav.envs.factory import make_env
+from sgnav.envs.factory import base_env, make_env
+from sgnav.envs.transforms import ObstacleNodes
 from sgnav.policies.orca_robot import OrcaRobot
 from sgnav.sim.rewards import Outcome
 
@@ -35,12 +36,15 @@ def collect_demonstrations(
     reward_scale: float,
     num_envs: int = 500,
     progress: bool = False,
+    obstacle_nodes: bool = False,
 ) -> TensorDict:
     """ORCA-robot episodes on scenario seeds ``seed .. seed + episodes - 1``, time-outs dropped.
 
     Returns transitions [M]: ``robot_state``, ``human_states``, ``("next", ...)`` of both, ``("next",
     "reward")`` (scaled by ``reward_scale``), ``("next", "terminated")`` and ``value_target`` [M, 1], the
-    scaled discounted return from that state.
+    scaled discounted return from that state. With ``obstacle_nodes`` the states carry the env's obstacle
+    points after the humans, as the network being trained reads them (``ObstacleNodes``: [M, N + K, 5]);
+    the demonstrator still sees the humans alone and avoids the obstacles themselves.
     """
     if episodes < 1:
         raise ValueError(f"imitation needs at least one demonstration episode, got {episodes}")
@@ -49,13 +53,15 @@ def collect_demonstrations(
     bar = tqdm(total=episodes, desc="demonstrations", unit="episode", disable=not progress)
     while done_eps < episodes:
         batch = min(num_envs, episodes - done_eps)
-        env = make_env(env_cfg, batch, seed + done_eps, action_type="velocity")
-        orca = OrcaRobot(env.cfg, safety_space)
-        discount = gamma ** (env.cfg.time_step * env.cfg.robot_v_pref)
+        transforms = [ObstacleNodes()] if obstacle_nodes else None
+        env = make_env(env_cfg, batch, seed + done_eps, action_type="velocity", transforms=transforms)
+        sim_cfg, n = base_env(env).cfg, base_env(env).num_humans
+        orca = OrcaRobot(sim_cfg, safety_space)
+        discount = gamma ** (sim_cfg.time_step * sim_cfg.robot_v_pref)
         td = env.reset()
         steps, alive = [], torch.ones(batch, dtype=torch.bool)
         while alive.any():
-            td["action"] = orca(td["robot_state"], td["human_states"], td["human_mask"])
+            td["action"] = orca(td["robot_state"], td["human_states"][:, :n], td["human_mask"][:, :n])
             out = env.step(td)
             nxt = out["next"]
             steps.append(
@@ -125,6 +131,7 @@ def imitation_stage(value: nn.Module, cfg: DictConfig, seed: int) -> tuple[Tenso
         gamma=float(la.gamma),
         reward_scale=float(la.reward_scale),
         progress=bool(cfg.train.progress),
+        obstacle_nodes=bool(cfg.policy.get("obstacle_nodes")),
     )
     losses = pretrain(
         value, demos, epochs=int(il.epochs), lr=float(il.lr), momentum=float(il.momentum), batch_size=int(il.batch_size)
