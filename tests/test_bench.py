@@ -50,7 +50,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     assert gym["ratio"] == pytest.approx(gym["value"] / gym["reference"], abs=0.006)
     layers = next(r for r in records if r["name"] == "crowdnav_env_layers")
     assert layers["num_envs"] == 3 and layers["reset_rows"] == 1
-    assert all(layers[k] > 0 for k in ("sim_step", "env_step", "torchrl_step", "env_reset", "torchrl_reset"))
+    layer_names = ("sim_step", "env_step", "public_step", "torchrl_step", "env_reset", "torchrl_reset")
+    assert all(layers[k] > 0 for k in layer_names)
     orca = next(r for r in records if r["name"] == "orca_per_scene")
     assert orca["scenes"] == 30 and orca["rvo2_do_step"] > 0 and orca["kernel"] > 0
     names = [r["name"] for r in records]
@@ -88,6 +89,9 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     plain = {r["num_envs"]: r["value"] for r in scenes if r["scene"] == "doorway"}  # the first scene
     assert all(r["plain_scene"] == "doorway" for r in scenes)
     assert all(r["plain_ratio"] == pytest.approx(r["value"] / plain[r["num_envs"]], abs=0.01) for r in scenes)
+    # At one env, beside TorchRL's generic step of the same env (bench.TorchRLPath).
+    assert [("lean_speedup" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
+    assert all(r["lean_speedup"] == pytest.approx(r["value"] / r["torchrl_path"], abs=0.01) for r in scenes[::2])
     lidar = [r for r in records if r["name"] == "lidar_scan"]
     assert [(r["scene"], r["num_envs"], r["beams"]) for r in lidar] == [("lidar", 1, 360), ("lidar", 4, 360)]
     # the rates are printed rounded to 0.1 scans/s, the ratio is of the unrounded ones

@@ -142,6 +142,10 @@ def bench_scenes(b: DictConfig) -> None:
                       "unit": "env steps/s", "threads": torch.get_num_threads()}  # fmt: skip
             if reference is not None:
                 record |= {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
+            if num_envs == 1:
+                generic = TorchRLPath(1, n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=env.cfg)
+                slow = env_steps_per_s(generic, int(b.action), float(b.min_seconds), int(b.warmup_steps))
+                record |= {"torchrl_path": round(slow, 1), "lean_speedup": round(rate / slow, 2)}
             plain.setdefault(int(num_envs), rate)
             record |= {"plain_scene": b.scenes[0], "plain_ratio": round(rate / plain[int(num_envs)], 2)}
             _emit(record)
@@ -229,6 +233,14 @@ def _us_per_call(fn, calls: int) -> float:
     return 1e6 * (time.perf_counter() - start) / calls
 
 
+class TorchRLPath(CrowdNavEnv):
+    """CrowdNavEnv stepped through TorchRL's generic ``EnvBase.step`` and ``step_and_maybe_reset``, the
+    per-call work that CrowdNavEnv's own skip where it has nothing to do: the baseline of their speed-up."""
+
+    step = EnvBase.step
+    step_and_maybe_reset = EnvBase.step_and_maybe_reset
+
+
 def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:
     """Microseconds per call of the simulator's step alone (no TorchRL), on the env's current episodes."""
     vel = env.robot_command(torch.full((env.num_envs,), action, dtype=torch.long))
@@ -237,7 +249,8 @@ def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:
 
 def step_overheads_us(env: CrowdNavEnv, action: int, calls: int, reset_rows: int) -> dict[str, float]:
     """Microseconds per call of each layer of a step and of a partial reset of ``reset_rows`` rows:
-    the simulator's step, CrowdNavEnv's ``_step`` and ``_reset``, TorchRL's ``step`` and ``reset``."""
+    the simulator's step, CrowdNavEnv's ``_step``, its public ``step`` and TorchRL's generic one around
+    ``_step``, CrowdNavEnv's ``_reset`` and TorchRL's ``reset``."""
     td = env.reset()
     td["action"] = torch.full((env.num_envs,), action, dtype=torch.long)
     vel = env.robot_command(td["action"])
@@ -247,7 +260,8 @@ def step_overheads_us(env: CrowdNavEnv, action: int, calls: int, reset_rows: int
     return {
         "sim_step": _us_per_call(lambda: env.sim.step(vel, env.dtype), calls),
         "env_step": _us_per_call(lambda: env._step(td), calls),
-        "torchrl_step": _us_per_call(lambda: env.step(td), calls),
+        "public_step": _us_per_call(lambda: env.step(td.clone(False)), calls),
+        "torchrl_step": _us_per_call(lambda: EnvBase.step(env, td.clone(False)), calls),
         "env_reset": _us_per_call(lambda: env._reset(partial), calls),
         "torchrl_reset": _us_per_call(lambda: env.reset(partial.clone()), calls),
     }

@@ -141,6 +141,8 @@ def scenes_table(rows: list[Row]) -> list[str]:
             notes = [f"{r['ratio']:.2f}x ref"] if ref else []
             if "plain_ratio" in r and r["scene"] != r["plain_scene"]:
                 notes.append(f"{r['plain_ratio']:.2f}x plain")
+            if "lean_speedup" in r:
+                notes.append(f"{r['lean_speedup']:.2f}x TorchRL's generic step")
             cells.append(f"{_num(r['value'])} ({', '.join(notes)})" if notes else _num(r["value"]))
         reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none"
         body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])

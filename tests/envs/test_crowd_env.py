@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import torch
 from tensordict import TensorDict
-from torchrl.envs import EnvBase, TransformedEnv, check_env_specs
+from torchrl.envs import TransformedEnv, check_env_specs
 
+from sgnav.bench import TorchRLPath
 from sgnav.envs import CrowdNavEnv, human_history
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.reference import CrowdSimReference
@@ -267,13 +268,6 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
             assert torch.isfinite(out["next", "d_min"][done]).all()
             assert (td["outcome"][done] == Outcome.RUNNING).all()
     assert finished >= 4
-
-
-class TorchRLPath(CrowdNavEnv):
-    """CrowdNavEnv stepped by TorchRL's generic ``step`` and ``step_and_maybe_reset``."""
-
-    step = EnvBase.step
-    step_and_maybe_reset = EnvBase.step_and_maybe_reset
 
 
 WALLS = (((-1.5, -6.0), (-1.5, 6.0)), ((1.5, -6.0), (1.5, 6.0)))
