@@ -234,11 +234,10 @@ def _us_per_call(fn, calls: int) -> float:
 
 
 class TorchRLPath(CrowdNavEnv):
-    """CrowdNavEnv stepped through TorchRL's generic ``EnvBase.step`` and ``step_and_maybe_reset``, the
-    per-call work that CrowdNavEnv's own skip where it has nothing to do: the baseline of their speed-up."""
+    """CrowdNavEnv stepped through TorchRL's generic ``EnvBase.step``, whose per-call work CrowdNavEnv's own
+    ``step`` skips where it has nothing to do: the baseline of its speed-up."""
 
     step = EnvBase.step
-    step_and_maybe_reset = EnvBase.step_and_maybe_reset
 
 
 def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:

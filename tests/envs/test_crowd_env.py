@@ -15,6 +15,8 @@ from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import ScenarioConfig
 
+from .test_transforms import WALLS
+
 
 def step(env, td, action):
     td = td.clone()
@@ -268,9 +270,6 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
             assert torch.isfinite(out["next", "d_min"][done]).all()
             assert (td["outcome"][done] == Outcome.RUNNING).all()
     assert finished >= 4
-
-
-WALLS = (((-1.5, -6.0), (-1.5, 6.0)), ((1.5, -6.0), (1.5, 6.0)))
 
 
 @pytest.mark.parametrize(

@@ -93,7 +93,7 @@ def test_a_trace_of_a_policy_reading_the_obstacle_points_keeps_their_weights_and
     from sgnav.eval.trace import trace_policy
 
     traces = trace_policy(cfg.env, cfg.policy, str(ckpt), 1000, 3)
-    assert sorted({t.human_pos.shape[1] for t in traces}) != [5]  # some episode has fewer than 5 humans
+    assert min(t.human_pos.shape[1] for t in traces) < 5  # some episode has fewer than 5 humans
     for t in traces:
         n = t.human_pos.shape[1]
         assert t.attention.shape == (t.steps, n + 4) and t.obstacle_points.shape == (t.steps, 4, 2)

@@ -259,24 +259,13 @@ class CrowdNavEnv(EnvBase):
     def step(self, tensordict: TensorDictBase) -> TensorDictBase:
         """``EnvBase.step``, less its per-call work where it has nothing to do: ``_step`` builds every key of
         the specs in their shapes and dtypes, so TorchRL's reward reshape, done completion and checked
-        ``set`` change nothing (tests/envs/test_crowd_env.py compares both paths key by key). Any other
-        call (partial steps, a preset ``next``, another device, type checks) takes TorchRL's path."""
+        ``set`` change nothing (tests/envs/test_crowd_env.py compares both paths key by key). TorchRL's
+        ``step_and_maybe_reset`` (what a collector calls) steps through it. Any other call (partial steps, a
+        preset ``next``, another device, type checks) takes TorchRL's path."""
         if not self._plain_call(tensordict):
             return super().step(tensordict)
         tensordict._set_str("next", self._step(tensordict), validated=True, inplace=False)
         return tensordict
-
-    def step_and_maybe_reset(self, tensordict: TensorDictBase) -> tuple[TensorDictBase, TensorDictBase]:
-        """What a collector calls: :meth:`step`, TorchRL's ``step_mdp`` and its partial reset of the done rows,
-        without the hooks' and native auto-reset's bookkeeping where none is set (else TorchRL's own)."""
-        if (
-            self._post_step_mdp_hooks is not None
-            or self.__dict__.get("_torchrl_native_autoreset", False)
-            or self.__dict__.get("_compiled_step_and_maybe_reset") is not None
-        ):
-            return super().step_and_maybe_reset(tensordict)
-        tensordict = self.step(tensordict)
-        return tensordict, self.maybe_reset(self._step_mdp(tensordict))
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_command(tensordict["action"]), self.dtype)
