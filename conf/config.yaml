@@ -47,6 +47,7 @@ train:
   select_margin: 0.005
   success_window: 200        # training success rate over the last episodes
   threads: 1                 # torch threads; on 2 cores one is as fast as two and leaves a core free
+  val_threads: null          # threads of each validation, which the learner and collector wait for (null: every core)
   parallel_levels: false     # sg_hdrl: the two levels' gradient steps at once, in two threads (same run, bit for bit)
   snapshots: false           # keep a copy of every validated checkpoint in snapshots/ (test-set learning curve)
   progress: true           # a progress bar on stderr

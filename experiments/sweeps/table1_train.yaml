@@ -10,6 +10,7 @@ defaults:
 train:
   out: ${hydra:runtime.output_dir}
   progress: false
+  val_threads: 1             # n_jobs runs side by side: a validation keeps to its run's core
 
 hydra:
   sweeper:

@@ -3,8 +3,20 @@ checkpoint files standing for checkpoints."""
 
 from __future__ import annotations
 
+import os
+
+import numpy as np
+import torch
+
+from sgnav.envs.factory import make_env
+from sgnav.eval.evaluate import run_episodes
+from sgnav.policies.sg_hdrl import build_modules, env_transforms
 from sgnav.selection import Validation
+from sgnav.sim.threads import torch_threads
+from sgnav.train import tracker
 from sgnav.train.tracker import candidate_path, restore_candidates, update_candidates
+
+from .agents import config
 
 MARGIN = 0.005
 HISTORY = [(0.990, 11.9), (0.996, 11.6), (0.992, 11.0), (0.999, 12.0)]
@@ -56,3 +68,29 @@ def test_killed_between_last_pt_and_its_copy_the_resume_makes_the_copy(tmp_path)
     restore_candidates(tmp_path / "last.pt", counters, tmp_path, MARGIN)
     assert kept(tmp_path) == [2] and (tmp_path / "best.pt").read_text() == "checkpoint 2"
     assert candidate_path(tmp_path, 2).read_text() == "checkpoint 2"
+
+
+def test_a_validation_runs_on_its_own_thread_count_and_gives_the_same_metrics(monkeypatch):
+    cfg = config()
+    torch.manual_seed(0)
+    modules = build_modules(cfg.policy)
+    env = make_env(cfg.env, 8, 0, transforms=env_transforms(cfg.policy))
+    greedy = modules.policy(explore=False)
+    counts = []
+
+    def counting(*args):
+        counts.append(torch.get_num_threads())
+        return run_episodes(*args)
+
+    monkeypatch.setattr(tracker, "run_episodes", counting)
+    with torch_threads(1):
+        metrics = [tracker.validation_metrics(env, greedy, 8, threads) for threads in (2, 1, None)]
+        assert torch.get_num_threads() == 1
+    assert counts == [2, 1, 1]
+    np.testing.assert_array_equal(metrics[0], metrics[1])  # NaN time to goal: none succeeded in either
+    np.testing.assert_array_equal(metrics[1], metrics[2])
+
+
+def test_validations_take_every_usable_core_unless_told(tmp_path):
+    assert tracker.validation_threads(config().train) == len(os.sched_getaffinity(0))
+    assert tracker.validation_threads(config("train.val_threads=1").train) == 1

@@ -426,6 +426,7 @@ class TrainSchema:
     select_margin: float = spec(ge=0, le=1)
     success_window: int = spec(ge=1)
     threads: int = spec(ge=1)
+    val_threads: int | None = spec(ge=1)
     parallel_levels: bool = spec()
     snapshots: bool = spec()
     progress: bool = spec()

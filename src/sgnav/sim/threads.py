@@ -7,7 +7,9 @@ per core in a sweep) would silently become every core after the first reset.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+import os
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numba
@@ -39,3 +41,19 @@ def threads_for(items: int, per_thread: int, threads: int | None = None) -> int:
     default) and numba's, and a launch only pays off with ``per_thread`` items per thread."""
     limit = torch.get_num_threads() if threads is None else threads
     return max(1, min(limit, items // per_thread, numba.config.NUMBA_NUM_THREADS))
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity: a SLURM job's allocation, say)."""
+    return len(os.sched_getaffinity(0))
+
+
+@contextlib.contextmanager
+def torch_threads(threads: int) -> Iterator[None]:
+    """torch's thread count (which the compiled step follows) set to ``threads`` inside, put back after."""
+    previous = torch.get_num_threads()
+    torch.set_num_threads(int(threads))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)

@@ -38,7 +38,7 @@ from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
 from sgnav.train.logger import RunLogger
 from sgnav.train.mixed_replay import MixedReplay
 from sgnav.train.option_buffer import OptionTransitions
-from sgnav.train.tracker import TrainingTracker, validation_metrics
+from sgnav.train.tracker import TrainingTracker, validation_metrics, validation_threads
 
 log = logging.getLogger("sgnav.train")
 # PolyakUpdate updates the target networks; torchrl's losses only recognise its own updaters.
@@ -268,7 +268,7 @@ def train(cfg: DictConfig) -> Path:
         return save_checkpoint(path, name, cfg, state)
 
     def validate() -> tuple[float, float]:
-        return validation_metrics(val_env, greedy, int(tc.val_episodes))
+        return validation_metrics(val_env, greedy, int(tc.val_episodes), validation_threads(tc))
 
     tracker = TrainingTracker(
         name, counters, tc, int(tc.total_frames), int(tc.val_interval_frames), out, logger, validate, save

@@ -24,9 +24,16 @@ from sgnav.eval.evaluate import run_episodes
 from sgnav.eval.metrics import compute_metrics
 from sgnav.selection import Validation, candidates, pick
 from sgnav.sim.rewards import Outcome
+from sgnav.sim.threads import torch_threads, usable_cores
 from sgnav.train.logger import RunLogger
 
 log = logging.getLogger("sgnav.train")
+
+
+def validation_threads(tc: DictConfig) -> int:
+    """Threads of a run's validations: ``train.val_threads``, or every core the process may use (null).
+    The learner and its collector wait for a validation to end, so it can have their cores."""
+    return usable_cores() if tc.val_threads is None else int(tc.val_threads)
 
 
 def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Tensor) -> list[float]:
@@ -43,11 +50,15 @@ def finished_returns(partial: torch.Tensor, reward: torch.Tensor, done: torch.Te
     return finished
 
 
-def validation_metrics(env: EnvBase, policy: TensorDictModuleBase, episodes: int) -> tuple[float, float]:
+def validation_metrics(
+    env: EnvBase, policy: TensorDictModuleBase, episodes: int, threads: int | None = None
+) -> tuple[float, float]:
     """Success rate and mean time to goal (s, NaN when none succeeds) of ``policy`` on the validation
-    scenarios 0 .. episodes - 1 (CrowdNav's val seeds)."""
+    scenarios 0 .. episodes - 1 (CrowdNav's val seeds), on ``threads`` torch threads (None: the caller's);
+    the caller's count is put back after."""
     env.set_seed(0)
-    rec = run_episodes(env, policy, episodes)
+    with torch_threads(torch.get_num_threads() if threads is None else threads):
+        rec = run_episodes(env, policy, episodes)
     cfg = base_env(env).cfg
     m = compute_metrics(rec, cfg.time_step, cfg.time_limit)
     return m["success_rate"], math.nan if m["time_to_goal_mean"] is None else m["time_to_goal_mean"]

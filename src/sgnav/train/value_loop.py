@@ -28,7 +28,7 @@ from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.imitation import imitation_stage
 from sgnav.train.logger import RunLogger
 from sgnav.train.loop import TRAIN_SEED_OFFSET, linear_schedule
-from sgnav.train.tracker import TrainingTracker, validation_metrics
+from sgnav.train.tracker import TrainingTracker, validation_metrics, validation_threads
 
 log = logging.getLogger("sgnav.train")
 
@@ -143,7 +143,7 @@ def train_value(cfg: DictConfig) -> Path:
         return save_checkpoint(path, name, cfg, state)
 
     def validate() -> tuple[float, float]:
-        return validation_metrics(val_env, greedy, int(vc.val_episodes))
+        return validation_metrics(val_env, greedy, int(vc.val_episodes), validation_threads(tc))
 
     tracker = TrainingTracker(
         name, counters, tc, total_frames, int(vc.val_interval_frames), out, logger, validate, save
