@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels full-schedule obstacle-policy certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels full-schedule obstacle-policy corridor-sarl certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -141,6 +141,20 @@ obstacle-policy: $(STAMP)
 		train.eps_fraction=0.125 train.time_budget_min=50 train.out=$(OBST_RUN) && \
 	cp $(OBST_RUN)/best.pt $(OBST_CKPT).pt && cp $(OBST_RUN)/config.yaml $(OBST_CKPT).config.yaml && \
 	cp $(OBST_RUN)/log.csv.gz $(OBST_CKPT).log.csv.gz
+
+# SARL trained in the corridor reading the obstacle points (issue 26): CrowdNav's recipe (imitation of the
+# ORCA robot, then TD learning) with env.obstacle_points=4 and policy.obstacle_nodes=true, 15 minutes, the
+# TD schedule fitted to about what that collects (200k frames; epsilon over its first 40%); its best.pt on
+# the 500 corridor test episodes. Not shipped: a first look at a policy trained between walls.
+CORRIDOR_SEED ?= 0
+corridor-sarl: $(STAMP)
+	run=outputs/corridor_sarl/seed$(CORRIDOR_SEED); res=experiments/results/sarl_corridor_15min_seed$(CORRIDOR_SEED); \
+	nodes="env=corridor env.obstacle_points=4 policy.obstacle_nodes=true"; \
+	$(PY) -m sgnav.train policy=sarl $$nodes seed=$(CORRIDOR_SEED) train.time_budget_min=15 \
+		train.value.total_frames=200000 train.progress=false train.out=$$run && \
+	$(PY) -m sgnav.eval policy=sarl checkpoint=$$run/best.pt $$nodes eval.episodes=500 eval.seed=1000 \
+		eval.progress=false eval.out=$$res && \
+	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml
 
 # SG-HDRL in 15 minutes on both cores (issue 29 item 4), the default recipe with its schedule fitted to the
 # budget: lr decays over 1.2M frames (about what both cores collect in 15 minutes) and epsilon over the

@@ -28,6 +28,7 @@ bench:
   policies: [sg_hdrl, sg_hdrl_l, lm_sarl, sarl]   # greedy decisions/s, batch-1 latency, training throughput
   policy_batches: [64, 1024]  # batches of the decisions/s measurement
   latency_repeats: 200     # batch-1 decisions timed for the latency
+  update_repeats: 20       # low-level gradient updates per round of dqn_update_ms, ours against torchrl's DQNLoss (0: skip)
   train_minutes: 0.5        # length of the training-throughput run per policy and collector (0: skip)
   train_collectors: [sync, async]   # one process, or collection in a second process (train.collector)
   train_parallel_levels: [false, true]   # train.parallel_levels of each run (true: sg_hdrl only, the one with two levels)

@@ -27,6 +27,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.policies=[sg_hdrl_l,sarl]",
         "bench.policy_batches=[2]",
         "bench.latency_repeats=5",
+        "bench.update_repeats=2",
         "bench.train_minutes=0.02",
         "bench.bridge_messages=20",
         "bench.scenes=[doorway,sfm_humans,lidar]",
@@ -57,6 +58,11 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     names = [r["name"] for r in records]
     for name in ("policy_decisions", "policy_latency_batch1", "train_async_speedup"):
         assert [r["policy"] for r in records if r["name"] == name] == ["sg_hdrl_l", "sarl"]
+    update = [r for r in records if r["name"] == "dqn_update_ms"]
+    assert [r["policy"] for r in update] == ["sg_hdrl_l"]  # sarl learns V(s), not a DQN
+    assert update[0]["value"] > 0 and update[0]["ratio"] == pytest.approx(
+        update[0]["torchrl"] / update[0]["value"], abs=0.01
+    )
     for name in ("train_frames", "train_updates", "train_core_seconds"):
         got = [(r["policy"], r["collector"]) for r in records if r["name"] == name]
         assert got == [(p, c) for p in ("sg_hdrl_l", "sarl") for c in ("sync", "async")]

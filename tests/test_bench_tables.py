@@ -53,8 +53,10 @@ def test_the_training_table_sets_every_loop_against_the_serial_sync_one():
         *rows("sg_hdrl", "async", True, 1600.0),
         *rows("sg_hdrl_l", "sync", None, 2000.0),  # an older run: no parallel_levels field, serial
         *rows("sg_hdrl_l", "async", None, 2500.0),
+        {"name": "dqn_update_ms", "policy": "sg_hdrl", "value": 20.0, "torchrl": 30.0, "ratio": 1.5},
     ]
     md = bench_markdown(ROWS, train)
+    assert "torchrl's DQNLoss in the same run): `sg_hdrl` 20.0 ms against 30.0 (1.50x)." in md
     assert "| `sg_hdrl` | in turn | 1,000 | 1,300 | 1.00x / 1.30x | 20.0 / 26.0 | 800 / 800 |" in md
     assert "| `sg_hdrl` | at once | 1,200 | 1,600 | 1.20x / 1.60x | 24.0 / 32.0 | 800 / 800 |" in md
     assert "| `sg_hdrl_l` |  | 2,000 | 2,500 | 1.00x / 1.25x | 40.0 / 50.0 | 800 / 800 |" in md

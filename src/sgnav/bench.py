@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict, TensorDictBase
 from torch.profiler import ProfilerActivity, profile, record_function
 from torchrl.envs import EnvBase
+from torchrl.objectives import DQNLoss as TorchRLDQNLoss
 
 from sgnav._conf import CONF_DIR
 from sgnav.checkpoint import load_checkpoint
@@ -33,9 +34,11 @@ from sgnav.envs.factory import make_env
 from sgnav.envs.gym import CrowdNavGymEnv
 from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
-from sgnav.policies.sg_hdrl import build_modules
+from sgnav.policies.sg_hdrl import build_modules, env_transforms, hierarchical
 from sgnav.sim.config import crowdnav_config
-from sgnav.train.loop import train
+from sgnav.train.collectors import make_collector
+from sgnav.train.dqn import DQNLoss
+from sgnav.train.loop import low_level_batch, train
 from sgnav.train.value_loop import train_value
 
 
@@ -379,6 +382,49 @@ def policy_latency_ms(policy: str, repeats: int) -> float:
         torch.set_num_threads(threads)
 
 
+def dqn_update_ms(policy: str, updates: int) -> dict[str, float]:
+    """CPU ms per low-level gradient update of ``policy`` (sg_hdrl or sg_hdrl_l) on one thread, with the
+    training loop's loss (``sgnav.train.dqn``) and with torchrl's ``DQNLoss`` (the same three network passes,
+    its parameters swapped in for each), double DQN, on one batch of ``train.batch_size`` transitions
+    collected with random actions; the median of 5 alternating rounds of ``updates`` each."""
+    cfg = _train_config(policy, [])
+    tc = cfg.train
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with torch.enable_grad():
+            torch.manual_seed(0)
+            modules = build_modules(cfg.policy)
+            modules.low_greedy.eps.fill_(1.0)
+            if modules.high_greedy is not None:
+                modules.high_greedy.eps.fill_(1.0)
+            collector, _ = make_collector("sync", cfg, env_transforms, 2000, modules.policy(explore=True), 0)
+            data = next(iter(collector))
+            collector.shutdown()
+            data["demo"] = torch.zeros(data.shape + (1,), dtype=torch.bool)
+            batch = low_level_batch(data, hierarchical(cfg.policy), float(tc.alpha), 0.0, float(tc.gamma_l))
+            batch = batch[: int(tc.batch_size)]
+            ours = DQNLoss(modules.low_value, float(tc.gamma_l), True, reward="low_reward")
+            theirs = TorchRLDQNLoss(modules.low_value, loss_function="l2", delay_value=True, double_dqn=True,
+                                    action_space="categorical")  # fmt: skip
+            theirs.set_keys(reward="low_reward")
+            theirs.make_value_estimator(gamma=float(tc.gamma_l))
+            times: dict[str, list[float]] = {"ours": [], "torchrl": []}
+            for _ in range(5):
+                for name, loss in (("ours", ours), ("torchrl", theirs)):
+                    opt = torch.optim.Adam(modules.low_value.parameters(), lr=0.0, foreach=True)
+                    start = time.process_time()
+                    for _ in range(updates):
+                        value = loss(batch)["loss"]
+                        opt.zero_grad()
+                        value.backward()
+                        opt.step()
+                    times[name].append(1e3 * (time.process_time() - start) / updates)
+    finally:
+        torch.set_num_threads(threads)
+    return {name: statistics.median(ms) for name, ms in times.items()}
+
+
 def _cpu_seconds() -> float:
     """CPU time (s) of this process and of its children that have ended (the async collector's worker)."""
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -559,6 +605,11 @@ def main(cfg: DictConfig) -> None:
         _emit(
             {"name": "policy_latency_batch1", "policy": policy, "value": round(latency, 3), "unit": "ms", "threads": 1}
         )
+        if b.update_repeats and policy in ("sg_hdrl", "sg_hdrl_l"):
+            ms = dqn_update_ms(policy, int(b.update_repeats))
+            _emit({"name": "dqn_update_ms", "policy": policy, "value": round(ms["ours"], 2),
+                   "torchrl": round(ms["torchrl"], 2), "ratio": round(ms["torchrl"] / ms["ours"], 2),
+                   "unit": "CPU ms per low-level update (torchrl: its DQNLoss; 1 thread)"})  # fmt: skip
         frames_per_s = {}
         levels = [p for p in b.train_parallel_levels if not p or policy == "sg_hdrl"]  # one level: nothing to overlap
         for collector, parallel in itertools.product(b.train_collectors if b.train_minutes else [], levels):

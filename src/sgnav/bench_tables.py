@@ -211,6 +211,16 @@ def bench_markdown(
     if train and _pick(train, "train_frames"):
         parts += ["", "Training on both cores (`make bench-train`: short runs of the default loops):", ""]
         parts += collectors_table(train)
+        updates = _pick(train, "dqn_update_ms")
+        if updates:
+            each = "; ".join(
+                f"`{r['policy']}` {r['value']:.1f} ms against {r['torchrl']:.1f} ({r['ratio']:.2f}x)" for r in updates
+            )
+            parts += [
+                "",
+                "One low-level gradient update on one thread (CPU ms; the loop's loss against torchrl's DQNLoss in "
+                f"the same run): {each}.",
+            ]
     return "\n".join(parts) + "\n"
 
 

@@ -73,7 +73,6 @@ def test_low_and_high_dqn_targets_are_the_hand_computed_ones():
         False,
         action="subgoal",
         action_value="subgoal_value",
-        value="chosen_subgoal_value",
     )
     high = OptionTransitions(2, ["robot_state", "human_history"])(td)
     with torch.no_grad():

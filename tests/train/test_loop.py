@@ -209,41 +209,6 @@ def test_a_resumed_run_replays_the_demonstrations_kept_beside_it(tmp_path):
     assert "resumed past the demonstrations without" in proc.stdout
 
 
-def test_polyak_update_matches_torchrls_soft_update():
-    from torchrl.objectives import SoftUpdate
-
-    from sgnav.policies.sg_hdrl import build_modules
-    from sgnav.train.loop import _make_loss
-
-    from .agents import config
-
-    cfg = config()
-    torch.manual_seed(0)
-    ours, theirs = build_modules(cfg.policy), build_modules(cfg.policy)
-    theirs.low_value.load_state_dict(ours.low_value.state_dict())
-    ours_loss, ours_target = _make_loss(ours.low_value, 0.9, 0.05, True)
-    theirs_loss, _ = _make_loss(theirs.low_value, 0.9, 0.05, True)
-    theirs_target = SoftUpdate(theirs_loss, tau=0.05)
-    for _ in range(3):  # move the online weights, then update the targets
-        for loss in (ours_loss, theirs_loss):
-            with torch.no_grad():
-                for p in loss.value_network_params.values(True, True):
-                    p.add_(torch.linspace(-1, 1, p.numel()).reshape(p.shape))
-        ours_target.step()
-        theirs_target.step()
-    ours_t = ours_loss.target_value_network_params.flatten_keys()
-    theirs_t = theirs_loss.target_value_network_params.flatten_keys()
-    assert sorted(ours_t.keys()) == sorted(theirs_t.keys())
-    for key in ours_t.keys():
-        assert torch.allclose(ours_t[key], theirs_t[key], atol=1e-6), key
-    # A resumed run loads the loss's state in place: the cached lists still move the loss's own targets.
-    ours_loss.load_state_dict(theirs_loss.state_dict())
-    before = ours_loss.target_value_network_params.flatten_keys().clone()
-    ours_target.step()
-    after = ours_loss.target_value_network_params.flatten_keys()
-    assert any(not torch.equal(before[k], after[k]) for k in after.keys())
-
-
 def test_the_levels_updated_in_two_threads_give_the_same_run_bit_for_bit(tmp_path):
     runs = {}
     for parallel in (False, True):

@@ -505,6 +505,7 @@ class BenchSchema:
     policies: list[Literal["sg_hdrl", "sg_hdrl_l", "lm_sarl", "sarl"]] = spec()
     policy_batches: list[int] = spec(ge=1)
     latency_repeats: int = spec(ge=1)
+    update_repeats: int = spec(ge=0)
     train_minutes: float = spec(ge=0, unit="min")
     train_collectors: list[Literal["sync", "async"]] = spec()
     train_parallel_levels: list[bool] = spec()

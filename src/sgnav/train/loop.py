@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import math
-import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -24,9 +23,8 @@ from pathlib import Path
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModuleBase, TensorDictSequential
+from tensordict.nn import TensorDictSequential
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.objectives import DQNLoss
 
 from sgnav.checkpoint import load_checkpoint, restore_rng, rng_state, save_checkpoint, seed_all
 from sgnav.config import validate_as
@@ -35,14 +33,13 @@ from sgnav.policies.sg_hdrl import OBS_KEYS, build_modules, env_transforms, hier
 from sgnav.sim.config import crowdnav_config
 from sgnav.train.collectors import make_collector, next_train_seed
 from sgnav.train.demonstrator import OrcaDemonstrator, margin_loss
+from sgnav.train.dqn import DQNLoss, PolyakUpdate, from_torchrl_state
 from sgnav.train.logger import RunLogger
 from sgnav.train.mixed_replay import MixedReplay
 from sgnav.train.option_buffer import OptionTransitions
 from sgnav.train.tracker import TrainingTracker, validation_metrics, validation_threads
 
 log = logging.getLogger("sgnav.train")
-# PolyakUpdate updates the target networks; torchrl's losses only recognise its own updaters.
-warnings.filterwarnings("ignore", message="No target network updater has been associated", category=UserWarning)
 
 POLICIES = ("sg_hdrl", "sg_hdrl_l")
 TRAIN_SEED_OFFSET = 2000
@@ -55,28 +52,8 @@ def linear_schedule(start: float, end: float, duration: float, t: float) -> floa
     return start + min(t / duration, 1.0) * (end - start)
 
 
-class PolyakUpdate:
-    """Soft target update of a DQN loss: target <- (1 - tau) * target + tau * online, per parameter, as
-    torchrl's ``SoftUpdate(loss, tau=tau)`` does, in one foreach lerp over cached parameter lists (the
-    per-call TensorDict bookkeeping of ``SoftUpdate`` cost more than the update itself)."""
-
-    def __init__(self, loss: DQNLoss, tau: float) -> None:
-        online, target = loss.value_network_params, loss.target_value_network_params
-        keys = list(online.keys(include_nested=True, leaves_only=True))
-        self.online = [online.get(k).data for k in keys]
-        self.target = [target.get(k).data for k in keys]
-        self.tau = float(tau)
-        torch._foreach_copy_(self.target, self.online)
-
-    def step(self) -> None:
-        torch._foreach_lerp_(self.target, self.online, self.tau)
-
-
 def _make_loss(value_net, gamma: float, tau: float, double_dqn: bool, **keys) -> tuple[DQNLoss, PolyakUpdate]:
-    loss = DQNLoss(value_net, loss_function="l2", delay_value=True, double_dqn=double_dqn, action_space="categorical")
-    if keys:
-        loss.set_keys(**keys)
-    loss.make_value_estimator(gamma=gamma)
+    loss = DQNLoss(value_net, gamma, double_dqn, **keys)
     return loss, PolyakUpdate(loss, tau)
 
 
@@ -86,33 +63,32 @@ def _dqn_update(
     target: PolyakUpdate,
     batch: TensorDictBase,
     grad_clip: float,
-    extra: Callable[[TensorDictBase], torch.Tensor] | None = None,
+    extra: Callable[[TensorDictBase, torch.Tensor], torch.Tensor] | None = None,
 ) -> float:
-    """One gradient step on a sampled batch (the DQN loss, plus ``extra(batch)`` when given), then the soft
-    target update; returns the loss value."""
-    value = loss(batch)["loss"]
+    """One gradient step on a sampled batch (the DQN loss, plus ``extra(batch, q)`` when given, ``q`` the
+    loss's online Q-values of the batch), then the soft target update; returns the loss value."""
+    out = loss(batch)
+    value = out["loss"]
     if extra is not None:
-        value = value + extra(batch)
+        value = value + extra(batch, out["action_value"])
     opt.zero_grad()
     value.backward()
-    torch.nn.utils.clip_grad_norm_(loss.parameters(), grad_clip)
+    torch.nn.utils.clip_grad_norm_(loss.value_network.parameters(), grad_clip)
     opt.step()
     target.step()
     return value.item()
 
 
-def demo_margin_term(
-    value_net: TensorDictModuleBase, weight: float, margin: float
-) -> Callable[[TensorDictBase], torch.Tensor]:
-    """``weight`` x DQfD's large-margin loss of ``value_net`` on a batch's demonstration rows (``demo``; 0
-    without any), so the demonstrator's action leads the actions it never took."""
+def demo_margin_term(weight: float, margin: float) -> Callable[[TensorDictBase, torch.Tensor], torch.Tensor]:
+    """``weight`` x DQfD's large-margin loss on a batch's demonstration rows (``demo``; 0 without any), from
+    the online Q-values ``q`` [B, A] of the batch, so the demonstrator's action leads the actions it never
+    took."""
 
-    def term(batch: TensorDictBase) -> torch.Tensor:
-        demos = batch[batch["demo"].reshape(-1)]
-        if demos.shape[0] == 0:
+    def term(batch: TensorDictBase, q: torch.Tensor) -> torch.Tensor:
+        demo = batch["demo"].reshape(-1)
+        if not demo.any():
             return torch.zeros(())
-        q = value_net(demos.select(*value_net.in_keys).clone())["action_value"]
-        return weight * margin_loss(q, demos["action"], margin)
+        return weight * margin_loss(q[demo], batch["action"][demo], margin)
 
     return term
 
@@ -129,7 +105,7 @@ def goal_shaping(robot_state: torch.Tensor, next_robot_state: torch.Tensor, term
     return gamma * torch.where(terminated, 0.0, phi(next_robot_state)) - phi(robot_state)
 
 
-def _low_level_batch(data: TensorDictBase, hier: bool, alpha: float, shaping: float, gamma: float) -> TensorDictBase:
+def low_level_batch(data: TensorDictBase, hier: bool, alpha: float, shaping: float, gamma: float) -> TensorDictBase:
     """Low-level transitions [B*T] whose reward ``low_reward`` is R_E + alpha * R_I for SG-HDRL (the
     subgoal held across the step, h-DQN), and R_E plus ``goal_shaping`` (weight ``shaping``, 0: none) for
     the flat agent."""
@@ -164,7 +140,7 @@ def train(cfg: DictConfig) -> Path:
     # Networks, losses, optimisers.
     modules = build_modules(cfg.policy, heading=crowdnav_config(cfg.env).robot.has_heading)
     low_loss, low_target = _make_loss(modules.low_value, tc.gamma_l, tc.tau, tc.double_dqn, reward="low_reward")
-    low_opt = torch.optim.Adam(low_loss.parameters(), lr=tc.lr, foreach=True)
+    low_opt = torch.optim.Adam(low_loss.value_network.parameters(), lr=tc.lr, foreach=True)
     # Warm start: the first demo_frames are driven by the ORCA robot (CrowdNav's demonstrator, with its
     # safety space), kept for the whole run in their own buffer (DQfD).
     demo_frames = int(cfg.policy.demo_frames or 0)
@@ -177,9 +153,8 @@ def train(cfg: DictConfig) -> Path:
             tc.double_dqn,
             action="subgoal",
             action_value="subgoal_value",
-            value="chosen_subgoal_value",
         )
-        high_opt = torch.optim.Adam(high_loss.parameters(), lr=tc.lr, foreach=True)
+        high_opt = torch.optim.Adam(high_loss.value_network.parameters(), lr=tc.lr, foreach=True)
         high_rb = TensorDictReplayBuffer(storage=LazyTensorStorage(int(tc.buffer_size)), batch_size=int(tc.batch_size))
         options = OptionTransitions(int(cfg.policy.option_period), OBS_KEYS)
 
@@ -198,10 +173,10 @@ def train(cfg: DictConfig) -> Path:
         ckpt = load_checkpoint(tc.resume, expected_policy=name)
         ckpt.load_nets(modules.nets())
         st = ckpt.state
-        low_loss.load_state_dict(st["low_loss"])
+        low_loss.load_state_dict(from_torchrl_state(st["low_loss"]))
         low_opt.load_state_dict(st["low_opt"])
         if hier:
-            high_loss.load_state_dict(st["high_loss"])
+            high_loss.load_state_dict(from_torchrl_state(st["high_loss"]))
             high_opt.load_state_dict(st["high_opt"])
             options.load_state_dict(st["options"])
         counters.update(st["counters"])
@@ -224,7 +199,7 @@ def train(cfg: DictConfig) -> Path:
     shaping = float(cfg.policy.goal_shaping or 0.0)
     demo = OrcaDemonstrator(val_env.base_env.cfg, float(tc.imitation.safety_space), val_env.base_env.actions)
     demo.active.fill_(counters["frames"] < demo_frames)
-    margin = demo_margin_term(modules.low_value, float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
+    margin = demo_margin_term(float(tc.demo_weight), float(tc.demo_margin)) if demo_frames else None
     collector, env = make_collector(
         tc.collector,
         cfg,
@@ -282,7 +257,7 @@ def train(cfg: DictConfig) -> Path:
         eps = epsilon(counters["frames"])
         lr = set_lr(counters["frames"])
         modules.low_greedy.eps.fill_(eps)
-        low_rb.extend(_low_level_batch(data, hier, float(tc.alpha), shaping, float(tc.gamma_l)))
+        low_rb.extend(low_level_batch(data, hier, float(tc.alpha), shaping, float(tc.gamma_l)))
         if hier:
             modules.high_greedy.eps.fill_(eps)
             decisions = options(data)
