@@ -143,15 +143,19 @@ obstacle-policy: $(STAMP)
 	cp $(OBST_RUN)/log.csv.gz $(OBST_CKPT).log.csv.gz
 
 # SARL trained in the corridor reading the obstacle points (issue 26): CrowdNav's recipe (imitation of the
-# ORCA robot, then TD learning) with env.obstacle_points=4 and policy.obstacle_nodes=true, 15 minutes, the
-# TD schedule fitted to about what that collects (200k frames; epsilon over its first 40%); its best.pt on
-# the 500 corridor test episodes. Not shipped: a first look at a policy trained between walls.
+# ORCA robot, then TD learning) with env.obstacle_points=4 and policy.obstacle_nodes=true, CORRIDOR_MIN
+# minutes, the TD schedule CORRIDOR_FRAMES long (epsilon over its first 40%); its best.pt on the 500
+# corridor test episodes. Not shipped: a first look at a policy trained between walls. The 15-minute run
+# came first; the 40-minute one fits its 200k frames to what 40 minutes collect at its rate (104 frames/s).
 CORRIDOR_SEED ?= 0
+CORRIDOR_MIN ?= 15
+CORRIDOR_FRAMES ?= 200000
 corridor-sarl: $(STAMP)
-	run=outputs/corridor_sarl/seed$(CORRIDOR_SEED); res=experiments/results/sarl_corridor_15min_seed$(CORRIDOR_SEED); \
+	run=outputs/corridor_sarl/$(CORRIDOR_MIN)min_seed$(CORRIDOR_SEED); \
+	res=experiments/results/sarl_corridor_$(CORRIDOR_MIN)min_seed$(CORRIDOR_SEED); \
 	nodes="env=corridor env.obstacle_points=4 policy.obstacle_nodes=true"; \
-	$(PY) -m sgnav.train policy=sarl $$nodes seed=$(CORRIDOR_SEED) train.time_budget_min=15 \
-		train.value.total_frames=200000 train.progress=false train.out=$$run && \
+	$(PY) -m sgnav.train policy=sarl $$nodes seed=$(CORRIDOR_SEED) train.time_budget_min=$(CORRIDOR_MIN) \
+		train.value.total_frames=$(CORRIDOR_FRAMES) train.progress=false train.out=$$run && \
 	$(PY) -m sgnav.eval policy=sarl checkpoint=$$run/best.pt $$nodes eval.episodes=500 eval.seed=1000 \
 		eval.progress=false eval.out=$$res && \
 	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml
