@@ -4,10 +4,10 @@ target network as a module of its own.
 
 torchrl's loss keeps the online and target parameters as TensorDicts and swaps them into the one
 network at each of its three passes (online on s, online on s' for the argmax, target on s'). At
-SG-HDRL's sizes (batch 100, layers of at most 150 units) the swaps cost about a fifth of an update
-(``make bench``'s ``dqn_update_ms``). Here each network is called as it is: the same passes, values
-and gradients (``tests/train/test_dqn.py``). The loss also returns the online Q-values of s, so a term
-added to it (the demonstrations' margin) needs no fourth pass.
+SG-HDRL's sizes (batch 100, layers of at most 150 units) the swaps cost a tenth (SG-HDRL-L) to a fifth
+(SG-HDRL) of an update (``make bench``'s ``dqn_update_ms``). Here each network is called as it is: the
+same passes, values and gradients (``tests/train/test_dqn.py``). The loss also returns the online
+Q-values of s, so a term added to it (the demonstrations' margin) needs no fourth pass.
 """
 
 from __future__ import annotations
