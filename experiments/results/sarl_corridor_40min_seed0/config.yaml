@@ -1,0 +1,158 @@
+env:
+  scenario: corridor
+  condition: corridor
+  num_humans: 5
+  num_humans_min: null
+  robot_visible: false
+  time_step: 0.25
+  time_limit: 25.0
+  robot_radius: 0.3
+  robot_v_pref: 1.0
+  robot:
+    kinematics: holonomic
+    rotation_limit: 1.0471975511965976
+    wheel_base: 0.7
+  sensor:
+    fov: 6.283185307179586
+    range: null
+    occlusion: false
+    position_noise: 0.0
+    velocity_noise: 0.0
+    dropout: 0.0
+    lidar:
+      beams: 0
+      fov: 6.283185307179586
+      range: 10.0
+      noise: 0.0
+      dropout: 0.0
+  human_radius: 0.3
+  human_v_pref: 1.0
+  circle_radius: 4.0
+  square_width: 12.0
+  passage_width: 3.0
+  discomfort_dist: 0.2
+  obstacles: []
+  obstacle_points: 4
+  reward:
+    success: 10.0
+    collision: -2.5
+    discomfort_factor: 5.0
+  orca:
+    neighbor_dist: 10.0
+    max_neighbors: 10
+    time_horizon: 5.0
+    radius_margin: 0.01
+    time_horizon_obst: 5.0
+  diversity:
+    mode: none
+    v_pref:
+      mean: 1.0
+      std: 0.0
+      low: 1.0
+      high: 1.0
+    radius:
+      mean: 0.3
+      std: 0.0
+      low: 0.3
+      high: 0.3
+    time_horizon:
+      mean: 5.0
+      std: 0.0
+      low: 5.0
+      high: 5.0
+    neighbor_dist:
+      mean: 10.0
+      std: 0.0
+      low: 10.0
+      high: 10.0
+    sfm:
+      relaxation_time: null
+      social_factor: null
+      obstacle_factor: null
+    hsfm:
+      mass: null
+      tau: null
+      a: null
+      b: null
+  humans:
+    model: orca
+    mixture:
+      orca: 1.0
+      sfm: 0.0
+      linear: 0.0
+      static: 0.0
+      hsfm: 0.0
+    reactivity: 1.0
+    sfm:
+      relaxation_time: 0.5
+      goal_threshold: 0.2
+      social_factor: 5.1
+      lambda_importance: 2.0
+      gamma: 0.35
+      'n': 2.0
+      n_prime: 3.0
+      obstacle_factor: 10.0
+      obstacle_sigma: 0.2
+      obstacle_threshold: 3.0
+      resolution: 10.0
+      stop_distance: 0.5
+    hsfm:
+      mass: 75.0
+      tau: 0.5
+      a: 2000.0
+      b: 0.08
+      a_wall: 2000.0
+      b_wall: 0.08
+      k1: 120000.0
+      k2: 240000.0
+      k_o: 1.0
+      k_d: 500.0
+      alpha: 3.0
+      k_lambda: 0.1
+      max_substep: 0.01
+policy:
+  name: sarl
+  safety_space: null
+  obstacle_nodes: true
+  history: null
+  option_period: null
+  subgoal_distance: null
+  embed_dim: null
+  hidden_dim: null
+  head_sizes: null
+  demo_frames: null
+  goal_shaping: null
+  gamma_l: null
+  total_frames: null
+  eps_fraction: null
+  value_net:
+    mlp1:
+    - 150
+    - 100
+    mlp2:
+    - 100
+    - 50
+    attention:
+    - 100
+    - 100
+    mlp3:
+    - 150
+    - 100
+    - 100
+    global_state: true
+  local_map: null
+  lookahead:
+    gamma: 0.9
+    reward_scale: 0.1
+    query_env: false
+checkpoint: outputs/corridor_sarl/40min_seed0/best.pt
+device: cpu
+eval:
+  episodes: 500
+  seed: 1000
+  num_envs: 500
+  gamma: 0.9
+  out: experiments/results/sarl_corridor_40min_seed0
+  progress: false
+  threads: null
+  method: null
