@@ -36,6 +36,7 @@ from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
 from sgnav.policies.sg_hdrl import build_modules, env_transforms, hierarchical
 from sgnav.sim.config import crowdnav_config
+from sgnav.sim.threads import torch_threads
 from sgnav.train.collectors import make_collector
 from sgnav.train.dqn import DQNLoss
 from sgnav.train.loop import low_level_batch, train
@@ -367,9 +368,7 @@ def policy_decisions_per_s(policy: str, batch: int, seconds: float) -> float:
 
 def policy_latency_ms(policy: str, repeats: int) -> float:
     """Median time (ms) of one greedy decision for one robot on one thread (the on-car figure)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with torch_threads(1):
         env, greedy = _fresh_greedy(policy, 1)
         td = env.reset()
         times = []
@@ -377,9 +376,7 @@ def policy_latency_ms(policy: str, repeats: int) -> float:
             start = time.perf_counter()
             greedy(td.clone())
             times.append(time.perf_counter() - start)
-        return 1e3 * statistics.median(times[repeats // 10 :])
-    finally:
-        torch.set_num_threads(threads)
+    return 1e3 * statistics.median(times[repeats // 10 :])
 
 
 def dqn_update_ms(policy: str, updates: int) -> dict[str, float]:
@@ -389,39 +386,34 @@ def dqn_update_ms(policy: str, updates: int) -> dict[str, float]:
     collected with random actions; the median of 5 alternating rounds of ``updates`` each."""
     cfg = _train_config(policy, [])
     tc = cfg.train
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        with torch.enable_grad():
-            torch.manual_seed(0)
-            modules = build_modules(cfg.policy)
-            modules.low_greedy.eps.fill_(1.0)
-            if modules.high_greedy is not None:
-                modules.high_greedy.eps.fill_(1.0)
-            collector, _ = make_collector("sync", cfg, env_transforms, 2000, modules.policy(explore=True), 0)
-            data = next(iter(collector))
-            collector.shutdown()
-            data["demo"] = torch.zeros(data.shape + (1,), dtype=torch.bool)
-            batch = low_level_batch(data, hierarchical(cfg.policy), float(tc.alpha), 0.0, float(tc.gamma_l))
-            batch = batch[: int(tc.batch_size)]
-            ours = DQNLoss(modules.low_value, float(tc.gamma_l), True, reward="low_reward")
-            theirs = TorchRLDQNLoss(modules.low_value, loss_function="l2", delay_value=True, double_dqn=True,
-                                    action_space="categorical")  # fmt: skip
-            theirs.set_keys(reward="low_reward")
-            theirs.make_value_estimator(gamma=float(tc.gamma_l))
-            times: dict[str, list[float]] = {"ours": [], "torchrl": []}
-            for _ in range(5):
-                for name, loss in (("ours", ours), ("torchrl", theirs)):
-                    opt = torch.optim.Adam(modules.low_value.parameters(), lr=0.0, foreach=True)
-                    start = time.process_time()
-                    for _ in range(updates):
-                        value = loss(batch)["loss"]
-                        opt.zero_grad()
-                        value.backward()
-                        opt.step()
-                    times[name].append(1e3 * (time.process_time() - start) / updates)
-    finally:
-        torch.set_num_threads(threads)
+    with torch_threads(1), torch.enable_grad():
+        torch.manual_seed(0)
+        modules = build_modules(cfg.policy)
+        modules.low_greedy.eps.fill_(1.0)
+        if modules.high_greedy is not None:
+            modules.high_greedy.eps.fill_(1.0)
+        collector, _ = make_collector("sync", cfg, env_transforms, 2000, modules.policy(explore=True), 0)
+        data = next(iter(collector))
+        collector.shutdown()
+        data["demo"] = torch.zeros(data.shape + (1,), dtype=torch.bool)
+        batch = low_level_batch(data, hierarchical(cfg.policy), float(tc.alpha), 0.0, float(tc.gamma_l))
+        batch = batch[: int(tc.batch_size)]
+        ours = DQNLoss(modules.low_value, float(tc.gamma_l), True, reward="low_reward")
+        theirs = TorchRLDQNLoss(modules.low_value, loss_function="l2", delay_value=True, double_dqn=True,
+                                action_space="categorical")  # fmt: skip
+        theirs.set_keys(reward="low_reward")
+        theirs.make_value_estimator(gamma=float(tc.gamma_l))
+        times: dict[str, list[float]] = {"ours": [], "torchrl": []}
+        for _ in range(5):
+            for name, loss in (("ours", ours), ("torchrl", theirs)):
+                opt = torch.optim.Adam(modules.low_value.parameters(), lr=0.0, foreach=True)
+                start = time.process_time()
+                for _ in range(updates):
+                    value = loss(batch)["loss"]
+                    opt.zero_grad()
+                    value.backward()
+                    opt.step()
+                times[name].append(1e3 * (time.process_time() - start) / updates)
     return {name: statistics.median(ms) for name, ms in times.items()}
 
 

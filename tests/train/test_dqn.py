@@ -157,9 +157,7 @@ def test_a_run_resumes_from_a_checkpoint_whose_losses_are_torchrls_as_from_its_o
         run("sgnav.train", "policy=sg_hdrl", *args, *tiny)
         ends.append(load_checkpoint(tmp_path / name / "last.pt").state)
     assert ends[0]["counters"]["frames"] == ends[1]["counters"]["frames"] == 128
-    for part in ("nets", "low_loss", "high_loss"):
-        a, b = ends
-        flat_a = a[part] if part != "nets" else {f"{n}.{k}": v for n, sd in a[part].items() for k, v in sd.items()}
-        flat_b = b[part] if part != "nets" else {f"{n}.{k}": v for n, sd in b[part].items() for k, v in sd.items()}
-        assert flat_a.keys() == flat_b.keys()
-        assert all(torch.equal(flat_a[k], flat_b[k]) for k in flat_a), part
+    nets = [{f"{n}.{k}": v for n, sd in end["nets"].items() for k, v in sd.items()} for end in ends]
+    for part, (a, b) in [("nets", nets), *((p, (ends[0][p], ends[1][p])) for p in ("low_loss", "high_loss"))]:
+        assert a.keys() == b.keys()
+        assert all(torch.equal(a[k], b[k]) for k in a), part

@@ -49,10 +49,11 @@ def usable_cores() -> int:
 
 
 @contextlib.contextmanager
-def torch_threads(threads: int) -> Iterator[None]:
-    """torch's thread count (which the compiled step follows) set to ``threads`` inside, put back after."""
+def torch_threads(threads: int | None) -> Iterator[None]:
+    """torch's thread count (which the compiled step follows) set to ``threads`` inside (None: left as it
+    is), put back after."""
     previous = torch.get_num_threads()
-    torch.set_num_threads(int(threads))
+    torch.set_num_threads(previous if threads is None else int(threads))
     try:
         yield
     finally:

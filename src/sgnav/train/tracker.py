@@ -57,7 +57,7 @@ def validation_metrics(
     scenarios 0 .. episodes - 1 (CrowdNav's val seeds), on ``threads`` torch threads (None: the caller's);
     the caller's count is put back after."""
     env.set_seed(0)
-    with torch_threads(torch.get_num_threads() if threads is None else threads):
+    with torch_threads(threads):
         rec = run_episodes(env, policy, episodes)
     cfg = base_env(env).cfg
     m = compute_metrics(rec, cfg.time_step, cfg.time_limit)
