@@ -98,6 +98,12 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     # At one env, beside TorchRL's generic step of the same env (bench.TorchRLPath).
     assert [("lean_speedup" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
     assert all(r["lean_speedup"] == pytest.approx(r["value"] / r["torchrl_path"], abs=0.01) for r in scenes[::2])
+    # and beside TorchRL's floor for its keys, the most any env reaches there, against the scene's reference
+    assert [("torchrl_floor" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
+    for r in scenes[::2]:
+        assert r["torchrl_floor"] > 0 and ("floor_ratio" in r) == (r["scene"] in scene_refs)
+        if "floor_ratio" in r:
+            assert r["floor_ratio"] == pytest.approx(r["torchrl_floor"] / scene_refs[r["scene"]]["value"], abs=0.01)
     lidar = [r for r in records if r["name"] == "lidar_scan"]
     assert [(r["scene"], r["num_envs"], r["beams"]) for r in lidar] == [("lidar", 1, 360), ("lidar", 4, 360)]
     # the rates are printed rounded to 0.1 scans/s, the ratio is of the unrounded ones

@@ -86,12 +86,13 @@ def test_scene_rows_carry_their_reference_and_the_plain_step_and_the_lidar_its_o
     scenes = [
         {**where, "scene": "circle_crossing", "num_envs": 1, "value": 1000.0, "plain_ratio": 1.0},
         {**where, "scene": "lidar", "num_envs": 1, "value": 400.0, "plain_ratio": 0.4, "ratio": 0.02,
-         "lean_speedup": 1.25},
+         "lean_speedup": 1.25, "floor_ratio": 0.45},
         {"name": "scene_reference", "scene": "lidar", "value": 20000.0, "reference_kind": "pyrvo"},
         {"name": "lidar_scan", "scene": "lidar", "beams": 360, "num_envs": 1, "value": 5000.0, "reference": 50.0,
          "ratio": 100.0},
     ]  # fmt: skip
     md = bench_markdown(ROWS, scenes=scenes)
     assert "| circle_crossing | orca | 5 | none | 1,000 |" in md
-    assert "| lidar | orca | 5 | 20,000 (pyrvo) | 400 (0.02x ref, 0.40x plain, 1.25x TorchRL's generic step) |" in md
+    notes = "0.02x ref, 0.40x plain, 1.25x TorchRL's generic step, TorchRL's floor 0.45x ref"
+    assert f"| lidar | orca | 5 | 20,000 (pyrvo) | 400 ({notes}) |" in md
     assert "| lidar | 360 | 1 | 5,000 | 50 | 100.0x |" in md

@@ -150,6 +150,11 @@ def bench_scenes(b: DictConfig) -> None:
                 generic = TorchRLPath(1, n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=env.cfg)
                 slow = env_steps_per_s(generic, int(b.action), float(b.min_seconds), int(b.warmup_steps))
                 record |= {"torchrl_path": round(slow, 1), "lean_speedup": round(rate / slow, 2)}
+                # The most any env with these keys reaches through TorchRL's step_and_maybe_reset.
+                floor = env_steps_per_s(TrivialEnv(env), 0, float(b.min_seconds), int(b.warmup_steps))
+                record |= {"torchrl_floor": round(floor, 1)}
+                if reference is not None:
+                    record |= {"floor_ratio": round(floor / reference, 2)}
             plain.setdefault(int(num_envs), rate)
             record |= {"plain_scene": b.scenes[0], "plain_ratio": round(rate / plain[int(num_envs)], 2)}
             _emit(record)
@@ -238,10 +243,11 @@ def _us_per_call(fn, calls: int) -> float:
 
 
 class TorchRLPath(CrowdNavEnv):
-    """CrowdNavEnv stepped through TorchRL's generic ``EnvBase.step``, whose per-call work CrowdNavEnv's own
-    ``step`` skips where it has nothing to do: the baseline of its speed-up."""
+    """CrowdNavEnv stepped through TorchRL's generic ``EnvBase.step`` and ``step_and_maybe_reset``, whose
+    per-call work CrowdNavEnv's own skip where they have nothing to do: the baseline of their speed-up."""
 
     step = EnvBase.step
+    step_and_maybe_reset = EnvBase.step_and_maybe_reset
 
 
 def sim_step_us(env: CrowdNavEnv, action: int, steps: int) -> float:

@@ -143,6 +143,8 @@ def scenes_table(rows: list[Row]) -> list[str]:
                 notes.append(f"{r['plain_ratio']:.2f}x plain")
             if "lean_speedup" in r:
                 notes.append(f"{r['lean_speedup']:.2f}x TorchRL's generic step")
+            if "floor_ratio" in r:
+                notes.append(f"TorchRL's floor {r['floor_ratio']:.2f}x ref")
             cells.append(f"{_num(r['value'])} ({', '.join(notes)})" if notes else _num(r["value"]))
         reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none"
         body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])

@@ -282,8 +282,13 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
     ],
     ids=["plain", "walls", "crowd_range", "continuous"],
 )
-def test_the_lean_step_gives_torchrls_outputs(kwargs):
+def test_the_lean_step_gives_torchrls_outputs(kwargs, monkeypatch):
     lean, generic = (cls(3, 5, seed=1000, **kwargs) for cls in (CrowdNavEnv, TorchRLPath))
+
+    def generic_path(_):
+        raise AssertionError("the lean env took TorchRL's step_and_maybe_reset")
+
+    monkeypatch.setattr(lean, "_step_and_maybe_reset", generic_path)
     gen = torch.Generator().manual_seed(0)
     td_lean, td_generic = lean.reset(), generic.reset()
     resets = 0
@@ -292,10 +297,12 @@ def test_the_lean_step_gives_torchrls_outputs(kwargs):
         for td in (td_lean, td_generic):
             td["action"] = action.clone()
             td["action_value"] = torch.ones(3, 81)  # a policy's output: kept in the root, as TorchRL keeps it
+            td["policy"] = TensorDict(hidden=torch.zeros(3, 4), batch_size=[3])  # nested outputs too
         out_lean, td_lean = lean.step_and_maybe_reset(td_lean)
         out_generic, td_generic = generic.step_and_maybe_reset(td_generic)
+        assert td_lean["policy"] is not td["policy"]  # copied, as TorchRL's step_mdp copies nested outputs
         for a, b in ((out_lean, out_generic), (td_lean, td_generic)):
-            assert set(a.keys(True, True)) == set(b.keys(True, True))
+            assert list(a.keys(True, True)) == list(b.keys(True, True))
             for key in b.keys(True, True):
                 assert a[key].dtype == b[key].dtype, key
                 torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, equal_nan=True, msg=str(key))

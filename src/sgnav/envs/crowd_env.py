@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDict, TensorDictBase, is_tensor_collection
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
@@ -100,9 +100,13 @@ class CrowdNavEnv(EnvBase):
         self.drive = sim.drive
         b, kw = self.num_envs, {"device": self.device}
         self._scenario_seed = torch.zeros(b, dtype=torch.long, **kw)
-        self._d_min = torch.full((b, 1), torch.inf, dtype=dtype, **kw)
-        self._outcome = torch.zeros(b, 1, dtype=torch.long, **kw)
-        self._hit_wall = torch.zeros(b, 1, dtype=torch.bool, **kw)
+        # The last step's outputs that a reset's observation repeats, by their output names (a dict: its
+        # items are set each step without nn.Module's slow __setattr__).
+        self._last = {
+            "d_min": torch.full((b, 1), torch.inf, dtype=dtype, **kw),
+            "outcome": torch.zeros(b, 1, dtype=torch.long, **kw),
+            "collision_obstacle": torch.zeros(b, 1, dtype=torch.bool, **kw),
+        }
         none = torch.zeros(0, 2, dtype=STATE_DTYPE, **kw)
         self._edges = sim.edges if sim.edges is not None else (none, none)
         self._make_specs()
@@ -189,8 +193,8 @@ class CrowdNavEnv(EnvBase):
     def _observation(self, **flags: torch.Tensor) -> TensorDict:
         """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
         robot_state, human_states, human_mask = self.sim.observation(self.dtype)
-        last = {"d_min": self._d_min, "outcome": self._outcome, "collision_obstacle": self._hit_wall}
-        return self._output(robot_state, human_states, human_mask, **{k: v.clone() for k, v in last.items()}, **flags)
+        last = {k: v.clone() for k, v in self._last.items()}
+        return self._output(robot_state, human_states, human_mask, **last, **flags)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         if tensordict is not None and "_reset" in tensordict.keys():
@@ -205,9 +209,10 @@ class CrowdNavEnv(EnvBase):
             self.sim.reset_rows(rows, seeds)
             self._scenario_seed[rows] = torch.as_tensor(seeds, device=self.device)
             # New tensors, not in-place writes: the last step's output holds the old ones.
-            self._d_min = torch.where(mask.unsqueeze(-1), torch.inf, self._d_min)
-            self._outcome = torch.where(mask.unsqueeze(-1), Outcome.RUNNING, self._outcome)
-            self._hit_wall = self._hit_wall & ~mask.unsqueeze(-1)
+            last, rows_mask = self._last, mask.unsqueeze(-1)
+            last["d_min"] = torch.where(rows_mask, torch.inf, last["d_min"])
+            last["outcome"] = torch.where(rows_mask, Outcome.RUNNING, last["outcome"])
+            last["collision_obstacle"] = last["collision_obstacle"] & ~rows_mask
         # The done flags are built here rather than by full_done_spec.zero(), which costs more than a reset.
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return self._observation(done=flags, terminated=flags.clone(), truncated=flags.clone())
@@ -259,17 +264,38 @@ class CrowdNavEnv(EnvBase):
     def step(self, tensordict: TensorDictBase) -> TensorDictBase:
         """``EnvBase.step``, less its per-call work where it has nothing to do: ``_step`` builds every key of
         the specs in their shapes and dtypes, so TorchRL's reward reshape, done completion and checked
-        ``set`` change nothing (tests/envs/test_crowd_env.py compares both paths key by key). TorchRL's
-        ``step_and_maybe_reset`` (what a collector calls) steps through it. Any other call (partial steps, a
-        preset ``next``, another device, type checks) takes TorchRL's path."""
+        ``set`` change nothing (tests/envs/test_crowd_env.py compares both paths key by key). Any other call
+        (partial steps, a preset ``next``, another device, type checks) takes TorchRL's path."""
         if not self._plain_call(tensordict):
             return super().step(tensordict)
         tensordict._set_str("next", self._step(tensordict), validated=True, inplace=False)
         return tensordict
 
+    def step_and_maybe_reset(self, tensordict: TensorDictBase) -> tuple[TensorDictBase, TensorDictBase]:
+        """``EnvBase.step_and_maybe_reset`` (what a collector calls) with its ``step_mdp`` written out for this
+        env's flat keys: the next root is the input's other entries (the action, a policy's outputs) with
+        the observations and done flags of ``next``, as TorchRL's ``step_mdp`` builds it, and TorchRL's
+        ``maybe_reset`` then resets the done rows (tests/envs/test_crowd_env.py compares both paths key by
+        key). Any call ``step`` leaves to TorchRL, a compiled env or a post-``step_mdp`` hook takes
+        TorchRL's path."""
+        if (
+            not self._plain_call(tensordict)
+            or self._post_step_mdp_hooks is not None
+            or "_compiled_step_and_maybe_reset" in self.__dict__
+        ):
+            return super().step_and_maybe_reset(tensordict)
+        tensordict._set_str("next", self._step(tensordict), validated=True, inplace=False)
+        dropped = ("next", "_reset", *self.done_keys, *self.reward_keys)
+        root = {k: v.copy() if is_tensor_collection(v) else v for k, v in tensordict.items() if k not in dropped}
+        nxt = tensordict._get_str("next", None)
+        for key in (*self.observation_keys, *self.done_keys):
+            root[key] = nxt._get_str(key, None)
+        root = TensorDict._new_unsafe(root, batch_size=self.batch_size, device=self.device)
+        return tensordict, self.maybe_reset(root)
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_command(tensordict["action"]), self.dtype)
-        self._d_min, self._outcome, self._hit_wall = res.d_min, res.outcome, res.collision_obstacle
+        self._last.update(d_min=res.d_min, outcome=res.outcome, collision_obstacle=res.collision_obstacle)
         return self._output(
             res.robot_state,
             res.human_states,

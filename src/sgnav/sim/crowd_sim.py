@@ -303,6 +303,8 @@ class CrowdSim:
     def sense(self, human_states: Tensor) -> tuple[Tensor, Tensor]:
         """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
         if not self.partial_view:
+            if human_states.device.type == "cpu":  # numpy allocates a small array several times quicker
+                return human_states, torch.from_numpy(np.ones(human_states.shape[:2], dtype=np.bool_))
             return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
         if self._sense_np is not None:
             out, mask = sense_scenes(*self._sense_np, human_states.numpy())
