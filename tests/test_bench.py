@@ -95,7 +95,7 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     plain = {r["num_envs"]: r["value"] for r in scenes if r["scene"] == "doorway"}  # the first scene
     assert all(r["plain_scene"] == "doorway" for r in scenes)
     assert all(r["plain_ratio"] == pytest.approx(r["value"] / plain[r["num_envs"]], abs=0.01) for r in scenes)
-    # At one env, beside TorchRL's generic step of the same env (bench.TorchRLPath).
+    # At one env, beside TorchRL's generic path of the same env (bench.TorchRLPath).
     assert [("lean_speedup" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
     assert all(r["lean_speedup"] == pytest.approx(r["value"] / r["torchrl_path"], abs=0.01) for r in scenes[::2])
     # and beside TorchRL's floor for its keys, the most any env reaches there, against the scene's reference

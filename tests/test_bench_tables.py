@@ -93,6 +93,6 @@ def test_scene_rows_carry_their_reference_and_the_plain_step_and_the_lidar_its_o
     ]  # fmt: skip
     md = bench_markdown(ROWS, scenes=scenes)
     assert "| circle_crossing | orca | 5 | none | 1,000 |" in md
-    notes = "0.02x ref, 0.40x plain, 1.25x TorchRL's generic step, TorchRL's floor 0.45x ref"
+    notes = "0.02x ref, 0.40x plain, 1.25x TorchRL's generic path, TorchRL's floor 0.45x ref"
     assert f"| lidar | orca | 5 | 20,000 (pyrvo) | 400 ({notes}) |" in md
     assert "| lidar | 360 | 1 | 5,000 | 50 | 100.0x |" in md

@@ -142,7 +142,7 @@ def scenes_table(rows: list[Row]) -> list[str]:
             if "plain_ratio" in r and r["scene"] != r["plain_scene"]:
                 notes.append(f"{r['plain_ratio']:.2f}x plain")
             if "lean_speedup" in r:
-                notes.append(f"{r['lean_speedup']:.2f}x TorchRL's generic step")
+                notes.append(f"{r['lean_speedup']:.2f}x TorchRL's generic path")
             if "floor_ratio" in r:
                 notes.append(f"TorchRL's floor {r['floor_ratio']:.2f}x ref")
             cells.append(f"{_num(r['value'])} ({', '.join(notes)})" if notes else _num(r["value"]))

@@ -298,9 +298,10 @@ def test_the_lean_step_gives_torchrls_outputs(kwargs, monkeypatch):
             td["action"] = action.clone()
             td["action_value"] = torch.ones(3, 81)  # a policy's output: kept in the root, as TorchRL keeps it
             td["policy"] = TensorDict(hidden=torch.zeros(3, 4), batch_size=[3])  # nested outputs too
+        given = td_lean["policy"]
         out_lean, td_lean = lean.step_and_maybe_reset(td_lean)
         out_generic, td_generic = generic.step_and_maybe_reset(td_generic)
-        assert td_lean["policy"] is not td["policy"]  # copied, as TorchRL's step_mdp copies nested outputs
+        assert td_lean["policy"] is not given  # copied, as TorchRL's step_mdp copies nested outputs
         for a, b in ((out_lean, out_generic), (td_lean, td_generic)):
             assert list(a.keys(True, True)) == list(b.keys(True, True))
             for key in b.keys(True, True):

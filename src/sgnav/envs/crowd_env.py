@@ -284,11 +284,11 @@ class CrowdNavEnv(EnvBase):
             or "_compiled_step_and_maybe_reset" in self.__dict__
         ):
             return super().step_and_maybe_reset(tensordict)
-        tensordict._set_str("next", self._step(tensordict), validated=True, inplace=False)
+        nxt = self._step(tensordict)
+        tensordict._set_str("next", nxt, validated=True, inplace=False)
         dropped = ("next", "_reset", *self.done_keys, *self.reward_keys)
         root = {k: v.copy() if is_tensor_collection(v) else v for k, v in tensordict.items() if k not in dropped}
-        nxt = tensordict._get_str("next", None)
-        for key in (*self.observation_keys, *self.done_keys):
+        for key in (*self.observation_keys, *self.done_keys):  # _step writes them all (the specs' keys)
             root[key] = nxt._get_str(key, None)
         root = TensorDict._new_unsafe(root, batch_size=self.batch_size, device=self.device)
         return tensordict, self.maybe_reset(root)
