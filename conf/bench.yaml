@@ -35,7 +35,7 @@ bench:
   bridge_messages: 500      # cmd_vel messages for the bridge's loopback latency (0: skip)
   # The plain step first (the others are compared to it at each batch), then the new scenes, human models, kinematics and sensors (conf/env options), beside their per-scene reference ([] skips them).
   scenes: [circle_crossing, corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, hsfm_humans, mixed_humans, unicycle_robot, diff_drive_robot, sensor_onboard, lidar]
-  scene_num_envs: [1, 4096]  # batches of the compiled step per scene
+  scene_num_envs: [1, 4096, 16384]  # batches of the compiled step per scene (the largest: the plain step's best)
 
 hydra:
   callbacks:

@@ -112,3 +112,11 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         assert r["value"] > 0 and ("ratio" in r) == (r["scene"] in scene_refs)
         if "ratio" in r:
             assert r["ratio"] == round(r["value"] / scene_refs[r["scene"]]["value"], 2)
+    # ORCA scenes also beside CrowdNav's own loop (a pyrvo simulator per human, the obstacles in each)
+    crowdnav = {r["scene"]: r for r in records if r["name"] == "scene_crowdnav_reference"}
+    assert set(crowdnav) == {"doorway", "lidar"} and all(r["value"] > 0 for r in crowdnav.values())
+    for r in scenes:
+        assert ("crowdnav_ratio" in r) == (r["scene"] in crowdnav)
+        assert ("floor_crowdnav_ratio" in r) == (r["scene"] in crowdnav and r["num_envs"] == 1)
+        if "crowdnav_ratio" in r:
+            assert r["crowdnav_ratio"] == round(r["value"] / crowdnav[r["scene"]]["value"], 2)

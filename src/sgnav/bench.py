@@ -125,8 +125,10 @@ def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
 def bench_scenes(b: DictConfig) -> None:
     """The new scenes, human models, kinematics and sensors: the compiled step at each of
     ``bench.scene_num_envs``, beside the scene's per-scene reference where its humans have one (ORCA with
-    obstacles: pyrvo; SFM: pysocialforce) and beside the first scene of ``bench.scenes`` (the plain step) at
-    the same batch in the same run; a LiDAR's scan also alone, beside a per-scene numpy ray-caster."""
+    obstacles: pyrvo; SFM: pysocialforce), beside CrowdNav's own loop where its humans are ORCA
+    (``sgnav.sim.reference``: one pyrvo simulator per human, with the scene's obstacles, the robot and its
+    reward) and beside the first scene of ``bench.scenes`` (the plain step) at the same batch in the same run;
+    a LiDAR's scan also alone, beside a per-scene numpy ray-caster."""
     plain: dict[int, float] = {}
     for scene in b.scenes:
         env_cfg = compose(config_name="bench", overrides=[f"env={scene}"]).env
@@ -138,6 +140,13 @@ def bench_scenes(b: DictConfig) -> None:
             kind = "pyrvo, one simulator per scene" if env_cfg.humans.model == "orca" else "pysocialforce"
             _emit({"name": "scene_reference", **where, "reference_kind": kind, "value": round(reference, 1),
                    "unit": "scene steps/s (humans only)"})  # fmt: skip
+        crowdnav = None
+        every_sees = not env_cfg.robot_visible or float(env_cfg.humans.reactivity) == 1
+        if b.reference and env_cfg.humans.model == "orca" and every_sees:
+            # What users of CrowdNav compare with: its own loop (a simulator per human, the robot and its reward).
+            crowdnav = reference_steps_per_s(n, env_cfg, int(b.action), float(b.reference_seconds))
+            _emit({"name": "scene_crowdnav_reference", **where, "value": round(crowdnav, 1),
+                   "unit": "env steps/s (CrowdNav-style: a pyrvo simulator per human, robot and reward)"})  # fmt: skip
         for num_envs in b.scene_num_envs:
             env = CrowdNavEnv(int(num_envs), n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000,
                               config=crowdnav_config(env_cfg))  # fmt: skip
@@ -146,6 +155,8 @@ def bench_scenes(b: DictConfig) -> None:
                       "unit": "env steps/s", "threads": torch.get_num_threads()}  # fmt: skip
             if reference is not None:
                 record |= {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
+            if crowdnav is not None:
+                record |= {"crowdnav_reference": round(crowdnav, 1), "crowdnav_ratio": round(rate / crowdnav, 2)}
             if num_envs == 1:
                 generic = TorchRLPath(1, n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=env.cfg)
                 slow = env_steps_per_s(generic, int(b.action), float(b.min_seconds), int(b.warmup_steps))
@@ -155,6 +166,8 @@ def bench_scenes(b: DictConfig) -> None:
                 record |= {"torchrl_floor": round(floor, 1)}
                 if reference is not None:
                     record |= {"floor_ratio": round(floor / reference, 2)}
+                if crowdnav is not None:
+                    record |= {"floor_crowdnav_ratio": round(floor / crowdnav, 2)}
             plain.setdefault(int(num_envs), rate)
             record |= {"plain_scene": b.scenes[0], "plain_ratio": round(rate / plain[int(num_envs)], 2)}
             _emit(record)

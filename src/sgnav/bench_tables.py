@@ -129,27 +129,36 @@ def collectors_table(rows: list[Row]) -> list[str]:
 
 
 def scenes_table(rows: list[Row]) -> list[str]:
-    """Each scene's compiled step at each batch beside its per-scene reference and the plain step."""
+    """Each scene's compiled step at each batch beside its per-scene reference, CrowdNav's own loop (where
+    the run timed it) and the plain step."""
     body = []
+    any_crowdnav = bool(_pick(rows, "scene_crowdnav_reference"))
     for ref_row in _pick(rows, "scene_env"):
         scene = ref_row["scene"]
         if any(b[0] == scene for b in body):
             continue
         ref = _one(rows, "scene_reference", scene=scene)
+        crowdnav = _one(rows, "scene_crowdnav_reference", scene=scene)
         cells = []
         for r in _pick(rows, "scene_env", scene=scene):
             notes = [f"{r['ratio']:.2f}x ref"] if ref else []
+            if "crowdnav_ratio" in r:
+                notes.append(f"{r['crowdnav_ratio']:.2f}x CrowdNav-style")
             if "plain_ratio" in r and r["scene"] != r["plain_scene"]:
                 notes.append(f"{r['plain_ratio']:.2f}x plain")
             if "lean_speedup" in r:
                 notes.append(f"{r['lean_speedup']:.2f}x TorchRL's generic path")
-            if "floor_ratio" in r:
-                notes.append(f"TorchRL's floor {r['floor_ratio']:.2f}x ref")
+            floor = [f"{r[k]:.2f}x {what}" for k, what in (("floor_ratio", "ref"), ("floor_crowdnav_ratio",
+                     "CrowdNav-style")) if k in r]  # fmt: skip
+            if floor:
+                notes.append(f"TorchRL's floor {' and '.join(floor)}")
             cells.append(f"{_num(r['value'])} ({', '.join(notes)})" if notes else _num(r["value"]))
         reference = f"{_num(ref['value'])} ({ref['reference_kind']})" if ref else "none"
-        body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *cells])
+        style = [_num(crowdnav["value"]) if crowdnav else "none"] if any_crowdnav else []
+        body.append([scene, ref_row["humans"], str(ref_row["num_humans"]), reference, *style, *cells])
     batches = [f"{r['num_envs']} envs" for r in _pick(rows, "scene_env", scene=body[0][0])] if body else []
-    return _table(["scene", "humans", "N", "reference, scene steps/s", *batches], body)
+    style = ["CrowdNav-style, env steps/s"] if any_crowdnav else []
+    return _table(["scene", "humans", "N", "reference, scene steps/s", *style, *batches], body)
 
 
 def lidar_table(rows: list[Row]) -> list[str]:
@@ -203,7 +212,14 @@ def bench_markdown(
             "",
             f"New scenes, human models, kinematics and sensors{source}, compiled step, env steps/s summed over the "
             "batch, with the ratio to a per-scene reference of the same scene measured in the same run (only its "
-            "humans: no robot, no reward) and to the plain step (the first row) at the same batch:",
+            "humans: no robot, no reward)"
+            + (
+                ", to CrowdNav's own loop where the humans are ORCA (CrowdNav-style: one pyrvo simulator per human, "
+                "with the scene's obstacles, the robot and its reward)"
+                if _pick(scene_rows, "scene_crowdnav_reference")
+                else ""
+            )
+            + " and to the plain step (the first row) at the same batch:",
             "",
             *scenes_table(scene_rows),
         ]

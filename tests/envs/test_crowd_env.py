@@ -76,6 +76,56 @@ def test_episodes_match_crowdnav_style_reference(visible, scenario, diversity, b
     assert outcome != Outcome.RUNNING
 
 
+def scene_config(scene: str, *overrides: str) -> CrowdNavConfig:
+    """The shipped ``conf/env/<scene>.yaml`` as the env takes it."""
+    from hydra import compose, initialize_config_dir
+
+    from sgnav._conf import CONF_DIR
+    from sgnav.sim.config import crowdnav_config
+
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return crowdnav_config(compose("eval", [f"env={scene}", *overrides]).env)
+
+
+@pytest.mark.parametrize(
+    "scene, scenario", [("corridor", "corridor"), ("doorway", "doorway"), ("circle_pillars", "circle_crossing")]
+)
+def test_episodes_with_obstacles_match_crowdnav_style_reference(scene, scenario):
+    """With walls and pillars in every human's pyrvo simulator and the robot's path checked against their
+    edges: the same humans, outcomes (wall hits among them), rewards and d_min."""
+    rng = np.random.default_rng(1)
+    cfg = scene_config(scene)
+    outcomes = []
+    for seed in range(1000, 1004):
+        env = CrowdNavEnv(1, 5, scenario, seed=seed, action_type="velocity", config=cfg)
+        ref = CrowdSimReference(5, scenario, config=cfg)
+        ref.reset(seed)
+        td = env.reset()
+        np.testing.assert_allclose(td["human_states"][0, :, :2].double().numpy(), ref.human_states()[:, :2], atol=1e-6)
+        heading = rng.uniform(0, 2 * np.pi)
+        vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
+        for _ in range(100):
+            nxt = step(env, td, torch.tensor([[vx, vy]]))
+            reward, outcome, d_min = ref.step(vx, vy)
+            np.testing.assert_allclose(nxt["human_states"][0, :, :4].double().numpy(), ref.human_states(), atol=1e-4)
+            assert int(nxt["outcome"]) == outcome
+            assert float(nxt["reward"]) == pytest.approx(reward, abs=1e-4)
+            if outcome == Outcome.RUNNING:
+                assert float(nxt["d_min"]) == pytest.approx(d_min, abs=1e-4)
+            if outcome:
+                outcomes.append((outcome, bool(nxt["collision_obstacle"])))
+                break
+            td = nxt
+    assert any(wall for _, wall in outcomes), "the robot never hit an obstacle: the wall check went untested"
+
+
+def test_crowdnav_style_reference_refuses_what_it_does_not_transcribe():
+    with pytest.raises(ValueError, match="ORCA humans only"):
+        CrowdSimReference(5, config=scene_config("sfm_humans"))
+    with pytest.raises(ValueError, match="reactivity 1"):
+        CrowdSimReference(5, robot_visible=True, config=scene_config("circle_crossing", "env.humans.reactivity=0.5"))
+
+
 def hand_scene(env, human_pos, human_vel, human_goal=None, robot_pos=(0.0, -4.0)):
     b = env.num_envs
     hp = torch.tensor(human_pos).expand(b, -1, -1)

@@ -4,8 +4,11 @@ This transcribes how CrowdNav's CrowdSim steps (``crowd_sim.py`` ``step`` and ``
 every human owns an RVO2 simulator holding itself as agent 0 and every other human it observes
 (the robot only if visible), with the others' preferred velocities set to zero; it takes agent 0's
 new velocity; then collisions are checked robot-vs-human with the closest approach over the step,
-and every agent is moved by Euler integration. It exists as the oracle for the batched simulator's
-tests and as the baseline of ``sgnav.bench``; it needs ``pyrvo`` (the ``dev`` extra).
+and every agent is moved by Euler integration. A scene's static obstacles, which CrowdNav has not,
+go into every human's simulator (``add_obstacle``, ``process_obstacles``), and the robot's path over
+the step is checked against their edges as the batched simulator does. It exists as the oracle for
+the batched simulator's tests and as the baseline of ``sgnav.bench``; it needs ``pyrvo`` (the ``dev``
+extra).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import math
 import numpy as np
 
 from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import generate_scenes
 
@@ -26,6 +30,23 @@ def _point_to_segment_dist(x1: float, y1: float, x2: float, y2: float, x3: float
     u = ((x3 - x1) * px + (y3 - y1) * py) / (px * px + py * py)
     u = min(max(u, 0.0), 1.0)
     return math.hypot(x1 + u * px - x3, y1 + u * py - y3)
+
+
+Point = tuple[float, float]
+
+
+def _segment_dist(a: Point, b: Point, c: Point, d: Point) -> float:
+    """Distance (m) between the segments a -> b and c -> d: zero where they cross, else the nearest endpoint."""
+
+    def side(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    if side(c, d, a) * side(c, d, b) < 0 and side(a, b, c) * side(a, b, d) < 0:
+        return 0.0
+    return min(
+        _point_to_segment_dist(*c, *d, *a), _point_to_segment_dist(*c, *d, *b),
+        _point_to_segment_dist(*a, *b, *c), _point_to_segment_dist(*a, *b, *d),
+    )  # fmt: skip
 
 
 class CrowdSimReference:
@@ -42,13 +63,21 @@ class CrowdSimReference:
 
         self._pyrvo = pyrvo
         self.cfg = config or CrowdNavConfig()
+        humans = self.cfg.humans
+        if humans.uses != {"orca"}:
+            raise ValueError(f"the CrowdNav-style reference steps ORCA humans only, not {sorted(humans.uses)}")
+        if robot_visible and humans.reactivity < 1:
+            raise ValueError("the CrowdNav-style reference has every human see a visible robot (humans.reactivity 1)")
         self.num_humans, self.scenario, self.robot_visible = num_humans, scenario, robot_visible
+        self.polygons = [[tuple(map(float, v)) for v in polygon] for polygon in self.cfg.scene.obstacles]
+        starts, ends = ObstacleSet(self.cfg.scene.obstacles).edges() if self.polygons else ((), ())
+        self.edges = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in zip(starts, ends, strict=True)]
         self._sims: list = []
 
     def reset(self, seed: int) -> None:
         """Start scenario ``seed`` (the same scene and humans as CrowdNavEnv's)."""
         cfg, scene = self.cfg, self.cfg.scene
-        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene, cfg.diversity, cfg.orca)
+        sc = generate_scenes(self.scenario, [seed], self.num_humans, scene, cfg.diversity, cfg.orca, cfg.humans)
         self.robot = [*scene.robot_start, 0.0, 0.0]
         self.humans = [[*sc.human_pos[0, i], 0.0, 0.0] for i in range(self.num_humans)]
         self.goals = [tuple(sc.human_goal[0, i]) for i in range(self.num_humans)]
@@ -56,8 +85,9 @@ class CrowdSimReference:
         self.radius = [float(r) for r in attrs.radius[0]]
         self.v_pref = [float(v) for v in attrs.v_pref[0]]
         # RVO2 stores its parameters in float32, as the batched simulator passes them.
+        th_obst = float(np.float32(cfg.orca.time_horizon_obst))
         self.params = [
-            (float(np.float32(nd)), cfg.orca.max_neighbors, float(np.float32(th)), float(np.float32(th)))
+            (float(np.float32(nd)), cfg.orca.max_neighbors, float(np.float32(th)), th_obst)
             for nd, th in zip(attrs.neighbor_dist[0], attrs.time_horizon[0], strict=True)
         ]
         self.global_time = 0.0
@@ -76,6 +106,9 @@ class CrowdSimReference:
         me = self.humans[i]
         if sim is None:
             sim = self._pyrvo.RVOSimulator(cfg.time_step, *params, cfg.scene.human_radius, 1.0)
+            for polygon in self.polygons:
+                sim.add_obstacle(polygon)
+            sim.process_obstacles()
             sim.add_agent((me[0], me[1]), *params, self.radius[i] + orca.radius_margin, self.v_pref[i], (me[2], me[3]))
             for o, r in zip(others, r_other, strict=True):
                 sim.add_agent((o[0], o[1]), *params, r + orca.radius_margin, 1.0, (o[2], o[3]))
@@ -110,6 +143,9 @@ class CrowdSimReference:
                 break
             d_min = min(d_min, dist)
         end = (rx + vx * dt, ry + vy * dt)
+        if not collision and self.edges:
+            wall = min(_segment_dist((rx, ry), end, a, b) for a, b in self.edges) - cfg.scene.robot_radius
+            collision, d_min = wall < 0, min(d_min, wall)
         goal = cfg.scene.robot_goal
         reached = math.hypot(end[0] - goal[0], end[1] - goal[1]) < cfg.scene.robot_radius
         rw = cfg.reward
