@@ -36,6 +36,7 @@ from sgnav.policies import get_policy
 from sgnav.policies.lm_sarl import VALUE_POLICIES, build_value, lookahead_policy
 from sgnav.policies.sg_hdrl import build_modules, env_transforms, hierarchical
 from sgnav.sim.config import crowdnav_config
+from sgnav.sim.reference import CrowdSimReference, unsupported
 from sgnav.sim.threads import torch_threads
 from sgnav.train.collectors import make_collector
 from sgnav.train.dqn import DQNLoss
@@ -141,8 +142,7 @@ def bench_scenes(b: DictConfig) -> None:
             _emit({"name": "scene_reference", **where, "reference_kind": kind, "value": round(reference, 1),
                    "unit": "scene steps/s (humans only)"})  # fmt: skip
         crowdnav = None
-        every_sees = not env_cfg.robot_visible or float(env_cfg.humans.reactivity) == 1
-        if b.reference and env_cfg.humans.model == "orca" and every_sees:
+        if b.reference and unsupported(crowdnav_config(env_cfg), bool(env_cfg.robot_visible)) is None:
             # What users of CrowdNav compare with: its own loop (a simulator per human, the robot and its reward).
             crowdnav = reference_steps_per_s(n, env_cfg, int(b.action), float(b.reference_seconds))
             _emit({"name": "scene_crowdnav_reference", **where, "value": round(crowdnav, 1),
@@ -180,8 +180,6 @@ def bench_scenes(b: DictConfig) -> None:
 
 def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float) -> float:
     """Steps per second of the CrowdNav-style reference, episodes run back to back."""
-    from sgnav.sim.reference import CrowdSimReference
-
     cfg = crowdnav_config(env_cfg)
     ref = CrowdSimReference(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), cfg)
     vx, vy = (float(v) for v in CrowdNavEnv(1, 0).actions[action])

@@ -57,23 +57,31 @@ def test_episodes_match_crowdnav_style_reference(visible, scenario, diversity, b
             1, 5, scenario, robot_visible=visible, seed=seed, action_type="velocity", config=cfg, backend=backend
         )
         ref = CrowdSimReference(5, scenario, robot_visible=visible, config=cfg)
-        ref.reset(seed)
-        td = env.reset()
-        np.testing.assert_array_equal(td["human_states"][0, :, 4].double().numpy(), np.float32(ref.radius))
-        heading = rng.uniform(0, 2 * np.pi)
-        vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
-        for _ in range(100):
-            nxt = step(env, td, torch.tensor([[vx, vy]]))
-            reward, outcome, d_min = ref.step(vx, vy)
-            np.testing.assert_allclose(nxt["human_states"][0, :, :4].double().numpy(), ref.human_states(), atol=1e-4)
-            assert int(nxt["outcome"]) == outcome
-            assert float(nxt["reward"]) == pytest.approx(reward, abs=1e-4)
-            if outcome == Outcome.RUNNING:
-                assert float(nxt["d_min"]) == pytest.approx(d_min, abs=1e-4)
-            if outcome:
-                break
-            td = nxt
+        outcome, _ = drive_beside_reference(env, ref, seed, rng)
     assert outcome != Outcome.RUNNING
+
+
+def drive_beside_reference(env: CrowdNavEnv, ref: CrowdSimReference, seed: int, rng) -> tuple[int, bool]:
+    """Episode ``seed`` in the env and the reference, the robot at 0.7 m/s in a heading drawn from ``rng``,
+    compared at every step (up to 100): the last outcome and whether the robot hit an obstacle."""
+    ref.reset(seed)
+    td = env.reset()
+    np.testing.assert_array_equal(td["human_states"][0, :, 4].double().numpy(), np.float32(ref.radius))
+    np.testing.assert_allclose(td["human_states"][0, :, :2].double().numpy(), ref.human_states()[:, :2], atol=1e-6)
+    heading = rng.uniform(0, 2 * np.pi)
+    vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
+    for _ in range(100):
+        nxt = step(env, td, torch.tensor([[vx, vy]]))
+        reward, outcome, d_min = ref.step(vx, vy)
+        np.testing.assert_allclose(nxt["human_states"][0, :, :4].double().numpy(), ref.human_states(), atol=1e-4)
+        assert int(nxt["outcome"]) == outcome
+        assert float(nxt["reward"]) == pytest.approx(reward, abs=1e-4)
+        if outcome == Outcome.RUNNING:
+            assert float(nxt["d_min"]) == pytest.approx(d_min, abs=1e-4)
+        if outcome:
+            break
+        td = nxt
+    return outcome, bool(nxt["collision_obstacle"])
 
 
 def scene_config(scene: str, *overrides: str) -> CrowdNavConfig:
@@ -95,28 +103,12 @@ def test_episodes_with_obstacles_match_crowdnav_style_reference(scene, scenario)
     edges: the same humans, outcomes (wall hits among them), rewards and d_min."""
     rng = np.random.default_rng(1)
     cfg = scene_config(scene)
-    outcomes = []
-    for seed in range(1000, 1004):
-        env = CrowdNavEnv(1, 5, scenario, seed=seed, action_type="velocity", config=cfg)
-        ref = CrowdSimReference(5, scenario, config=cfg)
-        ref.reset(seed)
-        td = env.reset()
-        np.testing.assert_allclose(td["human_states"][0, :, :2].double().numpy(), ref.human_states()[:, :2], atol=1e-6)
-        heading = rng.uniform(0, 2 * np.pi)
-        vx, vy = float(np.float32(0.7 * np.cos(heading))), float(np.float32(0.7 * np.sin(heading)))
-        for _ in range(100):
-            nxt = step(env, td, torch.tensor([[vx, vy]]))
-            reward, outcome, d_min = ref.step(vx, vy)
-            np.testing.assert_allclose(nxt["human_states"][0, :, :4].double().numpy(), ref.human_states(), atol=1e-4)
-            assert int(nxt["outcome"]) == outcome
-            assert float(nxt["reward"]) == pytest.approx(reward, abs=1e-4)
-            if outcome == Outcome.RUNNING:
-                assert float(nxt["d_min"]) == pytest.approx(d_min, abs=1e-4)
-            if outcome:
-                outcomes.append((outcome, bool(nxt["collision_obstacle"])))
-                break
-            td = nxt
-    assert any(wall for _, wall in outcomes), "the robot never hit an obstacle: the wall check went untested"
+    walls = [
+        drive_beside_reference(CrowdNavEnv(1, 5, scenario, seed=seed, action_type="velocity", config=cfg),
+                               CrowdSimReference(5, scenario, config=cfg), seed, rng)[1]
+        for seed in range(1000, 1004)
+    ]  # fmt: skip
+    assert any(walls), "the robot never hit an obstacle: the wall check went untested"
 
 
 def test_crowdnav_style_reference_refuses_what_it_does_not_transcribe():

@@ -49,6 +49,16 @@ def _segment_dist(a: Point, b: Point, c: Point, d: Point) -> float:
     )  # fmt: skip
 
 
+def unsupported(cfg: CrowdNavConfig, robot_visible: bool) -> str | None:
+    """Why ``CrowdSimReference`` cannot step scenes of ``cfg`` (None where it can): it transcribes ORCA
+    humans only, and a visible robot seen by every human."""
+    if cfg.humans.uses != {"orca"}:
+        return f"the CrowdNav-style reference steps ORCA humans only, not {sorted(cfg.humans.uses)}"
+    if robot_visible and cfg.humans.reactivity < 1:
+        return "the CrowdNav-style reference has every human see a visible robot (humans.reactivity 1)"
+    return None
+
+
 class CrowdSimReference:
     """One CrowdNav episode at a time, stepped as CrowdSim does (Python objects, per-human RVO2)."""
 
@@ -63,14 +73,11 @@ class CrowdSimReference:
 
         self._pyrvo = pyrvo
         self.cfg = config or CrowdNavConfig()
-        humans = self.cfg.humans
-        if humans.uses != {"orca"}:
-            raise ValueError(f"the CrowdNav-style reference steps ORCA humans only, not {sorted(humans.uses)}")
-        if robot_visible and humans.reactivity < 1:
-            raise ValueError("the CrowdNav-style reference has every human see a visible robot (humans.reactivity 1)")
+        if (why := unsupported(self.cfg, robot_visible)) is not None:
+            raise ValueError(why)
         self.num_humans, self.scenario, self.robot_visible = num_humans, scenario, robot_visible
         self.polygons = [[tuple(map(float, v)) for v in polygon] for polygon in self.cfg.scene.obstacles]
-        starts, ends = ObstacleSet(self.cfg.scene.obstacles).edges() if self.polygons else ((), ())
+        starts, ends = ObstacleSet(self.cfg.scene.obstacles).edges()
         self.edges = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in zip(starts, ends, strict=True)]
         self._sims: list = []
 
