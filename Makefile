@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels full-schedule obstacle-policy corridor-sarl certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels fifteen-async-levels full-schedule obstacle-policy corridor-sarl certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
 
 install: $(STAMP)
 
@@ -188,6 +188,14 @@ fifteen: $(STAMP)
 fifteen-levels: $(STAMP)
 	$(MAKE) fifteen FIFTEEN_NAME=levels FIFTEEN_RUNS=outputs/fifteen_levels \
 		FIFTEEN_ARGS="train.parallel_levels=true train.total_frames=1300000 train.eps_fraction=0.23"
+
+# The third 15-minute recipe (fixed before its runs): the 60-minute runs' own (the default 4.8M schedule, the
+# levels' updates at once), stopped at 15 minutes. In their first 15 minutes (train_log.csv.gz of
+# async_levels_60min_seed{3,4,6,8,9}) four of those five runs validated at >= 0.95 (0.959, 0.982, 0.979, 0.969;
+# seed 6, at 1,082 frames/s, 0.857), where the fitted schedules' quicker lr decay reached 0.89-0.95.
+fifteen-async-levels: $(STAMP)
+	$(MAKE) fifteen FIFTEEN_NAME=async_levels FIFTEEN_RUNS=outputs/fifteen_async_levels \
+		FIFTEEN_ARGS="train.parallel_levels=true"
 
 # SG-HDRL on a unicycle robot (issue 27): the default recipe and budget, shipped beside the holonomic
 # checkpoints; then the kinematics table: every method on every kinematics it can drive.
