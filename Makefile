@@ -113,7 +113,8 @@ alpha: $(STAMP)
 
 # The whole 4.8M-frame schedule inside the 60-minute budget (issue 29 item 2): the default recipe on both
 # cores with the levels' gradient steps at once (train.collector=async train.parallel_levels=true), a seed
-# no run has used; best.pt (the selection rule) on the 500 test episodes, the run's log and config kept, and
+# no run has used; best.pt (the selection rule) on the 500 test episodes, the run's log, config and best.pt
+# kept beside that evaluation (so that it can be shipped: the runs under outputs/ die with the machine), and
 # which validation the rule and success alone pick from that log.
 FULL_SEED ?= 6
 FULL_RUNS ?= outputs/full_schedule
@@ -124,6 +125,7 @@ full-schedule: $(STAMP)
 	$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$$run/best.pt env.num_humans=5 \
 		eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=$$res && \
 	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml && \
+	cp $$run/best.pt $$res/best.pt && \
 	$(PY) -m sgnav.report pick $$res/train_log.csv.gz --margin 0.005 --out $$res/pick  # train.select_margin
 
 # SG-HDRL trained among the pillars reading the obstacle points as static humans (issue 26: a learned
