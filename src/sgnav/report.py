@@ -17,7 +17,7 @@
         [--out experiments/results]
     python -m sgnav.report obstacles [--scene corridor ...] [--episodes 500] [--out experiments/results]
     python -m sgnav.report bench [--results experiments/results/bench]
-    python -m sgnav.report pick RUN_OR_CURVE [...] --margin 0.005 --out DIR
+    python -m sgnav.report pick RUN_OR_CURVE [...] --margin 0.005 [--minutes 15] --out DIR
     python -m sgnav.report subgoals --policy sg_hdrl=CKPT [--policy sg_hdrl=CKPT2 --label A --label B] --out DIR
     python -m sgnav.report compare --group LABEL EVAL [EVAL ...] --group LABEL2 EVAL ... --out DIR
 
@@ -86,12 +86,21 @@ def index(text: str) -> int:
 
 def radius(text: str) -> float:
     """An argparse type: a length in m, > 0."""
+    return _positive(text, "a length in m", "m")
+
+
+def duration_min(text: str) -> float:
+    """An argparse type: a duration in minutes, > 0."""
+    return _positive(text, "a duration in minutes", "min")
+
+
+def _positive(text: str, what: str, unit: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a length in m, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
     if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0 m, got {value}")
+        raise argparse.ArgumentTypeError(f"must be > 0 {unit}, got {value}")
     return value
 
 
@@ -227,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("pick", "what the selection rule and success alone pick among recorded validations", overrides=False)
     p.add_argument("sources", nargs="+", type=Path, help="run folders, training logs or select-best learning_curve.csv")
     p.add_argument("--margin", type=float, required=True, help="the rule's success margin (train.select_margin)")
+    p.add_argument(
+        "--minutes", type=duration_min, default=None, help="only the validations of each run's first MINUTES (wall_min)"
+    )
     p.add_argument("--out", type=Path, required=True)
     p = add("subgoals", "how often the high level picks each subgoal on the test episodes", policies="many")
     p.add_argument("--label", action="append", default=None, help="one per --policy (default: NAME or CHECKPOINT)")
@@ -523,7 +535,7 @@ def run(args: argparse.Namespace) -> list[Path]:
     elif args.command == "pick":
         from sgnav.eval.learning_curve import picks, picks_markdown
 
-        results = [picks(src, args.margin) for src in args.sources]
+        results = [picks(src, args.margin, args.minutes) for src in args.sources]
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "picks.json").write_text(json.dumps(results, indent=2) + "\n")
         command = "python -m sgnav.report " + shlex.join(args.argv)

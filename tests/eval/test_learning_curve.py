@@ -50,3 +50,35 @@ def test_the_report_writes_both_picks_and_its_command(tmp_path):
     main(["pick", str(tmp_path / "learning_curve.csv"), "--margin", "0.005", "--out", str(tmp_path / "out")])
     md = (tmp_path / "out" / "picks.md").read_text()
     assert "| 5 | 0.3M, 0.993, 11.00 | 0.4M, 0.996, 11.50 |" in md and "--margin 0.005" in md
+
+
+def test_a_cutoff_in_minutes_picks_among_the_first_validations_only(tmp_path):
+    (tmp_path / "learning_curve.csv").write_text(CURVE)
+    # wall_min <= 3.0: 100k, 200k, 300k; within 0.005 of 0.996 the quickest is 300k, the best alone 200k
+    got = picks(tmp_path / "learning_curve.csv", 0.005, minutes=3.0)
+    assert got["validations"] == 3 and got["minutes"] == 3.0
+    assert got["rule"]["frames"] == 300000 and got["success_alone"]["frames"] == 200000
+    assert picks(tmp_path / "learning_curve.csv", 0.005, minutes=2.5)["rule"]["frames"] == 200000
+    with pytest.raises(ValueError, match="within its first 0.5 minutes"):
+        picks(tmp_path / "learning_curve.csv", 0.005, minutes=0.5)
+    with pytest.raises(ValueError, match="positive"):
+        recorded_validations(tmp_path / "learning_curve.csv", minutes=0.0)
+    rows = [{"frames": 256, "val_success": 0.9}]  # a log row without its wall_min
+    write_log(tmp_path / "log.csv.gz", rows)
+    with pytest.raises(ValueError, match="no wall_min"):
+        recorded_validations(tmp_path, minutes=15)
+    main(
+        [
+            "pick",
+            str(tmp_path / "learning_curve.csv"),
+            "--margin",
+            "0.005",
+            "--minutes",
+            "3",
+            "--out",
+            str(tmp_path / "o"),
+        ]
+    )
+    assert "`, first 3 min | 3 | 0.3M, 0.993, 11.00 | 0.2M, 0.996, 12.00 |" in (tmp_path / "o" / "picks.md").read_text()
+    with pytest.raises(SystemExit):
+        main(["pick", str(tmp_path / "learning_curve.csv"), "--margin", "0.005", "--minutes", "-1", "--out", "x"])

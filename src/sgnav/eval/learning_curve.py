@@ -124,30 +124,45 @@ def curve_figure(rows: list[dict], episodes: str = "test") -> Figure:
     return fig
 
 
-def recorded_validations(path: str | Path) -> list[Validation]:
+def recorded_validations(path: str | Path, minutes: float | None = None) -> list[Validation]:
     """The validations a file records: a validation curve (``select-best``'s ``learning_curve.csv``) or a
-    training log (its rows with ``val_success``; time to goal NaN where the log predates it)."""
+    training log (its rows with ``val_success``; time to goal NaN where the log predates it). With
+    ``minutes``, only those recorded within the run's first ``minutes`` of wall-clock time (``wall_min``
+    at most ``minutes``): what a shorter budget would have had to choose from."""
     path = Path(path)
+    if minutes is not None and not minutes > 0:
+        raise ValueError(f"minutes must be positive, got {minutes}")
     if path.suffix == ".csv" and not path.name.startswith("log"):
         with path.open() as f:
             rows = list(csv.DictReader(f))
         if not rows or "success_rate" not in rows[0]:
             raise ValueError(f"{path}: not a validation curve (no success_rate column)")
+        rows = [r for r in rows if _within(r, minutes, path)]
         return [Validation(int(r["frames"]), float(r["success_rate"]), _time(r["time_to_goal_mean"])) for r in rows]
-    rows = [r for r in read_rows(find_log(path)) if r.get("val_success")]
+    rows = [r for r in read_rows(find_log(path)) if r.get("val_success") and _within(r, minutes, path)]
     return [Validation(int(r["frames"]), float(r["val_success"]), _time(r.get("val_time_to_goal"))) for r in rows]
+
+
+def _within(row: dict, minutes: float | None, path: Path) -> bool:
+    if minutes is None:
+        return True
+    if not row.get("wall_min"):
+        raise ValueError(f"{path}: a row at {row.get('frames')} frames records no wall_min, so no cutoff in minutes")
+    return float(row["wall_min"]) <= minutes
 
 
 def _time(cell: str | None) -> float:
     return float(cell) if cell else math.nan
 
 
-def picks(path: str | Path, margin: float) -> dict:
+def picks(path: str | Path, margin: float, minutes: float | None = None) -> dict:
     """What the rule (:func:`sgnav.selection.pick`, ``margin``) and success alone (the rule before it:
-    the highest success, the latest of ties) pick among the validations ``path`` records."""
-    vals = recorded_validations(path)
+    the highest success, the latest of ties) pick among the validations ``path`` records (with
+    ``minutes``, among those of the run's first ``minutes``)."""
+    vals = recorded_validations(path, minutes)
     if not vals:
-        raise ValueError(f"{path}: no validations recorded")
+        within = "" if minutes is None else f" within its first {minutes:g} minutes"
+        raise ValueError(f"{path}: no validations recorded{within}")
     rule = vals[pick(vals, margin)]
     top = max(v.success for v in vals)
     older = [v for v in vals if v.success == top][-1]
@@ -155,6 +170,7 @@ def picks(path: str | Path, margin: float) -> dict:
         "source": str(path),
         "validations": len(vals),
         "margin": margin,
+        "minutes": minutes,
         "rule": rule._asdict(),
         "success_alone": older._asdict(),
     }
@@ -167,9 +183,10 @@ def picks_markdown(results: list[dict]) -> str:
         "|---|---|---|---|",
     ]
     for r in results:
+        source = f"`{r['source']}`" + ("" if r.get("minutes") is None else f", first {r['minutes']:g} min")
         cells = [
             f"{v['frames'] / 1e6:.1f}M, {v['success']:.3f}, {v['time_to_goal']:.2f}"
             for v in (r["rule"], r["success_alone"])
         ]
-        lines.append(f"| `{r['source']}` | {r['validations']} | {cells[0]} | {cells[1]} |")
+        lines.append(f"| {source} | {r['validations']} | {cells[0]} | {cells[1]} |")
     return "\n".join(lines) + "\n"
