@@ -194,7 +194,8 @@ fifteen-levels: $(STAMP)
 # The third 15-minute recipe (fixed before its runs): the 60-minute runs' own (the default 4.8M schedule, the
 # levels' updates at once), stopped at 15 minutes. In their first 15 minutes (train_log.csv.gz of
 # async_levels_60min_seed{3,4,6,8,9}) four of those five runs validated at >= 0.95 (0.959, 0.982, 0.979, 0.969;
-# seed 6, at 1,082 frames/s, 0.857), where the fitted schedules' quicker lr decay reached 0.89-0.95.
+# seed 6, at 1,082 frames/s, 0.857; sg_hdrl_schedule/first_15min_picks, report pick --minutes 15), where the
+# fitted schedules' quicker lr decay reached 0.89-0.95.
 fifteen-async-levels: $(STAMP)
 	$(MAKE) fifteen FIFTEEN_NAME=async_levels FIFTEEN_RUNS=outputs/fifteen_async_levels \
 		FIFTEEN_ARGS="train.parallel_levels=true"
