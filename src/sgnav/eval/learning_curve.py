@@ -137,18 +137,19 @@ def recorded_validations(path: str | Path, minutes: float | None = None) -> list
             rows = list(csv.DictReader(f))
         if not rows or "success_rate" not in rows[0]:
             raise ValueError(f"{path}: not a validation curve (no success_rate column)")
-        rows = [r for r in rows if _within(r, minutes, path)]
-        return [Validation(int(r["frames"]), float(r["success_rate"]), _time(r["time_to_goal_mean"])) for r in rows]
-    rows = [r for r in read_rows(find_log(path)) if r.get("val_success") and _within(r, minutes, path)]
-    return [Validation(int(r["frames"]), float(r["val_success"]), _time(r.get("val_time_to_goal"))) for r in rows]
+        success, time_to_goal = "success_rate", "time_to_goal_mean"
+    else:
+        rows = [r for r in read_rows(find_log(path)) if r.get("val_success")]
+        success, time_to_goal = "val_success", "val_time_to_goal"
+    if minutes is not None:
+        rows = [r for r in rows if _wall_min(r, path) <= minutes]
+    return [Validation(int(r["frames"]), float(r[success]), _time(r.get(time_to_goal))) for r in rows]
 
 
-def _within(row: dict, minutes: float | None, path: Path) -> bool:
-    if minutes is None:
-        return True
+def _wall_min(row: dict, path: Path) -> float:
     if not row.get("wall_min"):
         raise ValueError(f"{path}: a row at {row.get('frames')} frames records no wall_min, so no cutoff in minutes")
-    return float(row["wall_min"]) <= minutes
+    return float(row["wall_min"])
 
 
 def _time(cell: str | None) -> float:
