@@ -196,8 +196,11 @@ fifteen-levels: $(STAMP)
 # async_levels_60min_seed{3,4,6,8,9}) four of those five runs validated at >= 0.95 (0.959, 0.982, 0.979, 0.969;
 # seed 6, at 1,082 frames/s, 0.857; sg_hdrl_schedule/first_15min_picks, report pick --minutes 15), where the
 # fitted schedules' quicker lr decay reached 0.89-0.95.
+# The rerun (fixed in its commit before the runs): the same recipe and seeds 0-2 on a machine that collects
+# 2,000-2,150 frames/s (as the 60-minute runs of seeds 0-2 again did), under its own name, FIFTEEN_ASYNC_NAME=async_levels_rerun.
+FIFTEEN_ASYNC_NAME ?= async_levels
 fifteen-async-levels: $(STAMP)
-	$(MAKE) fifteen FIFTEEN_NAME=async_levels FIFTEEN_RUNS=outputs/fifteen_async_levels \
+	$(MAKE) fifteen FIFTEEN_NAME=$(FIFTEEN_ASYNC_NAME) FIFTEEN_RUNS=outputs/fifteen_$(FIFTEEN_ASYNC_NAME) \
 		FIFTEEN_ARGS="train.parallel_levels=true"
 
 # SG-HDRL on a unicycle robot (issue 27): the default recipe and budget, shipped beside the holonomic
