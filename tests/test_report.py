@@ -20,6 +20,7 @@ from sgnav.runlog import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 SG_HDRL = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5.pt"
+SG_HDRL_PAPER_HP = ROOT / "experiments" / "checkpoints" / "sg_hdrl_circle5_paperhp.pt"
 
 
 def test_demo_cli_writes_table_figures_and_gif(tmp_path):
@@ -79,18 +80,24 @@ def test_select_best_validates_snapshots_on_val_seeds_and_copies_the_chosen_one(
     for frames in (1, 2):  # the same policy twice: a tie, so the later one is chosen
         shutil.copyfile(SG_HDRL, snaps / f"frames_{frames:09d}.pt")
     out = tmp_path / "sel"
-    with pytest.raises(ValueError, match="give the margin"):  # the shipped run predates train.select_margin
-        main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--out", str(out)])
-    main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--margin", "0.005", "--out", str(out)])
+    main(["select-best", str(tmp_path / "run"), "--episodes", "3", "--out", str(out)])
     selection = json.loads((out / "selection.json").read_text())
     assert selection["snapshot"] == "frames_000000002.pt" and selection["val_episodes"] == 3
-    assert selection["select_margin"] == 0.005
+    assert selection["select_margin"] == 0.005  # the run's own train.select_margin
     assert (out / "best.pt").read_bytes() == SG_HDRL.read_bytes()
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
     assert len(rows) == 2 and rows[0]["success_rate"] == rows[1]["success_rate"]
     assert float(rows[1]["success_rate"]) == selection["success_rate"]
     with pytest.raises(ValueError, match="test starts at 1000"):
         main(["select-best", str(tmp_path / "run"), "--episodes", "1001", "--out", str(out)])
+    old = tmp_path / "old" / "snapshots"
+    old.mkdir(parents=True)
+    shutil.copyfile(SG_HDRL_PAPER_HP, old / "frames_000000001.pt")  # a run that predates train.select_margin
+    old_sel = ["select-best", str(tmp_path / "old"), "--episodes", "3", "--out", str(tmp_path / "old_sel")]
+    with pytest.raises(ValueError, match="give the margin"):
+        main(old_sel)
+    main([*old_sel, "--margin", "0.01"])
+    assert json.loads((tmp_path / "old_sel" / "selection.json").read_text())["select_margin"] == 0.01
 
 
 def _train_log(seed: int) -> Path:

@@ -1,16 +1,38 @@
 env:
   scenario: circle_crossing
+  condition: circle
   num_humans: 5
+  num_humans_min: null
   robot_visible: false
   time_step: 0.25
   time_limit: 25.0
   robot_radius: 0.3
   robot_v_pref: 1.0
+  robot:
+    kinematics: holonomic
+    rotation_limit: 1.0471975511965976
+    wheel_base: 0.7
+  sensor:
+    fov: 6.283185307179586
+    range: null
+    occlusion: false
+    position_noise: 0.0
+    velocity_noise: 0.0
+    dropout: 0.0
+    lidar:
+      beams: 0
+      fov: 6.283185307179586
+      range: 10.0
+      noise: 0.0
+      dropout: 0.0
   human_radius: 0.3
   human_v_pref: 1.0
   circle_radius: 4.0
   square_width: 10.0
+  passage_width: 3.0
   discomfort_dist: 0.2
+  obstacles: []
+  obstacle_points: 0
   reward:
     success: 10.0
     collision: -2.5
@@ -20,6 +42,7 @@ env:
     max_neighbors: 10
     time_horizon: 5.0
     radius_margin: 0.01
+    time_horizon_obst: 5.0
   diversity:
     mode: none
     v_pref:
@@ -42,9 +65,55 @@ env:
       std: 0.0
       low: 10.0
       high: 10.0
+    sfm:
+      relaxation_time: null
+      social_factor: null
+      obstacle_factor: null
+    hsfm:
+      mass: null
+      tau: null
+      a: null
+      b: null
+  humans:
+    model: orca
+    mixture:
+      orca: 1.0
+      sfm: 0.0
+      linear: 0.0
+      static: 0.0
+      hsfm: 0.0
+    reactivity: 1.0
+    sfm:
+      relaxation_time: 0.5
+      goal_threshold: 0.2
+      social_factor: 5.1
+      lambda_importance: 2.0
+      gamma: 0.35
+      'n': 2.0
+      n_prime: 3.0
+      obstacle_factor: 10.0
+      obstacle_sigma: 0.2
+      obstacle_threshold: 3.0
+      resolution: 10.0
+      stop_distance: 0.5
+    hsfm:
+      mass: 75.0
+      tau: 0.5
+      a: 2000.0
+      b: 0.08
+      a_wall: 2000.0
+      b_wall: 0.08
+      k1: 120000.0
+      k2: 240000.0
+      k_o: 1.0
+      k_d: 500.0
+      alpha: 3.0
+      k_lambda: 0.1
+      max_substep: 0.01
 policy:
   name: sg_hdrl
   safety_space: null
+  obstacle_nodes: null
   history: 3
   option_period: 2
   subgoal_distance: 2.0
@@ -68,12 +137,12 @@ logger:
 seed: 0
 device: cpu
 train:
-  out: /work/runs/h_s0
+  out: outputs/full_schedule/seed0
   resume: null
   save_buffers: false
   time_budget_min: 60
   total_frames: 4800000
-  collector: sync
+  collector: async
   num_envs: 32
   steps_per_batch: 4
   buffer_size: 200000
@@ -96,9 +165,12 @@ train:
   eps_end: 0.1
   eps_fraction: 0.0625
   val_interval_frames: 100000
-  val_episodes: 200
+  val_episodes: 1000
+  select_margin: 0.005
   success_window: 200
   threads: 1
+  val_threads: null
+  parallel_levels: true
   snapshots: true
   progress: true
   imitation:
@@ -116,3 +188,4 @@ train:
     updates_per_batch: 32
     target_update_frames: 2500
     val_interval_frames: 50000
+    val_episodes: 200

@@ -65,6 +65,15 @@ env:
       std: 0.0
       low: 10.0
       high: 10.0
+    sfm:
+      relaxation_time: null
+      social_factor: null
+      obstacle_factor: null
+    hsfm:
+      mass: null
+      tau: null
+      a: null
+      b: null
   humans:
     model: orca
     mixture:
@@ -104,6 +113,7 @@ env:
 policy:
   name: sg_hdrl
   safety_space: null
+  obstacle_nodes: null
   history: 3
   option_period: 2
   subgoal_distance: 2.0
