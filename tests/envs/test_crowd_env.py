@@ -11,9 +11,11 @@ from torchrl.envs import TransformedEnv, check_env_specs
 from sgnav.bench import TorchRLPath
 from sgnav.envs import CrowdNavEnv, human_history
 from sgnav.sim.config import CrowdNavConfig
+from sgnav.sim.drive import DriveConfig
 from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import ScenarioConfig
+from sgnav.sim.sensor import SensorConfig
 
 from .test_transforms import WALLS
 
@@ -359,3 +361,21 @@ def test_the_lean_step_gives_torchrls_outputs(kwargs, monkeypatch):
     assert torch.equal(lean.step(td)["next", "note"], torch.full((3, 1), 7.0))
     with pytest.raises(RuntimeError, match="batch"):
         lean.step(td_lean[:2].clone())
+
+
+def test_a_sensed_unicycle_step_reports_the_true_humans_and_the_heading_of_the_state():
+    # The compiled step hands the env the humans' true states and writes the heading itself: both must be
+    # the state's after the step, and the true states a tensor of their own.
+    sensor = SensorConfig(fov=2.0, range=4.0, position_noise=0.1, dropout=0.2)
+    env = CrowdNavEnv(3, 5, seed=1000, config=CrowdNavConfig(robot=DriveConfig("unicycle"), sensor=sensor))
+    td = env.reset()
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(30):
+        td["action"] = torch.randint(81, (3,), generator=gen)
+        out, td = env.step_and_maybe_reset(td)
+        nxt = out["next"]
+        running = ~nxt["done"].squeeze(-1)
+        torch.testing.assert_close(nxt["human_states_true"][running], env.sim.true_humans(torch.float32)[running])
+        torch.testing.assert_close(nxt["robot_state"][running, 8], env.sim.robot_heading[running].float())
+        assert nxt["human_states_true"].data_ptr() != nxt["human_states"].data_ptr()
+        assert not torch.equal(nxt["human_states_true"], nxt["human_states"])  # the noise and dropout

@@ -163,15 +163,21 @@ class CrowdNavEnv(EnvBase):
         return self._seed_offset + self._episodes_started
 
     def _output(
-        self, robot_state: torch.Tensor, human_states: torch.Tensor, human_mask: torch.Tensor, **rest: torch.Tensor
+        self,
+        robot_state: torch.Tensor,
+        human_states: torch.Tensor,
+        human_mask: torch.Tensor,
+        true_humans: torch.Tensor | None = None,
+        **rest: torch.Tensor,
     ) -> TensorDict:
-        """The env's output with the running episodes' seeds; ``rest`` adds d_min, outcome, collision_obstacle,
+        """The env's output with the running episodes' seeds; ``true_humans`` the humans' true states where the
+        step already has them (else read from the state); ``rest`` adds d_min, outcome, collision_obstacle,
         done flags, reward."""
         if self.cfg.obstacle_points:
             points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
         if self.sim.partial_view:
-            rest["human_states_true"] = self.sim.true_humans(self.dtype)
+            rest["human_states_true"] = self.sim.true_humans(self.dtype) if true_humans is None else true_humans
         if self.sim.padded:
             rest["human_present"] = self.sim.human_present.clone()
         if self.cfg.sensor.lidar.beams:
@@ -300,6 +306,7 @@ class CrowdNavEnv(EnvBase):
             res.robot_state,
             res.human_states,
             res.human_mask,
+            res.human_states_true,
             d_min=res.d_min,
             outcome=res.outcome,
             collision_obstacle=res.collision_obstacle,

@@ -57,7 +57,9 @@ class StepResult:
     obstacle during the step) in the observation dtype, terminated (success or collision), truncated
     (time-out) and done (bool); robot_state [B, 8] (or [B, 9]) and human_states [B, N, 5] as the robot's
     sensor reports them; collision_obstacle [B, 1] (bool: the step's collision touches an obstacle, whether
-    or not also a human); human_mask [B, N] (bool: the human is seen, ``sgnav.sim.sensor``)."""
+    or not also a human); human_mask [B, N] (bool: the human is seen, ``sgnav.sim.sensor``);
+    human_states_true [B, N, 5] the humans' true states where the sensor's differ and the step has them at
+    hand, else None."""
 
     outcome: Tensor
     reward: Tensor
@@ -69,6 +71,7 @@ class StepResult:
     human_states: Tensor
     collision_obstacle: Tensor
     human_mask: Tensor
+    human_states_true: Tensor | None = None
 
 
 def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -485,13 +488,15 @@ class CrowdSim:
             (robot_state, human_states),
             *self._work(),
         )
-        robot_state = torch.from_numpy(robot_state)
-        if self.drive.has_heading:
-            robot_state = torch.cat((robot_state, self.robot_heading.to(dtype).unsqueeze(-1)), dim=-1)
+        if self.drive.has_heading:  # numpy's copy is a few us quicker than torch.cat at batch 1
+            full = np.empty((b, 9), obs_dtype)
+            full[:, :8], full[:, 8] = robot_state, self.robot_heading.numpy()
+            robot_state = full
         arrays = (outcome, reward, d_min, *flags[:3])
-        humans, mask = self.sense(torch.from_numpy(human_states))
-        return StepResult(*(torch.from_numpy(a) for a in arrays), robot_state, humans, torch.from_numpy(flags[3]),
-                          mask)  # fmt: skip
+        true = torch.from_numpy(human_states)
+        humans, mask = self.sense(true)
+        return StepResult(*(torch.from_numpy(a) for a in arrays), torch.from_numpy(robot_state), humans,
+                          torch.from_numpy(flags[3]), mask, None if humans is true else true)  # fmt: skip
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step
