@@ -167,17 +167,16 @@ class CrowdNavEnv(EnvBase):
         robot_state: torch.Tensor,
         human_states: torch.Tensor,
         human_mask: torch.Tensor,
-        true_humans: torch.Tensor | None = None,
+        human_states_true: torch.Tensor,
         **rest: torch.Tensor,
     ) -> TensorDict:
-        """The env's output with the running episodes' seeds; ``true_humans`` the humans' true states where the
-        step already has them (else read from the state); ``rest`` adds d_min, outcome, collision_obstacle,
-        done flags, reward."""
+        """The env's output with the running episodes' seeds; ``human_states_true`` (the states the sensor read)
+        goes in where the sensor's differ; ``rest`` adds d_min, outcome, collision_obstacle, done flags, reward."""
         if self.cfg.obstacle_points:
             points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
         if self.sim.partial_view:
-            rest["human_states_true"] = self.sim.true_humans(self.dtype) if true_humans is None else true_humans
+            rest["human_states_true"] = human_states_true
         if self.sim.padded:
             rest["human_present"] = self.sim.human_present.clone()
         if self.cfg.sensor.lidar.beams:
@@ -198,9 +197,8 @@ class CrowdNavEnv(EnvBase):
 
     def _observation(self, **flags: torch.Tensor) -> TensorDict:
         """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
-        robot_state, human_states, human_mask = self.sim.observation(self.dtype)
         last = {k: v.clone() for k, v in self._last.items()}
-        return self._output(robot_state, human_states, human_mask, **last, **flags)
+        return self._output(*self.sim.observe(self.dtype), **last, **flags)
 
     def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
         if tensordict is not None and "_reset" in tensordict.keys():

@@ -58,8 +58,8 @@ class StepResult:
     (time-out) and done (bool); robot_state [B, 8] (or [B, 9]) and human_states [B, N, 5] as the robot's
     sensor reports them; collision_obstacle [B, 1] (bool: the step's collision touches an obstacle, whether
     or not also a human); human_mask [B, N] (bool: the human is seen, ``sgnav.sim.sensor``);
-    human_states_true [B, N, 5] the humans' true states where the sensor's differ and the step has them at
-    hand, else None."""
+    human_states_true [B, N, 5] the true states the sensor read (human_states itself where it sees every
+    human exactly)."""
 
     outcome: Tensor
     reward: Tensor
@@ -71,7 +71,7 @@ class StepResult:
     human_states: Tensor
     collision_obstacle: Tensor
     human_mask: Tensor
-    human_states_true: Tensor | None = None
+    human_states_true: Tensor
 
 
 def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -330,6 +330,10 @@ class CrowdSim:
     def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor]:
         """``robot_state`` [B, 8] (or [B, 9] with the heading), the sensed ``human_states`` [B, N, 5] in
         ``dtype`` and ``human_mask`` [B, N]."""
+        return self.observe(dtype)[:3]
+
+    def observe(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """``observation`` and the humans' true states [B, N, 5] in ``dtype`` that the sensor read."""
         b = self.num_envs
         robot_state = torch.cat(
             (
@@ -342,7 +346,8 @@ class CrowdSim:
             ),
             dim=-1,
         )
-        return robot_state.to(dtype), *self.sense(self.true_humans(dtype))
+        true = self.true_humans(dtype)
+        return robot_state.to(dtype), *self.sense(true), true
 
     def true_humans(self, dtype: torch.dtype) -> Tensor:
         """The humans' true states [B, N, 5] in ``dtype``: position (2), velocity (2), radius (m, m/s)."""
@@ -496,7 +501,7 @@ class CrowdSim:
         true = torch.from_numpy(human_states)
         humans, mask = self.sense(true)
         return StepResult(*(torch.from_numpy(a) for a in arrays), torch.from_numpy(robot_state), humans,
-                          torch.from_numpy(flags[3]), mask, None if humans is true else true)  # fmt: skip
+                          torch.from_numpy(flags[3]), mask, true)  # fmt: skip
 
     def _step_torch(self, robot_vel: Tensor, dtype: torch.dtype) -> StepResult:
         cfg, dt = self.cfg, self.cfg.time_step
@@ -527,6 +532,6 @@ class CrowdSim:
         truncated = outcome == Outcome.TIMEOUT
         col = (reward.unsqueeze(-1).to(dtype), d_min.unsqueeze(-1).to(dtype))
         hit_wall = (outcome == Outcome.COLLISION) & (wall < 0).unsqueeze(-1)
-        robot_state, humans, mask = self.observation(dtype)
+        robot_state, humans, mask, true = self.observe(dtype)
         return StepResult(outcome, *col, terminated, truncated, terminated | truncated, robot_state, humans, hit_wall,
-                          mask)  # fmt: skip
+                          mask, true)  # fmt: skip
