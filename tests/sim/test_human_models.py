@@ -18,6 +18,7 @@ from sgnav.sim.human_models import (
     LINEAR,
     MODELS,
     ORCA,
+    SALT,
     SFM,
     STATIC,
     HsfmConfig,
@@ -143,6 +144,20 @@ def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
     assert set(np.unique(model)) == {ORCA, LINEAR}
     scenes = generate_scenes("corridor", [7, 8], 5, with_walls("corridor", ScenarioConfig()), humans=cfg)
     np.testing.assert_array_equal(scenes.model, draw_models(np.array([7, 8]), 5, cfg)[0])
+
+
+def test_model_draws_are_numpys_stream_and_a_sure_draw_reads_none():
+    # Human j's model reads uniform j of RandomState([seed, SALT]), whether it sees the robot uniform N + j.
+    cfg = HumanModelConfig(model="mixture", mixture=(0.5, 0.5, 0.0, 0.0, 0.0), reactivity=0.3)
+    model, sees = draw_models(np.array([5, 91]), 4, cfg)
+    for row, seed in enumerate((5, 91)):
+        u = np.random.RandomState([seed, SALT]).random_sample(8)
+        np.testing.assert_array_equal(model[row], np.where(u[:4] < 0.5, ORCA, SFM))
+        np.testing.assert_array_equal(sees[row], u[4:] < 0.3)
+    # One model and a reactivity of 0 or 1 need no uniform: every human the same.
+    for reactivity in (0.0, 1.0):
+        model, sees = draw_models(np.arange(50), 3, HumanModelConfig(model="linear", reactivity=reactivity))
+        assert (model == LINEAR).all() and (sees == (reactivity == 1.0)).all()
 
 
 @pytest.mark.parametrize(

@@ -134,8 +134,9 @@ class HumanModelConfig:
 def draw_models(seeds: np.ndarray, num_humans: int, cfg: HumanModelConfig) -> tuple[np.ndarray, np.ndarray]:
     """Each human's model code [E, N] (int64) and whether it sees the robot [E, N] (bool), episodes ``seeds``."""
     e = len(seeds)
-    u = np.empty((e, 2 * num_humans))
-    if e and num_humans:
+    # Uniforms in [0, 1) decide nothing for one model and a reactivity of 0 or 1: the stream is skipped.
+    u = np.full((e, 2 * num_humans), 0.5)
+    if e and num_humans and (cfg.model == "mixture" or cfg.reactivity not in (0.0, 1.0)):
         keep_torch_threads(salted_uniforms, np.asarray(seeds, dtype=np.int64), SALT, u)
     if cfg.model == "mixture":
         edges = np.cumsum(cfg.mixture)[:-1]

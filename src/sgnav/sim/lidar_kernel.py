@@ -21,7 +21,18 @@ MIN_SCANS_PER_THREAD = 8
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _wrap(angle):
-    return math.atan2(math.sin(angle), math.cos(angle))
+    """``angle`` in (-3 pi, 3 pi) (rad) into (-pi, pi]: a span's margin of a beam absorbs its rounding."""
+    if angle > math.pi:
+        return angle - 2 * math.pi
+    if angle <= -math.pi:
+        return angle + 2 * math.pi
+    return angle
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _bearing(x, y, ch, sh):
+    """The angle of (x, y) from the heading whose (cos, sin) is (``ch``, ``sh``), in [-pi, pi] (rad)."""
+    return math.atan2(y * ch - x * sh, x * ch + y * sh)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -87,6 +98,15 @@ def _spans(centre, half, fov, beams):
     return s1, c1, s2, c2
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _beam(s1, c1, s2, i, beams):
+    """The i-th beam of the loops ``_spans`` gives (``s1`` < ``beams``, so one subtraction wraps it)."""
+    if i >= c1:
+        return s2 + i - c1
+    k = s1 + i
+    return k - beams if k >= beams else k
+
+
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def _scan(robot_pos, heading, human_pos, human_radius, starts, ends, cos_off, sin_off, fov, errors, seed, step, out):
     # Each disc and edge is tested against the beams within its angular span from the robot only: a beam's
@@ -103,9 +123,9 @@ def _scan(robot_pos, heading, human_pos, human_radius, starts, ends, cos_off, si
             s1, c1, s2, c2 = 0, beams, 0, 0  # from inside the disc every beam meets it (at 0)
             if rx * rx + ry * ry - radius * radius > 0:
                 half = math.asin(min(radius / math.sqrt(rx * rx + ry * ry), 1.0))
-                s1, c1, s2, c2 = _spans(_wrap(math.atan2(ry, rx) - h), half, fov, beams)
+                s1, c1, s2, c2 = _spans(_bearing(rx, ry, ch, sh), half, fov, beams)
             for i in range(c1 + c2):
-                k = (s1 + i) % beams if i < c1 else s2 + i - c1
+                k = _beam(s1, c1, s2, i, beams)
                 dx, dy = _direction(ch, sh, cos_off, sin_off, k)
                 out[b, k] = min(out[b, k], _disc_hit(dx, dy, rx, ry, radius))
         for e in range(starts.shape[0]):
@@ -114,11 +134,11 @@ def _scan(robot_pos, heading, human_pos, human_radius, starts, ends, cos_off, si
             bx, by = ax + ex, ay + ey
             s1, c1, s2, c2 = 0, beams, 0, 0  # from (nearly) on the edge's line through it, any beam may meet it
             if abs(ax * by - ay * bx) > 1e-9 * math.sqrt(ex * ex + ey * ey):
-                fa = _wrap(math.atan2(ay, ax) - h)
-                span = _wrap(math.atan2(by, bx) - math.atan2(ay, ax))
-                s1, c1, s2, c2 = _spans(_wrap(fa + span / 2), abs(span) / 2, fov, beams)
+                # The edge's angle seen from the robot, from its start's bearing to its end's (signed).
+                span = math.atan2(ax * by - ay * bx, ax * bx + ay * by)
+                s1, c1, s2, c2 = _spans(_wrap(_bearing(ax, ay, ch, sh) + span / 2), abs(span) / 2, fov, beams)
             for i in range(c1 + c2):
-                k = (s1 + i) % beams if i < c1 else s2 + i - c1
+                k = _beam(s1, c1, s2, i, beams)
                 dx, dy = _direction(ch, sh, cos_off, sin_off, k)
                 out[b, k] = min(out[b, k], _segment_hit(dx, dy, ax, ay, ex, ey))
         _returns(b, errors, seed, step, out)

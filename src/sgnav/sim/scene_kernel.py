@@ -5,6 +5,10 @@ then rejection-samples the humans one after another. Here every episode runs tha
 own MT19937 stream, seeded as ``numpy.random.RandomState(seed)`` seeds (``init_genrand``) and read as
 its ``random_sample`` reads (53-bit doubles), so episode ``seed`` is the scene CrowdNav builds for that
 seed, bit for bit, whatever the batch. ``sgnav.sim.scenarios.generate_scenes`` is the entry point.
+
+The stream's functions, and the scenario modules' candidates that read it, are compiled without numba's
+reference counting (``_nrt=False``: they allocate nothing): counting the state arrays in and out of every
+call cost about 20 ns per 32-bit word, twenty times the generator's own work.
 """
 
 from __future__ import annotations
@@ -19,24 +23,34 @@ CIRCLE, SQUARE = 0, 1
 """Scenario codes of :func:`place_humans`."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _seed(mt: np.ndarray, seed: int) -> None:
     """MT19937's ``init_genrand``: what ``RandomState.seed(int)`` does; the next draw twists."""
-    mt[0] = np.uint32(seed & 0xFFFFFFFF)
+    # The previous word stays in a register: reading it back from mt would wait on the store each time.
+    prev = np.uint64(seed & 0xFFFFFFFF)
+    mt[0] = np.uint32(prev)
     for i in range(1, _N):
-        prev = np.uint64(mt[i - 1])
-        mt[i] = np.uint32((np.uint64(1812433253) * (prev ^ (prev >> np.uint64(30))) + np.uint64(i)) & 0xFFFFFFFF)
+        prev = (np.uint64(1812433253) * (prev ^ (prev >> np.uint64(30))) + np.uint64(i)) & np.uint64(0xFFFFFFFF)
+        mt[i] = np.uint32(prev)
 
 
-@numba.njit(cache=True)
+_BY_ARRAY_START = np.empty(_N, np.uint32)
+_seed(_BY_ARRAY_START, 19650218)
+"""``init_by_array`` starts from ``init_genrand(19650218)`` whatever the key: computed once."""
+
+
+@numba.njit(cache=True, _nrt=False)
 def _seed_by_array(mt: np.ndarray, key: np.ndarray) -> None:
     """MT19937's ``init_by_array``: what ``RandomState.seed(array of uint32)`` does."""
-    _seed(mt, 19650218)
+    for i in range(_N):
+        mt[i] = _BY_ARRAY_START[i]
+    mask = np.uint64(0xFFFFFFFF)
     i, j = 1, 0
+    prev = np.uint64(mt[0])
     for _ in range(max(_N, key.shape[0])):
-        prev = np.uint64(mt[i - 1])
-        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1664525))) & 0xFFFFFFFF
-        mt[i] = np.uint32((mixed + np.uint64(key[j]) + np.uint64(j)) & 0xFFFFFFFF)
+        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1664525))) & mask
+        prev = (mixed + np.uint64(key[j]) + np.uint64(j)) & mask
+        mt[i] = np.uint32(prev)
         i, j = i + 1, j + 1
         if i >= _N:
             mt[0] = mt[_N - 1]
@@ -44,9 +58,9 @@ def _seed_by_array(mt: np.ndarray, key: np.ndarray) -> None:
         if j >= key.shape[0]:
             j = 0
     for _ in range(_N - 1):
-        prev = np.uint64(mt[i - 1])
-        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1566083941))) & 0xFFFFFFFF
-        mt[i] = np.uint32((mixed - np.uint64(i)) & 0xFFFFFFFF)
+        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1566083941))) & mask
+        prev = (mixed - np.uint64(i)) & mask
+        mt[i] = np.uint32(prev)
         i += 1
         if i >= _N:
             mt[0] = mt[_N - 1]
@@ -77,17 +91,26 @@ def salted_uniforms(seeds, salt, out):
             out[e, c] = _uniform(mt, at)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _mix(upper, lower, far):
+    y = (upper & _UPPER) | (lower & _LOWER)
+    v = far ^ (y >> np.uint32(1))
+    if y & np.uint32(1):
+        v ^= _MATRIX_A
+    return v
+
+
+@numba.njit(cache=True, _nrt=False)
 def _twist(mt: np.ndarray) -> None:
-    for i in range(_N):
-        y = (mt[i] & _UPPER) | (mt[(i + 1) % _N] & _LOWER)
-        v = mt[(i + _M) % _N] ^ (y >> np.uint32(1))
-        if y & np.uint32(1):
-            v ^= _MATRIX_A
-        mt[i] = v
+    # MT19937's three ranges (the reference's), without a modulo per word.
+    for i in range(_N - _M):
+        mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M])
+    for i in range(_N - _M, _N - 1):
+        mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M - _N])
+    mt[_N - 1] = _mix(mt[_N - 1], mt[0], mt[_M - 1])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _next32(mt: np.ndarray, pos: np.ndarray) -> np.uint32:
     if pos[0] >= _N:
         _twist(mt)
@@ -101,7 +124,7 @@ def _next32(mt: np.ndarray, pos: np.ndarray) -> np.uint32:
     return y
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _uniform(mt: np.ndarray, pos: np.ndarray) -> float:
     """``RandomState.random_sample()``: a 53-bit double in [0, 1)."""
     a = _next32(mt, pos) >> np.uint32(5)
@@ -113,7 +136,7 @@ uniform = _uniform
 """The next draw of a stream (``salted_stream``): a 53-bit double in [0, 1), as ``random_sample``."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def clear_of(px, py, ax, ay, radius, k, r, discomfort) -> bool:
     """Whether (px, py) keeps CrowdNav's distance from the points a[0..k) of radii ``radius``."""
     for j in range(k):

@@ -22,7 +22,7 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return (((-end, 0.0), (-gap, 0.0)), ((gap, 0.0), (end, 0.0)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def candidate(mt, at, g):
     """One human's candidate (start x, start y, goal x, goal y) (m)."""
     lo, hi = g[PASSAGE_WIDTH] / 2, g[CIRCLE_RADIUS]

@@ -21,7 +21,7 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return ()
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def candidate(mt, at, g):
     """One human's candidate (start x, start y, goal x, goal y) (m)."""
     half, r = g[PASSAGE_WIDTH] / 2, g[CIRCLE_RADIUS]

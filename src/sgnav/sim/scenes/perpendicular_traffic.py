@@ -20,7 +20,7 @@ def walls(g: Geometry) -> tuple[Polygon, ...]:
     return ()
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def candidate(mt, at, g):
     """One human's candidate (start x, start y, goal x, goal y) (m)."""
     side = 1.0 if uniform(mt, at) < 0.5 else -1.0

@@ -51,7 +51,7 @@ def edge_arrays(polygons: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray, in
     return np.array(edges).reshape(-1, 4), np.array(owner, dtype=np.int64), closed
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _blocked(px, py, margin, edges, owner, inside):
     """Whether (px, py) lies inside a polygon or closer than ``margin`` to an obstacle edge."""
     inside[:] = False
