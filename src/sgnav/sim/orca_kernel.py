@@ -135,55 +135,67 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, n_obst, begin, speed, eps, out, 
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _obstacle_neighbors(px, py, range_sq, point, nxt, node_vertex, node_left, node_right, stack, ob_d, ob_v):
+def _obstacle_neighbors(px, py, range_sq, point, nxt, node_vertex, node_left, node_right, work, ob_d, ob_v):
     """RVO2's ``queryObstacleTreeRecursive`` with ``insertObstacleNeighbor``: the edges (start vertices in
     ``ob_v``) within ``range_sq`` that face the agent, nearest first, ties in the tree's order; their count.
 
-    The recursion runs on ``stack`` (node * 2 + phase: 0 before the near side, 1 after it)."""
-    if node_vertex.shape[0] == 0:
+    The recursion as two passes over the nodes (as ``sgnav.sim.orca`` does it with masks). The first
+    computes, for every node, RVO2's side of its edge, squared distance to its line and to the edge, with
+    no branch on them. The second walks the nodes in preorder, where a parent comes before its children:
+    a node is visited when its parent is and it lies on the side the parent's edge has the agent on, or
+    the parent's line is in range; its place in the recursion's order is its subtree's first place plus
+    the size of its near subtree. ``work`` [3V + 2]: each node's first place (-1: not visited) and subtree
+    size (V + 1 each, the last for a missing child), then the place of each edge found; ``ob_d`` [4V]: the
+    edges' distances, then the three per node."""
+    nodes = node_vertex.shape[0]
+    if nodes == 0:
         return 0
-    count = 0
-    stack[0] = 0
-    top = 1
-    while top > 0:
-        top -= 1
-        code = stack[top]
-        node = code >> 1
+    side, line, edge = nodes, 2 * nodes, 3 * nodes
+    for node in range(nodes):
         v = node_vertex[node]
         w = nxt[v]
         ax, ay, bx, by = point[v, 0], point[v, 1], point[w, 0], point[w, 1]
         left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)
-        if (code & 1) == 0:
-            stack[top] = code | 1
-            top += 1
-            child = node_left[node] if left_of >= ZERO else node_right[node]
-            if child >= 0:
-                stack[top] = child << 1
-                top += 1
-            continue
         ex, ey = bx - ax, by - ay
-        if left_of * left_of / (ex * ex + ey * ey) >= range_sq:
+        r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+        qx = px - ax if r < ZERO else (px - bx if r > ONE else px - (ax + r * ex))
+        qy = py - ay if r < ZERO else (py - by if r > ONE else py - (ay + r * ey))
+        ob_d[side + node] = left_of
+        ob_d[line + node] = left_of * left_of / (ex * ex + ey * ey)
+        ob_d[edge + node] = qx * qx + qy * qy
+        work[node] = -1
+    stride = nodes + 1  # one more entry each for a missing child, so that no branch depends on the agent's side
+    work[0], work[stride] = 0, nodes
+    count = 0
+    for node in range(nodes):
+        first = work[node]
+        left, right, total = node_left[node], node_right[node], work[stride + node]
+        size_left = (right - left if right >= 0 else total - 1) if left >= 0 else 0
+        left_of = ob_d[side + node]
+        on_left = left_of >= ZERO
+        near = left if on_left else right
+        far = right if on_left else left
+        size_near = size_left if on_left else total - 1 - size_left
+        in_range = not ob_d[line + node] >= range_sq
+        # An unvisited node's children are not visited either (-1).
+        near_at = near if near >= 0 else nodes
+        far_at = far if far >= 0 else nodes
+        work[near_at], work[stride + near_at] = first, size_near
+        work[far_at] = first + size_near + 1 if (in_range and first >= 0) else -1
+        work[stride + far_at] = total - 1 - size_near
+        dist_sq = ob_d[edge + node]
+        if not (first >= 0 and in_range and left_of < ZERO and dist_sq < range_sq):
             continue
-        if left_of < ZERO:
-            r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
-            if r < ZERO:
-                qx, qy = px - ax, py - ay
-            elif r > ONE:
-                qx, qy = px - bx, py - by
-            else:
-                qx, qy = px - (ax + r * ex), py - (ay + r * ey)
-            dist_sq = qx * qx + qy * qy
-            if dist_sq < range_sq:
-                slot = count
-                count += 1
-                while slot != 0 and dist_sq < ob_d[slot - 1]:
-                    ob_d[slot], ob_v[slot] = ob_d[slot - 1], ob_v[slot - 1]
-                    slot -= 1
-                ob_d[slot], ob_v[slot] = dist_sq, v
-        child = node_right[node] if left_of >= ZERO else node_left[node]
-        if child >= 0:
-            stack[top] = child << 1
-            top += 1
+        place = first + size_near
+        slot = count
+        count += 1
+        while slot != 0 and (
+            dist_sq < ob_d[slot - 1] or (dist_sq == ob_d[slot - 1] and place < work[2 * stride + slot - 1])
+        ):
+            ob_d[slot], ob_v[slot] = ob_d[slot - 1], ob_v[slot - 1]
+            work[2 * stride + slot] = work[2 * stride + slot - 1]
+            slot -= 1
+        ob_d[slot], ob_v[slot], work[2 * stride + slot] = dist_sq, node_vertex[node], place
     return count
 
 
@@ -319,7 +331,7 @@ def _obstacle_lines(px, py, vx, vy, r, inv_tho, eps, obst, ob_v, count, ptx, pty
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def agent_velocity(
     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx, nb_dsq, lines,
-    proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
+    proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, query,
 ):  # fmt: skip
     """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch.
 
@@ -332,7 +344,7 @@ def agent_velocity(
     n_obst = 0
     if obst[5].shape[0] > 0:
         found = _obstacle_neighbors(
-            px, py, obst_range_sq[s, i], obst[0], obst[3], obst[5], obst[6], obst[7], stack, ob_d, ob_v
+            px, py, obst_range_sq[s, i], obst[0], obst[3], obst[5], obst[6], obst[7], query, ob_d, ob_v
         )
         n_obst = _obstacle_lines(px, py, vx, vy, r, inv_tho[s, i], eps, obst, ob_v, found, ptx, pty, ldx, ldy)
     # RVO2 keeps the k nearest agents strictly within neighbor_dist, nearest first, by insertion with
@@ -435,11 +447,11 @@ def scratch(chunks: int, agents: int, k: int, dtype: np.dtype, vertices: int = 0
 
 
 def obstacle_scratch(chunks: int, vertices: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
-    """Working arrays of the obstacle search: (distances [C, V], edges [C, V], traversal stack [C, 2V + 2])."""
+    """Working arrays of the obstacle search: (distances [C, 4V], edges [C, V], the query's nodes [C, 3V + 2])."""
     return (
-        np.empty((chunks, vertices + PAD), dtype),
+        np.empty((chunks, 4 * vertices + PAD), dtype),
         np.empty((chunks, vertices + PAD), np.int64),
-        np.empty((chunks, 2 * vertices + 2 + PAD), np.int64),
+        np.empty((chunks, 3 * vertices + 2 + PAD), np.int64),
     )
 
 
@@ -456,13 +468,13 @@ def _scenes(
 ):  # fmt: skip
     """ORCA velocities of every agent of scenes [lo, hi) into ``new_vel``, with the working arrays ``work[:][c]``."""
     nb_idx, nb_dsq, lines, proj, out = work[0][c], work[1][c], work[2][c], work[3][c], work[4][c]
-    cand_d, cand_j, ob_d, ob_v, stack = work[5][c], work[6][c], work[7][c], work[8][c], work[9][c]
+    cand_d, cand_j, ob_d, ob_v, query = work[5][c], work[6][c], work[7][c], work[8][c], work[9][c]
     n = pos.shape[1]
     for s in range(lo, hi):
         for i in range(n):
             agent_velocity(
                 pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees, use_sees, k, eps, s, i, n, out, nb_idx,
-                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, stack,
+                nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq, ob_d, ob_v, query,
             )  # fmt: skip
             new_vel[s, i, 0] = out[0]
             new_vel[s, i, 1] = out[1]

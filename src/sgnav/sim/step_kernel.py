@@ -49,7 +49,7 @@ def _scene_steps(
     eps = f32(1e-5)
     one = f32(1.0)
     no_mask = work[15]
-    ob_d, ob_v, stack = work[16][c], work[17][c], work[18][c]
+    ob_d, ob_v, query = work[16][c], work[17][c], work[18][c]
     obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26])
     inv_tho, obst_range_sq, edges = work[27], work[28], work[29]
     sfm_p, sfm_points, sees, everyone, hsfm_p = models
@@ -89,7 +89,7 @@ def _scene_steps(
                 agent_velocity(
                     pos, vel, radius, pref, speed, nd_sq, inv_th, inv_dt, sees if partial else no_mask, partial, k,
                     eps, c, i, a, out, nb_idx, nb_dsq, lines, proj, cand_d, cand_j, obst, inv_tho, obst_range_sq,
-                    ob_d, ob_v, stack,
+                    ob_d, ob_v, query,
                 )  # fmt: skip
                 new_vel[c, i, 0], new_vel[c, i, 1] = np.float64(out[0]), np.float64(out[1])
             elif model == SFM:
