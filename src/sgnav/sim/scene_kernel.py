@@ -8,7 +8,7 @@ seed, bit for bit, whatever the batch. ``sgnav.sim.scenarios.generate_scenes`` i
 
 The stream's functions, and the scenario modules' candidates that read it, are compiled without numba's
 reference counting (``_nrt=False``: they allocate nothing): counting the state arrays in and out of every
-call cost about 20 ns per 32-bit word, twenty times the generator's own work.
+call, once per 32-bit word, cost many times the generator's own work.
 """
 
 from __future__ import annotations
