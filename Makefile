@@ -17,7 +17,7 @@ ifeq ($(filter $(ENV),circle paper),)
 $(error ENV=$(ENV): make table1 and table2 know ENV=circle and ENV=paper)
 endif
 
-.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels fifteen-async-levels full-schedule obstacle-policy corridor-sarl certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean
+.PHONY: install docs docs-serve test lint train eval bench bench-train bench-bridge bench-scenes demo table1 table1-paper table1-slurm table2 cross scenarios obstacles alpha train-unicycle kinematics sensing sil sil-driver sil-tls sil-corridor fifteen fifteen-levels fifteen-async-levels full-schedule obstacle-policy corridor-sarl certs gcs gcs-screenshot faults realtime-soak fuzz slurm-up slurm-down slurm-status clean clean-kernels
 
 install: $(STAMP)
 
@@ -328,5 +328,11 @@ bench-train: $(STAMP)
 	$(PY) -m sgnav.bench 'bench.crowds=[]' 'bench.policies=[sg_hdrl,sg_hdrl_l]' 'bench.policy_batches=[]' bench.latency_repeats=20 bench.bridge_messages=0 bench.train_minutes=1.5 'bench.scenes=[]' | tee experiments/results/bench/train.jsonl
 	$(PY) -m sgnav.report bench
 
-clean:
+clean: clean-kernels
 	rm -rf $(VENV) outputs multirun site .pytest_cache .ruff_cache
+
+# numba's cached kernels: a cache is dropped when its own file changes, not when a kernel it inlines from
+# another file does (the step kernel inlines ORCA's, the human models' and the segments'), so after
+# editing a kernel drop them all; the next call compiles them again.
+clean-kernels:
+	find src -path '*__pycache__*' \( -name '*.nbi' -o -name '*.nbc' \) -delete
