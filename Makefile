@@ -116,12 +116,15 @@ alpha: $(STAMP)
 # no run has used; best.pt (the selection rule) on the 500 test episodes, the run's log, config and best.pt
 # kept beside that evaluation (so that it can be shipped: the runs under outputs/ die with the machine), and
 # which validation the rule and success alone pick from that log.
+# FULL_OVERRIDES changes the recipe (say train.alpha=0.5) under its own FULL_NAME.
 FULL_SEED ?= 6
+FULL_NAME ?= async_levels_60min
+FULL_OVERRIDES ?=
 FULL_RUNS ?= outputs/full_schedule
 full-schedule: $(STAMP)
-	run=$(FULL_RUNS)/seed$(FULL_SEED); res=experiments/results/sg_hdrl_schedule/async_levels_60min_seed$(FULL_SEED); \
+	run=$(FULL_RUNS)/$(FULL_NAME)_seed$(FULL_SEED); res=experiments/results/sg_hdrl_schedule/$(FULL_NAME)_seed$(FULL_SEED); \
 	$(PY) -m sgnav.train policy=sg_hdrl env.num_humans=5 seed=$(FULL_SEED) train.collector=async \
-		train.parallel_levels=true train.snapshots=true train.out=$$run && \
+		train.parallel_levels=true train.snapshots=true train.out=$$run $(FULL_OVERRIDES) && \
 	$(PY) -m sgnav.eval policy=sg_hdrl checkpoint=$$run/best.pt env.num_humans=5 \
 		eval.episodes=500 eval.seed=1000 eval.progress=false eval.out=$$res && \
 	cp $$run/log.csv.gz $$res/train_log.csv.gz && cp $$run/config.yaml $$res/train_config.yaml && \
