@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 
+from sgnav.sim import human_models
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.crowd_sim import CrowdSim
 from sgnav.sim.human_models import (
@@ -146,7 +147,7 @@ def test_mixtures_are_drawn_per_episode_from_the_scenario_seed():
     np.testing.assert_array_equal(scenes.model, draw_models(np.array([7, 8]), 5, cfg)[0])
 
 
-def test_model_draws_are_numpys_stream_and_a_sure_draw_reads_none():
+def test_model_draws_are_numpys_stream_and_a_sure_draw_reads_none(monkeypatch):
     # Human j's model reads uniform j of RandomState([seed, SALT]), whether it sees the robot uniform N + j.
     cfg = HumanModelConfig(model="mixture", mixture=(0.5, 0.5, 0.0, 0.0, 0.0), reactivity=0.3)
     model, sees = draw_models(np.array([5, 91]), 4, cfg)
@@ -154,7 +155,12 @@ def test_model_draws_are_numpys_stream_and_a_sure_draw_reads_none():
         u = np.random.RandomState([seed, SALT]).random_sample(8)
         np.testing.assert_array_equal(model[row], np.where(u[:4] < 0.5, ORCA, SFM))
         np.testing.assert_array_equal(sees[row], u[4:] < 0.3)
-    # One model and a reactivity of 0 or 1 need no uniform: every human the same.
+
+    # One model and a reactivity of 0 or 1 need no uniform: every human the same, and no stream is read.
+    def no_stream(*_):
+        raise AssertionError("draw_models read a stream it needs nothing from")
+
+    monkeypatch.setattr(human_models, "salted_uniforms", no_stream)
     for reactivity in (0.0, 1.0):
         model, sees = draw_models(np.arange(50), 3, HumanModelConfig(model="linear", reactivity=reactivity))
         assert (model == LINEAR).all() and (sees == (reactivity == 1.0)).all()

@@ -34,9 +34,9 @@ def _seed(mt: np.ndarray, seed: int) -> None:
         mt[i] = np.uint32(prev)
 
 
-_BY_ARRAY_START = np.empty(_N, np.uint32)
-_seed(_BY_ARRAY_START, 19650218)
-"""``init_by_array`` starts from ``init_genrand(19650218)`` whatever the key: computed once."""
+_BY_ARRAY_START = np.random.RandomState(19650218).get_state()[1].astype(np.uint32)
+"""``init_by_array`` starts from ``init_genrand(19650218)`` whatever the key: numpy's state after
+``RandomState(19650218)``, read once."""
 
 
 @numba.njit(cache=True, _nrt=False)
