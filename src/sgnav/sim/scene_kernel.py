@@ -6,9 +6,11 @@ own MT19937 stream, seeded as ``numpy.random.RandomState(seed)`` seeds (``init_g
 its ``random_sample`` reads (53-bit doubles), so episode ``seed`` is the scene CrowdNav builds for that
 seed, bit for bit, whatever the batch. ``sgnav.sim.scenarios.generate_scenes`` is the entry point.
 
-The stream's functions, and the scenario modules' candidates that read it, are compiled without numba's
-reference counting (``_nrt=False``: they allocate nothing): counting the state arrays in and out of every
-call, once per 32-bit word, cost many times the generator's own work.
+The streams of up to ``LANES`` episodes are seeded and first twisted together, word by lane, as SIMD
+vectors (:func:`streams`); a later generation is twisted a word at a time as it is read. The stream's
+readers, and the scenario modules' candidates that call them, are compiled without numba's reference
+counting (``_nrt=False``: they allocate nothing), which counted the state arrays in and out of every
+call, once per 32-bit word, at many times the generator's own cost.
 """
 
 from __future__ import annotations
@@ -23,15 +25,23 @@ CIRCLE, SQUARE = 0, 1
 """Scenario codes of :func:`place_humans`."""
 
 
+LANES = 128
+"""Streams seeded side by side in a block. Seeding one stream is a serial chain of 624 (``init_genrand``)
+or 1247 (``init_by_array``) dependent multiplications; laid out word by lane, [624, LANES], the block's
+streams take each step of their chains together as SIMD vectors."""
+
+
 @numba.njit(cache=True, _nrt=False)
-def _seed(mt: np.ndarray, seed: int) -> None:
-    """MT19937's ``init_genrand``: what ``RandomState.seed(int)`` does; the next draw twists."""
-    # The previous word stays in a register: reading it back from mt would wait on the store each time.
-    prev = np.uint64(seed & 0xFFFFFFFF)
-    mt[0] = np.uint32(prev)
+def _seed_lanes(mt: np.ndarray, key: np.ndarray) -> None:
+    """MT19937's ``init_genrand`` (what ``RandomState.seed(int)`` does) of seed ``key[l]`` in every lane l
+    of mt [N, L]."""
+    for lane in range(mt.shape[1]):
+        mt[0, lane] = key[lane]
     for i in range(1, _N):
-        prev = (np.uint64(1812433253) * (prev ^ (prev >> np.uint64(30))) + np.uint64(i)) & np.uint64(0xFFFFFFFF)
-        mt[i] = np.uint32(prev)
+        step = np.uint32(i)
+        for lane in range(mt.shape[1]):
+            prev = mt[i - 1, lane]
+            mt[i, lane] = np.uint32(1812433253) * (prev ^ (prev >> np.uint32(30))) + step
 
 
 _BY_ARRAY_START = np.random.RandomState(19650218).get_state()[1].astype(np.uint32)
@@ -40,83 +50,117 @@ _BY_ARRAY_START = np.random.RandomState(19650218).get_state()[1].astype(np.uint3
 
 
 @numba.njit(cache=True, _nrt=False)
-def _seed_by_array(mt: np.ndarray, key: np.ndarray) -> None:
-    """MT19937's ``init_by_array``: what ``RandomState.seed(array of uint32)`` does."""
+def _seed_by_array_lanes(mt: np.ndarray, key: np.ndarray, salt: int) -> None:
+    """MT19937's ``init_by_array`` of the key [``key[l]``, ``salt``] (what ``RandomState([seed, salt])``
+    does) in every lane l of mt [N, L]."""
+    width = mt.shape[1]
     for i in range(_N):
-        mt[i] = _BY_ARRAY_START[i]
-    mask = np.uint64(0xFFFFFFFF)
+        start = _BY_ARRAY_START[i]
+        for lane in range(width):
+            mt[i, lane] = start
+    second = np.uint32((salt + 1) & 0xFFFFFFFF)  # init_by_array adds the key's word j and j
+    # The chain's word i always follows word i - 1 (word 0 is a copy of word N - 1 after each wrap).
     i, j = 1, 0
-    prev = np.uint64(mt[0])
-    for _ in range(max(_N, key.shape[0])):
-        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1664525))) & mask
-        prev = (mixed + np.uint64(key[j]) + np.uint64(j)) & mask
-        mt[i] = np.uint32(prev)
-        i, j = i + 1, j + 1
+    for _ in range(_N):
+        for lane in range(width):
+            prev = mt[i - 1, lane]
+            mixed = mt[i, lane] ^ ((prev ^ (prev >> np.uint32(30))) * np.uint32(1664525))
+            mt[i, lane] = mixed + (key[lane] if j == 0 else second)
+        i, j = i + 1, 1 - j
         if i >= _N:
-            mt[0] = mt[_N - 1]
+            for lane in range(width):
+                mt[0, lane] = mt[_N - 1, lane]
             i = 1
-        if j >= key.shape[0]:
-            j = 0
     for _ in range(_N - 1):
-        mixed = (np.uint64(mt[i]) ^ ((prev ^ (prev >> np.uint64(30))) * np.uint64(1566083941))) & mask
-        prev = (mixed - np.uint64(i)) & mask
-        mt[i] = np.uint32(prev)
+        step = np.uint32(i)
+        for lane in range(width):
+            prev = mt[i - 1, lane]
+            mt[i, lane] = (mt[i, lane] ^ ((prev ^ (prev >> np.uint32(30))) * np.uint32(1566083941))) - step
         i += 1
         if i >= _N:
-            mt[0] = mt[_N - 1]
+            for lane in range(width):
+                mt[0, lane] = mt[_N - 1, lane]
             i = 1
-    mt[0] = np.uint32(0x80000000)
+    for lane in range(width):
+        mt[0, lane] = np.uint32(0x80000000)
 
 
 @numba.njit(cache=True)
-def salted_stream(seed, salt):
-    """The MT19937 state of ``RandomState([seed, salt])`` and its read position, for :func:`uniform`."""
-    mt = np.empty(_N, np.uint32)
-    key = np.empty(2, np.uint32)
-    key[0], key[1] = np.uint32(seed & 0xFFFFFFFF), np.uint32(salt & 0xFFFFFFFF)
-    _seed_by_array(mt, key)
-    return mt, np.full(1, _N, np.int64)
+def streams(seeds, lo, salt):
+    """The MT19937 streams of episodes ``seeds[lo : lo + L]`` (L = at most ``LANES``) and their read
+    positions: (mt [N, L], at [L]); lane l reads with ``uniform(mt[:, l], at[l : l + 1])``. ``salt`` < 0:
+    ``RandomState(seed)``, CrowdNav's; else ``RandomState([seed, salt])``."""
+    width = min(LANES, seeds.shape[0] - lo)
+    key = np.empty(width, np.uint32)
+    for lane in range(width):
+        key[lane] = np.uint32(seeds[lo + lane] & 0xFFFFFFFF)
+    seeded, mt = np.empty((_N, width), np.uint32), np.empty((_N, width), np.uint32)
+    if salt < 0:
+        _seed_lanes(seeded, key)
+    else:
+        _seed_by_array_lanes(seeded, key, salt)
+    # The first draw would twist every lane: twist them together (the same words), as vectors.
+    _twist_lanes(seeded, mt)
+    return mt, np.zeros(mt.shape[1], np.int64)
 
 
 @numba.njit(cache=True, parallel=True)
 def salted_uniforms(seeds, salt, out):
     """``out[e]`` = the first ``out.shape[1]`` draws of ``RandomState([seeds[e], salt]).random_sample()``."""
-    for e in numba.prange(seeds.shape[0]):
-        mt = np.empty(_N, np.uint32)
-        at = np.full(1, _N, np.int64)
-        key = np.empty(2, np.uint32)
-        key[0], key[1] = np.uint32(seeds[e] & 0xFFFFFFFF), np.uint32(salt & 0xFFFFFFFF)
-        _seed_by_array(mt, key)
-        for c in range(out.shape[1]):
-            out[e, c] = _uniform(mt, at)
+    for block in numba.prange((seeds.shape[0] + LANES - 1) // LANES):
+        lo = block * LANES
+        mt, at = streams(seeds, lo, salt)
+        for lane in range(mt.shape[1]):
+            words, pos = mt[:, lane], at[lane : lane + 1]
+            for c in range(out.shape[1]):
+                out[lo + lane, c] = _uniform(words, pos)
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
 def _mix(upper, lower, far):
     y = (upper & _UPPER) | (lower & _LOWER)
-    v = far ^ (y >> np.uint32(1))
-    if y & np.uint32(1):
-        v ^= _MATRIX_A
-    return v
+    # MATRIX_A where y is odd, without a branch (so that the lanes' twist runs as vectors).
+    return np.uint32(far ^ (y >> np.uint32(1)) ^ ((np.uint32(0) - (y & np.uint32(1))) & _MATRIX_A))
 
 
 @numba.njit(cache=True, _nrt=False)
-def _twist(mt: np.ndarray) -> None:
-    # MT19937's three ranges (the reference's), without a modulo per word.
+def _twist_lanes(old: np.ndarray, mt: np.ndarray) -> None:
+    """MT19937's twist of every lane of ``old`` [N, L] into ``mt``, in its three ranges (the
+    reference's, which twists in place: a word reads the words before it in their new state)."""
+    # Each loop writes rows that no row it reads overlaps, over the whole loop: LLVM checks that before it
+    # runs a loop's lanes as vectors (twisted in place, or the second range in one loop, they ran scalar).
+    width = mt.shape[1]
     for i in range(_N - _M):
-        mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M])
-    for i in range(_N - _M, _N - 1):
-        mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M - _N])
-    mt[_N - 1] = _mix(mt[_N - 1], mt[0], mt[_M - 1])
+        for lane in range(width):
+            mt[i, lane] = _mix(old[i, lane], old[i + 1, lane], old[i + _M, lane])
+    for start, stop in ((_N - _M, 2 * (_N - _M)), (2 * (_N - _M), _N - 1)):
+        for i in range(start, stop):
+            for lane in range(width):
+                mt[i, lane] = _mix(old[i, lane], old[i + 1, lane], mt[i + _M - _N, lane])
+    for lane in range(width):
+        mt[_N - 1, lane] = _mix(old[_N - 1, lane], mt[0, lane], mt[_M - 1, lane])
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _next32(mt: np.ndarray, pos: np.ndarray) -> np.uint32:
-    if pos[0] >= _N:
-        _twist(mt)
-        pos[0] = 0
-    y = mt[pos[0]]
-    pos[0] += 1
+    # pos < N: word pos of the twisted state (streams twists the first generation). Later generations are
+    # twisted a word at a time, just before it is read (pos - N): words before it are then the new
+    # generation's and the others the old one's, as in the reference's whole twist, so the words are
+    # the same, and a scene that reads a few words of a generation does not twist all 624.
+    p = pos[0]
+    if p < _N:
+        y = mt[p]
+        pos[0] = p + 1
+    else:
+        i = p - _N if p < 2 * _N else 0
+        if i < _N - _M:
+            mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M])
+        elif i < _N - 1:
+            mt[i] = _mix(mt[i], mt[i + 1], mt[i + _M - _N])
+        else:
+            mt[i] = _mix(mt[i], mt[0], mt[_M - 1])
+        y = mt[i]
+        pos[0] = _N + i + 1
     y ^= y >> np.uint32(11)
     y ^= (y << np.uint32(7)) & np.uint32(0x9D2C5680)
     y ^= (y << np.uint32(15)) & np.uint32(0xEFC60000)
@@ -124,7 +168,7 @@ def _next32(mt: np.ndarray, pos: np.ndarray) -> np.uint32:
     return y
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _uniform(mt: np.ndarray, pos: np.ndarray) -> float:
     """``RandomState.random_sample()``: a 53-bit double in [0, 1)."""
     a = _next32(mt, pos) >> np.uint32(5)
@@ -133,7 +177,7 @@ def _uniform(mt: np.ndarray, pos: np.ndarray) -> float:
 
 
 uniform = _uniform
-"""The next draw of a stream (``salted_stream``): a 53-bit double in [0, 1), as ``random_sample``."""
+"""The next draw of a stream (a lane of ``streams``): a 53-bit double in [0, 1), as ``random_sample``."""
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -157,55 +201,56 @@ def place_humans(
     uniform v_pref low, high, uniform radius low, high).
     """
     circle_radius, width, discomfort = geometry[0], geometry[1], geometry[2]
-    for e in numba.prange(seeds.shape[0]):
-        mt = np.empty(_N, np.uint32)
-        at = np.full(1, _N, np.int64)
-        _seed(mt, seeds[e])
+    for block in numba.prange((seeds.shape[0] + LANES - 1) // LANES):
+        lo = block * LANES
+        streams_, ats = streams(seeds, lo, -1)
         px_ = np.empty(num_humans + 1)
         py_ = np.empty(num_humans + 1)
         gx_ = np.empty(num_humans + 1)
         gy_ = np.empty(num_humans + 1)
         rad = np.empty(num_humans + 1)
-        px_[0], py_[0], gx_[0], gy_[0], rad[0] = robot[0], robot[1], robot[2], robot[3], robot[4]
-        failed[e] = 0
-        for h in range(num_humans):
-            k = h + 1
-            if uniform:
-                v_pref[e, h] = geometry[3] + (geometry[4] - geometry[3]) * _uniform(mt, at)
-                radius[e, h] = geometry[5] + (geometry[6] - geometry[5]) * _uniform(mt, at)
-            r, v = radius[e, h], v_pref[e, h]
-            placed = False
-            if scenario == CIRCLE:
-                for _ in range(max_tries):
-                    angle = _uniform(mt, at) * np.pi * 2
-                    px = circle_radius * np.cos(angle) + (_uniform(mt, at) - 0.5) * v
-                    py = circle_radius * np.sin(angle) + (_uniform(mt, at) - 0.5) * v
-                    if clear_of(px, py, px_, py_, rad, k, r, discomfort) and clear_of(
-                        px, py, gx_, gy_, rad, k, r, discomfort
-                    ):
-                        px_[k], py_[k], gx_[k], gy_[k] = px, py, -px, -py
-                        placed = True
-                        break
-            else:
-                side = -1.0 if _uniform(mt, at) > 0.5 else 1.0
-                for _ in range(max_tries):
-                    px = _uniform(mt, at) * width * 0.5 * side
-                    py = (_uniform(mt, at) - 0.5) * width
-                    if clear_of(px, py, px_, py_, rad, k, r, discomfort):
-                        px_[k], py_[k] = px, py
-                        placed = True
-                        break
-                if placed:
-                    placed = False
+        for lane in range(streams_.shape[1]):
+            e, mt, at = lo + lane, streams_[:, lane], ats[lane : lane + 1]
+            px_[0], py_[0], gx_[0], gy_[0], rad[0] = robot[0], robot[1], robot[2], robot[3], robot[4]
+            failed[e] = 0
+            for h in range(num_humans):
+                k = h + 1
+                if uniform:
+                    v_pref[e, h] = geometry[3] + (geometry[4] - geometry[3]) * _uniform(mt, at)
+                    radius[e, h] = geometry[5] + (geometry[6] - geometry[5]) * _uniform(mt, at)
+                r, v = radius[e, h], v_pref[e, h]
+                placed = False
+                if scenario == CIRCLE:
                     for _ in range(max_tries):
-                        gx = _uniform(mt, at) * width * 0.5 * -side
-                        gy = (_uniform(mt, at) - 0.5) * width
-                        if clear_of(gx, gy, gx_, gy_, rad, k, r, discomfort):
-                            gx_[k], gy_[k] = gx, gy
+                        angle = _uniform(mt, at) * np.pi * 2
+                        px = circle_radius * np.cos(angle) + (_uniform(mt, at) - 0.5) * v
+                        py = circle_radius * np.sin(angle) + (_uniform(mt, at) - 0.5) * v
+                        if clear_of(px, py, px_, py_, rad, k, r, discomfort) and clear_of(
+                            px, py, gx_, gy_, rad, k, r, discomfort
+                        ):
+                            px_[k], py_[k], gx_[k], gy_[k] = px, py, -px, -py
                             placed = True
                             break
-            if not placed:
-                failed[e] = k
-                break
-            rad[k] = r
-            pos[e, h, 0], pos[e, h, 1], goal[e, h, 0], goal[e, h, 1] = px_[k], py_[k], gx_[k], gy_[k]
+                else:
+                    side = -1.0 if _uniform(mt, at) > 0.5 else 1.0
+                    for _ in range(max_tries):
+                        px = _uniform(mt, at) * width * 0.5 * side
+                        py = (_uniform(mt, at) - 0.5) * width
+                        if clear_of(px, py, px_, py_, rad, k, r, discomfort):
+                            px_[k], py_[k] = px, py
+                            placed = True
+                            break
+                    if placed:
+                        placed = False
+                        for _ in range(max_tries):
+                            gx = _uniform(mt, at) * width * 0.5 * -side
+                            gy = (_uniform(mt, at) - 0.5) * width
+                            if clear_of(gx, gy, gx_, gy_, rad, k, r, discomfort):
+                                gx_[k], gy_[k] = gx, gy
+                                placed = True
+                                break
+                if not placed:
+                    failed[e] = k
+                    break
+                rad[k] = r
+                pos[e, h, 0], pos[e, h, 1], goal[e, h, 0], goal[e, h, 1] = px_[k], py_[k], gx_[k], gy_[k]

@@ -1,6 +1,7 @@
 """The social force model for one human, compiled with numba, as pysocialforce 1.1.2 computes it.
 
-pysocialforce's operations in its order, on float64, but for ``THETA_NOISE`` (``sgnav.sim.human_models.SfmConfig``
+pysocialforce's operations in its order, on float64, but for the interaction angle (one ``atan2``, not
+two: ``_angle_between``) and ``THETA_NOISE`` (``sgnav.sim.human_models.SfmConfig``
 names the parameters): the desired force, the social force summed over the other agents in index order, the
 obstacle force summed over the obstacles' sampled points, then the explicit Euler velocity update capped
 at the human's top speed, and zero within ``stop_distance`` of the goal. ``sgnav.sim.sfm`` is the same
@@ -8,6 +9,8 @@ model as tensor operations.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -30,12 +33,27 @@ def _unit(x, y):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _angle_between(ex, ey, tx, ty):
+    """pysocialforce's ``atan2(t) - atan2(e)`` (rad, in (-2 pi, 2 pi)) from one ``atan2``: the turn from e
+    to t in [-pi, pi], shifted by 2 pi where the two angles lie on either side of atan2's cut (the sign
+    of y: atan2 is >= +0 where y's sign bit is clear) and the turn has the other sign than their
+    difference. The same angle to rounding, for one transcendental call instead of two."""
+    turn = np.arctan2(ex * ty - ey * tx, ex * tx + ey * ty)
+    t_upper, e_upper = math.copysign(1.0, ty) > 0, math.copysign(1.0, ey) > 0
+    if t_upper and not e_upper and turn < 0:
+        return turn + 2 * np.pi
+    if e_upper and not t_upper and turn > 0:
+        return turn - 2 * np.pi
+    return turn
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def social_force(px, py, vx, vy, qx, qy, ux, uy, p):
     """The force (x, y) on an agent at (px, py) moving (vx, vy) from one at (qx, qy) moving (ux, uy)."""
     ex, ey, d = _unit(px - qx, py - qy)
     tx, ty = p[LAMBDA] * (ux - vx) + ex, p[LAMBDA] * (uy - vy) + ey
     tx, ty, tl = _unit(tx, ty)
-    theta = np.arctan2(ty, tx) - np.arctan2(ey, ex)
+    theta = _angle_between(ex, ey, tx, ty)
     if abs(theta) < THETA_NOISE:
         theta = 0.0
     b = p[GAMMA] * tl

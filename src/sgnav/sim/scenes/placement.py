@@ -16,7 +16,7 @@ from types import ModuleType
 import numba
 import numpy as np
 
-from sgnav.sim.scene_kernel import clear_of, salted_stream, uniform
+from sgnav.sim.scene_kernel import LANES, clear_of, streams, uniform
 from sgnav.sim.scenes.layout import Geometry, Polygon
 from sgnav.sim.threads import keep_torch_threads
 
@@ -76,39 +76,42 @@ def _place(
     candidate, seeds, num_humans, g, uniform_mode, ranges, v_pref, radius, robot, discomfort, edges, owner, closed,
     max_tries, salt, pos, goal, failed,
 ):  # fmt: skip
-    for e in numba.prange(seeds.shape[0]):
-        mt, at = salted_stream(seeds[e], salt)
+    for block in numba.prange((seeds.shape[0] + LANES - 1) // LANES):
+        lo = block * LANES
+        mts, ats = streams(seeds, lo, salt)
         px_, py_ = np.empty(num_humans + 1), np.empty(num_humans + 1)
         gx_, gy_ = np.empty(num_humans + 1), np.empty(num_humans + 1)
         rad = np.empty(num_humans + 1)
         inside = np.zeros(max(closed, 1), np.bool_)
-        px_[0], py_[0], gx_[0], gy_[0], rad[0] = robot[0], robot[1], robot[2], robot[3], robot[4]
-        failed[e] = 0
-        for h in range(num_humans):
-            k = h + 1
-            if uniform_mode:
-                v_pref[e, h] = ranges[0] + (ranges[1] - ranges[0]) * uniform(mt, at)
-                radius[e, h] = ranges[2] + (ranges[3] - ranges[2]) * uniform(mt, at)
-            r = radius[e, h]
-            placed = False
-            for _ in range(max_tries):
-                sx, sy, tx, ty = candidate(mt, at, g)
-                if not (
-                    clear_of(sx, sy, px_, py_, rad, k, r, discomfort)
-                    and clear_of(tx, ty, gx_, gy_, rad, k, r, discomfort)
-                ):
-                    continue
-                if _blocked(sx, sy, r + discomfort, edges, owner, inside):
-                    continue
-                if _blocked(tx, ty, r + discomfort, edges, owner, inside):
-                    continue
-                px_[k], py_[k], gx_[k], gy_[k], rad[k] = sx, sy, tx, ty, r
-                placed = True
-                break
-            if not placed:
-                failed[e] = k
-                break
-            pos[e, h, 0], pos[e, h, 1], goal[e, h, 0], goal[e, h, 1] = px_[k], py_[k], gx_[k], gy_[k]
+        for lane in range(mts.shape[1]):
+            e, mt, at = lo + lane, mts[:, lane], ats[lane : lane + 1]
+            px_[0], py_[0], gx_[0], gy_[0], rad[0] = robot[0], robot[1], robot[2], robot[3], robot[4]
+            failed[e] = 0
+            for h in range(num_humans):
+                k = h + 1
+                if uniform_mode:
+                    v_pref[e, h] = ranges[0] + (ranges[1] - ranges[0]) * uniform(mt, at)
+                    radius[e, h] = ranges[2] + (ranges[3] - ranges[2]) * uniform(mt, at)
+                r = radius[e, h]
+                placed = False
+                for _ in range(max_tries):
+                    sx, sy, tx, ty = candidate(mt, at, g)
+                    if not (
+                        clear_of(sx, sy, px_, py_, rad, k, r, discomfort)
+                        and clear_of(tx, ty, gx_, gy_, rad, k, r, discomfort)
+                    ):
+                        continue
+                    if _blocked(sx, sy, r + discomfort, edges, owner, inside):
+                        continue
+                    if _blocked(tx, ty, r + discomfort, edges, owner, inside):
+                        continue
+                    px_[k], py_[k], gx_[k], gy_[k], rad[k] = sx, sy, tx, ty, r
+                    placed = True
+                    break
+                if not placed:
+                    failed[e] = k
+                    break
+                pos[e, h, 0], pos[e, h, 1], goal[e, h, 0], goal[e, h, 1] = px_[k], py_[k], gx_[k], gy_[k]
 
 
 def place_crowd(
