@@ -12,6 +12,7 @@ from sgnav.bench import TorchRLPath
 from sgnav.envs import CrowdNavEnv, human_history
 from sgnav.sim.config import CrowdNavConfig
 from sgnav.sim.drive import DriveConfig
+from sgnav.sim.lidar import LidarConfig
 from sgnav.sim.reference import CrowdSimReference
 from sgnav.sim.rewards import Outcome
 from sgnav.sim.scenarios import ScenarioConfig
@@ -323,8 +324,15 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
         {"config": CrowdNavConfig(scene=ScenarioConfig(obstacles=WALLS), obstacle_points=3)},
         {"config": CrowdNavConfig(scene=ScenarioConfig(num_humans_min=2))},
         {"action_type": "continuous"},
+        {
+            "config": CrowdNavConfig(
+                scene=ScenarioConfig(obstacles=WALLS),
+                sensor=SensorConfig(lidar=LidarConfig(beams=16, noise=0.01, dropout=0.1)),
+            )
+        },
+        {"config": CrowdNavConfig(robot=DriveConfig("unicycle"), sensor=SensorConfig(fov=2.0, range=4.0, dropout=0.2))},
     ],
-    ids=["plain", "walls", "crowd_range", "continuous"],
+    ids=["plain", "walls", "crowd_range", "continuous", "lidar", "onboard_sensor"],
 )
 def test_the_lean_step_gives_torchrls_outputs(kwargs, monkeypatch):
     lean, generic = (cls(3, 5, seed=1000, **kwargs) for cls in (CrowdNavEnv, TorchRLPath))

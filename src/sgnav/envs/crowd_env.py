@@ -168,19 +168,25 @@ class CrowdNavEnv(EnvBase):
         human_states: torch.Tensor,
         human_mask: torch.Tensor,
         human_states_true: torch.Tensor,
+        *,
+        rows: torch.Tensor | None = None,
         **rest: torch.Tensor,
     ) -> TensorDict:
         """The env's output with the running episodes' seeds; ``human_states_true`` (the states the sensor read)
-        goes in where the sensor's differ; ``rest`` adds d_min, outcome, collision_obstacle, done flags, reward."""
+        goes in where the sensor's differ; ``rest`` adds d_min, outcome, collision_obstacle, done flags, reward.
+        ``rows`` [R] (int64): the output of those rows alone (batch R), the other values being theirs."""
+        pos = self.sim.robot_pos if rows is None else self.sim.robot_pos[rows]
         if self.cfg.obstacle_points:
-            points = nearest_edge_points(self.sim.robot_pos, *self._edges, self.cfg.obstacle_points)
+            points = nearest_edge_points(pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
         if self.sim.partial_view:
             rest["human_states_true"] = human_states_true
         if self.sim.padded:
-            rest["human_present"] = self.sim.human_present.clone()
+            present = self.sim.human_present
+            rest["human_present"] = present.clone() if rows is None else present[rows]
         if self.cfg.sensor.lidar.beams:
-            rest["lidar"] = self.sim.scan().to(self.dtype)
+            rest["lidar"] = self.sim.scan(rows).to(self.dtype)
+        seeds = self._scenario_seed
         # Built unchecked, as torchrl's GymLikeEnv does: the values are fresh tensors of the specs' shapes,
         # and validating each one would cost more than the whole simulator step at batch 1.
         return TensorDict._new_unsafe(
@@ -188,23 +194,21 @@ class CrowdNavEnv(EnvBase):
                 "robot_state": robot_state,
                 "human_states": human_states,
                 "human_mask": human_mask,
-                "scenario_seed": self._scenario_seed.clone(),
+                "scenario_seed": seeds.clone() if rows is None else seeds[rows],
                 **rest,
             },
-            batch_size=self.batch_size,
+            batch_size=self.batch_size if rows is None else rows.shape,
             device=self.device,
         )
 
-    def _observation(self, **flags: torch.Tensor) -> TensorDict:
-        """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome."""
-        last = {k: v.clone() for k, v in self._last.items()}
-        return self._output(*self.sim.observe(self.dtype), **last, **flags)
+    def _observation(self, rows: torch.Tensor | None = None, **flags: torch.Tensor) -> TensorDict:
+        """The current state's output (after a reset or ``set_state``), with the last step's d_min and outcome;
+        ``rows`` [R] (int64): those rows' alone."""
+        last = {k: v.clone() if rows is None else v[rows] for k, v in self._last.items()}
+        return self._output(*self.sim.observe(self.dtype, rows), rows=rows, **last, **flags)
 
-    def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
-        if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict["_reset"].reshape(self.num_envs)
-        else:
-            mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+    def _start_episodes(self, mask: torch.Tensor) -> torch.Tensor:
+        """Start the next scenario seeds in the rows where ``mask`` [B] is True; returns those rows [R]."""
         rows = torch.nonzero(mask).squeeze(-1)
         count = rows.numel()
         if count:
@@ -217,9 +221,50 @@ class CrowdNavEnv(EnvBase):
             last["d_min"] = torch.where(rows_mask, torch.inf, last["d_min"])
             last["outcome"] = torch.where(rows_mask, Outcome.RUNNING, last["outcome"])
             last["collision_obstacle"] = last["collision_obstacle"] & ~rows_mask
+        return rows
+
+    def _reset(self, tensordict: TensorDictBase | None, **kwargs) -> TensorDictBase:
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict["_reset"].reshape(self.num_envs)
+        else:
+            mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        self._start_episodes(mask)
         # The done flags are built here rather than by full_done_spec.zero(), which costs more than a reset.
         flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=self.device)
         return self._observation(done=flags, terminated=flags.clone(), truncated=flags.clone())
+
+    def _maybe_reset(self, root: TensorDict) -> TensorDict:
+        """TorchRL's ``maybe_reset`` of the root the lean ``step_and_maybe_reset`` builds, with the new episodes'
+        output built for the done rows alone (their LiDAR scans, obstacle points and observations, not the
+        whole batch's), then merged as TorchRL's ``_update_during_reset`` merges a partial reset: an entry
+        of both takes the reset's values in the done rows, one of the root alone (the action, a policy's
+        outputs, nested ones included) zeros there; where every row is done, the root is updated with
+        the reset's entries."""
+        done = root._get_str("done", None)
+        if not done.any():
+            return root
+        rows = self._start_episodes(done.reshape(self.num_envs))
+        flags = torch.zeros(rows.numel(), 1, dtype=torch.bool, device=self.device)
+        fresh = self._observation(rows, done=flags, terminated=flags.clone(), truncated=flags.clone())
+        if rows.numel() == self.num_envs:
+            return root.update(fresh)
+        keys = list(root.keys())
+        for key in keys:
+            value, new = root._get_str(key, None), fresh._get_str(key, None)
+            if is_tensor_collection(value):
+                merged = value.apply(lambda t: t.index_fill(0, rows, 0))
+            else:
+                merged = value.index_fill(0, rows, 0) if new is None else value.index_copy(0, rows, new)
+            root._set_str(key, merged, validated=True, inplace=False)
+        # The reset's entries the root lacks, in the order TorchRL's TensorDict.where walks them (a set's).
+        others = set(fresh.keys())
+        for key in keys:
+            others.discard(key)
+        for key in others:
+            new = fresh._get_str(key, None)
+            blank = new.new_zeros((self.num_envs, *new.shape[1:]))
+            root._set_str(key, blank.index_copy_(0, rows, new), validated=True, inplace=False)
+        return root
 
     def set_state(
         self,
@@ -278,10 +323,10 @@ class CrowdNavEnv(EnvBase):
     def step_and_maybe_reset(self, tensordict: TensorDictBase) -> tuple[TensorDictBase, TensorDictBase]:
         """``EnvBase.step_and_maybe_reset`` (what a collector calls) with its ``step_mdp`` written out for this
         env's flat keys: the next root is the input's other entries (the action, a policy's outputs) with
-        the observations and done flags of ``next``, as TorchRL's ``step_mdp`` builds it, and TorchRL's
-        ``maybe_reset`` then resets the done rows (tests/envs/test_crowd_env.py compares both paths key by
-        key). Any call ``step`` leaves to TorchRL, a compiled env or a post-``step_mdp`` hook takes
-        TorchRL's path."""
+        the observations and done flags of ``next``, as TorchRL's ``step_mdp`` builds it, then the done rows
+        reset as TorchRL's ``maybe_reset`` resets them (``_maybe_reset``; tests/envs/test_crowd_env.py
+        compares both paths key by key). Any call ``step`` leaves to TorchRL, a compiled env or a
+        post-``step_mdp`` hook takes TorchRL's path."""
         if (
             not self._plain_call(tensordict)
             or self._post_step_mdp_hooks is not None
@@ -295,7 +340,7 @@ class CrowdNavEnv(EnvBase):
         for key in (*self.observation_keys, *self.done_keys):  # _step writes them all (the specs' keys)
             root[key] = nxt._get_str(key, None)
         root = TensorDict._new_unsafe(root, batch_size=self.batch_size, device=self.device)
-        return tensordict, self.maybe_reset(root)
+        return tensordict, self._maybe_reset(root)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         res = self.sim.step(self.robot_command(tensordict["action"]), self.dtype)

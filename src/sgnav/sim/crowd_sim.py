@@ -17,6 +17,7 @@ with ``backend="torch"``, the same arithmetic runs as tensor operations. Both gi
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,6 +73,13 @@ class StepResult:
     collision_obstacle: Tensor
     human_mask: Tensor
     human_states_true: Tensor
+
+
+def _rows_of(rows: Tensor | None) -> Callable[[Tensor], Tensor]:
+    """A function taking the rows ``rows`` [R] (int64) of a batched tensor, or the whole tensor for None."""
+    if rows is None:
+        return lambda t: t
+    return lambda t: t[rows]
 
 
 def _facing_the_goal(pos: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -320,11 +328,14 @@ class CrowdSim:
             )  # fmt: skip
         return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
 
-    def scan(self) -> Tensor:
-        """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state."""
+    def scan(self, rows: Tensor | None = None) -> Tensor:
+        """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state; ``rows`` [R]
+        (int64): those rows' alone, [R, beams]."""
+        take = _rows_of(rows)
         return lidar.scan(
-            self.sensor.lidar, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius, self.edges,
-            self.scenario_seed, self.steps, compiled=self.backend == "numba",
+            self.sensor.lidar, take(self.robot_pos), take(self.robot_heading), take(self.human_pos),
+            take(self.human_radius), self.edges, take(self.scenario_seed), take(self.steps),
+            compiled=self.backend == "numba",
         )  # fmt: skip
 
     def observation(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor]:
@@ -332,26 +343,36 @@ class CrowdSim:
         ``dtype`` and ``human_mask`` [B, N]."""
         return self.observe(dtype)[:3]
 
-    def observe(self, dtype: torch.dtype) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-        """``observation`` and the humans' true states [B, N, 5] in ``dtype`` that the sensor read."""
-        b = self.num_envs
+    def observe(self, dtype: torch.dtype, rows: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """``observation`` and the humans' true states [B, N, 5] in ``dtype`` that the sensor read; ``rows``
+        [R] (int64): those rows' alone (batch R)."""
+        take = _rows_of(rows)
+        robot_pos = take(self.robot_pos)
+        b = robot_pos.shape[0]
         robot_state = torch.cat(
             (
                 self.robot_goal.expand(b, 2),
-                self.robot_pos.new_full((b, 1), self.cfg.robot_v_pref),
-                self.robot_pos,
-                self.robot_vel,
-                self.robot_pos.new_full((b, 1), self.cfg.scene.robot_radius),
-                *((self.robot_heading.unsqueeze(-1),) if self.drive.has_heading else ()),
+                robot_pos.new_full((b, 1), self.cfg.robot_v_pref),
+                robot_pos,
+                take(self.robot_vel),
+                robot_pos.new_full((b, 1), self.cfg.scene.robot_radius),
+                *((take(self.robot_heading).unsqueeze(-1),) if self.drive.has_heading else ()),
             ),
             dim=-1,
         )
-        true = self.true_humans(dtype)
-        return robot_state.to(dtype), *self.sense(true), true
+        true = self.true_humans(dtype, rows)
+        if rows is None or not self.partial_view:
+            return robot_state.to(dtype), *self.sense(true), true
+        # The sensor's kernels read the whole batch's state: its rows are taken from the batch's readings.
+        sensed, mask = self.sense(self.true_humans(dtype))
+        return robot_state.to(dtype), sensed[rows], mask[rows], true
 
-    def true_humans(self, dtype: torch.dtype) -> Tensor:
-        """The humans' true states [B, N, 5] in ``dtype``: position (2), velocity (2), radius (m, m/s)."""
-        return torch.cat((self.human_pos, self.human_vel, self.human_radius.unsqueeze(-1)), dim=-1).to(dtype)
+    def true_humans(self, dtype: torch.dtype, rows: Tensor | None = None) -> Tensor:
+        """The humans' true states [B, N, 5] in ``dtype``: position (2), velocity (2), radius (m, m/s);
+        ``rows`` [R] (int64): those rows' alone."""
+        take = _rows_of(rows)
+        parts = (take(self.human_pos), take(self.human_vel), take(self.human_radius).unsqueeze(-1))
+        return torch.cat(parts, dim=-1).to(dtype)
 
     def human_velocities(self) -> Tensor:
         """The humans' velocities [B, N, 2] (m/s) for the current state, each by its model."""
