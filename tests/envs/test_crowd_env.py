@@ -317,6 +317,18 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
     assert finished >= 4
 
 
+# An onboard sensor that sees most of the crowd at a reset (with occlusion and every error) and a LiDAR beside
+# it: the reset rows' observations are their own.
+SENSOR = SensorConfig(
+    fov=6.0,
+    range=8.0,
+    occlusion=True,
+    position_noise=0.1,
+    dropout=0.2,
+    lidar=LidarConfig(beams=16, noise=0.01, dropout=0.1),
+)
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [
@@ -330,9 +342,10 @@ def test_auto_reset_keeps_the_finished_steps_outcome(dtype):
                 sensor=SensorConfig(lidar=LidarConfig(beams=16, noise=0.01, dropout=0.1)),
             )
         },
-        {"config": CrowdNavConfig(robot=DriveConfig("unicycle"), sensor=SensorConfig(fov=2.0, range=4.0, dropout=0.2))},
+        {"config": CrowdNavConfig(robot=DriveConfig("unicycle"), sensor=SENSOR)},
+        {"backend": "torch", "config": CrowdNavConfig(sensor=SENSOR)},
     ],
-    ids=["plain", "walls", "crowd_range", "continuous", "lidar", "onboard_sensor"],
+    ids=["plain", "walls", "crowd_range", "continuous", "lidar", "onboard_sensor", "torch_sensor_and_lidar"],
 )
 def test_the_lean_step_gives_torchrls_outputs(kwargs, monkeypatch):
     lean, generic = (cls(3, 5, seed=1000, **kwargs) for cls in (CrowdNavEnv, TorchRLPath))

@@ -311,22 +311,29 @@ class CrowdSim:
                 raise ValueError(f"set_state: {name} must have shape {tuple(target.shape)}, got {tuple(value.shape)}")
             target.copy_(value.to(device=self.device, dtype=target.dtype))
 
-    def sense(self, human_states: Tensor) -> tuple[Tensor, Tensor]:
-        """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]."""
+    def sense(self, human_states: Tensor, rows: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """The humans' true states [B, N, 5] as the sensor reports them, and ``human_mask`` [B, N]; ``rows``
+        [R] (int64): ``human_states`` are those rows' [R, N, 5], sensed from their state alone."""
         if not self.partial_view:
             if human_states.device.type == "cpu":  # numpy allocates a small array several times quicker
                 return human_states, torch.from_numpy(np.ones(human_states.shape[:2], dtype=np.bool_))
             return human_states, torch.ones(human_states.shape[:2], dtype=torch.bool, device=human_states.device)
         if self._sense_np is not None:
-            out, mask = sense_scenes(*self._sense_np, human_states.numpy())
+            params, occlusion, *per_row, starts, ends, seed, step = self._sense_np
+            if rows is not None:
+                idx = rows.numpy()
+                per_row, seed, step = [a[idx] for a in per_row], seed[idx], step[idx]
+            out, mask = sense_scenes(params, occlusion, *per_row, starts, ends, seed, step, human_states.numpy())
             return torch.from_numpy(out), torch.from_numpy(mask)
-        seen = self.human_present
+        take = _rows_of(rows)
+        seen = take(self.human_present)
         if not self.sensor.exact:
             seen = seen & visible(
-                self.sensor, self.robot_pos, self.robot_heading, self.human_pos, self.human_radius,
-                self.edges if self.sensor.occlusion else None,
+                self.sensor, take(self.robot_pos), take(self.robot_heading), take(self.human_pos),
+                take(self.human_radius), self.edges if self.sensor.occlusion else None,
             )  # fmt: skip
-        return observe(self.sensor, seen.to(human_states.device), human_states, self.scenario_seed, self.steps)
+        seeds, steps = take(self.scenario_seed), take(self.steps)
+        return observe(self.sensor, seen.to(human_states.device), human_states, seeds, steps)
 
     def scan(self, rows: Tensor | None = None) -> Tensor:
         """The LiDAR's ranges [B, beams] (m, ``sgnav.sim.lidar``) from the current state; ``rows`` [R]
@@ -361,11 +368,7 @@ class CrowdSim:
             dim=-1,
         )
         true = self.true_humans(dtype, rows)
-        if rows is None or not self.partial_view:
-            return robot_state.to(dtype), *self.sense(true), true
-        # The sensor's kernels read the whole batch's state: its rows are taken from the batch's readings.
-        sensed, mask = self.sense(self.true_humans(dtype))
-        return robot_state.to(dtype), sensed[rows], mask[rows], true
+        return robot_state.to(dtype), *self.sense(true, rows), true
 
     def true_humans(self, dtype: torch.dtype, rows: Tensor | None = None) -> Tensor:
         """The humans' true states [B, N, 5] in ``dtype``: position (2), velocity (2), radius (m, m/s);
