@@ -8,6 +8,7 @@ import dataclasses
 import importlib.util
 import math
 
+import numba
 import numpy as np
 import pytest
 import torch
@@ -31,7 +32,7 @@ from sgnav.sim.humans import DiversityConfig, HsfmSpread, SfmSpread, TruncatedGa
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
 from sgnav.sim.scene_reference import SceneReference, import_pysocialforce
-from sgnav.sim.sfm_kernel import RELAX
+from sgnav.sim.sfm_kernel import RELAX, _angle_between
 
 if importlib.util.find_spec("pysocialforce") is None:
     pytest.skip("needs pysocialforce (the dev extra)", allow_module_level=True)
@@ -89,6 +90,23 @@ def test_sfm_matches_pysocialforce_on_random_scenes_with_obstacles(tmp_path, see
         worst = max(worst, float(np.abs(sim.human_pos[0].numpy() - ref.peds.pos()).max()))
         worst = max(worst, float(np.abs(sim.human_vel[0].numpy() - ref.peds.vel()).max()))
     assert worst < 1e-12
+
+
+@numba.njit
+def _angles(v):
+    return np.array([_angle_between(v[k, 0], v[k, 1], v[k, 2], v[k, 3]) for k in range(v.shape[0])])
+
+
+def test_the_interaction_angle_is_pysocialforces_difference_of_two_atan2():
+    # Unit e and t in every pair of half-planes, on atan2's cut with either sign of zero included.
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(100_000, 4))
+    v[:1000, 1], v[1000:2000, 3], v[2000:3000, 1], v[3000:4000, 3] = 0.0, -0.0, -0.0, 0.0
+    v[:4000:2, [0, 2]] = -np.abs(v[:4000:2, [0, 2]])  # half of those on the cut's side (x < 0)
+    v[:, :2] /= np.hypot(v[:, 0], v[:, 1])[:, None]
+    v[:, 2:] /= np.hypot(v[:, 2], v[:, 3])[:, None]
+    reference = np.arctan2(v[:, 3], v[:, 2]) - np.arctan2(v[:, 1], v[:, 0])
+    np.testing.assert_allclose(_angles(v), reference, rtol=0, atol=2e-15)
 
 
 def test_one_social_force_by_hand():

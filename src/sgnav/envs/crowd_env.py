@@ -175,8 +175,8 @@ class CrowdNavEnv(EnvBase):
         """The env's output with the running episodes' seeds; ``human_states_true`` (the states the sensor read)
         goes in where the sensor's differ; ``rest`` adds d_min, outcome, collision_obstacle, done flags, reward.
         ``rows`` [R] (int64): the output of those rows alone (batch R), the other values being theirs."""
-        pos = self.sim.robot_pos if rows is None else self.sim.robot_pos[rows]
         if self.cfg.obstacle_points:
+            pos = self.sim.robot_pos if rows is None else self.sim.robot_pos[rows]
             points = nearest_edge_points(pos, *self._edges, self.cfg.obstacle_points)
             rest["obstacle_points"] = points.to(self.dtype)
         if self.sim.partial_view:

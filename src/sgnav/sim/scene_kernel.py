@@ -85,17 +85,21 @@ def _seed_by_array_lanes(mt: np.ndarray, key: np.ndarray, salt: int) -> None:
         mt[0, lane] = np.uint32(0x80000000)
 
 
+UNSALTED = -1
+"""The ``salt`` of :func:`streams` for CrowdNav's own ``RandomState(seed)``."""
+
+
 @numba.njit(cache=True)
 def streams(seeds, lo, salt):
     """The MT19937 streams of episodes ``seeds[lo : lo + L]`` (L = at most ``LANES``) and their read
-    positions: (mt [N, L], at [L]); lane l reads with ``uniform(mt[:, l], at[l : l + 1])``. ``salt`` < 0:
-    ``RandomState(seed)``, CrowdNav's; else ``RandomState([seed, salt])``."""
+    positions: (mt [N, L], at [L]); lane l reads with ``uniform(mt[:, l], at[l : l + 1])``. ``salt``
+    ``UNSALTED``: ``RandomState(seed)``, CrowdNav's; else ``RandomState([seed, salt])``."""
     width = min(LANES, seeds.shape[0] - lo)
     key = np.empty(width, np.uint32)
     for lane in range(width):
         key[lane] = np.uint32(seeds[lo + lane] & 0xFFFFFFFF)
     seeded, mt = np.empty((_N, width), np.uint32), np.empty((_N, width), np.uint32)
-    if salt < 0:
+    if salt == UNSALTED:
         _seed_lanes(seeded, key)
     else:
         _seed_by_array_lanes(seeded, key, salt)
@@ -180,6 +184,14 @@ uniform = _uniform
 """The next draw of a stream (a lane of ``streams``): a 53-bit double in [0, 1), as ``random_sample``."""
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def draw_attributes(mt, at, ranges, v_pref, radius, e, h):
+    """CrowdNav's ``randomize_attributes`` for human h of episode e, before it is placed: v_pref, then
+    radius, uniform in (``ranges[0]``, ``ranges[1]``) and (``ranges[2]``, ``ranges[3]``) (m/s, m)."""
+    v_pref[e, h] = ranges[0] + (ranges[1] - ranges[0]) * _uniform(mt, at)
+    radius[e, h] = ranges[2] + (ranges[3] - ranges[2]) * _uniform(mt, at)
+
+
 @numba.njit(cache=True, _nrt=False)
 def clear_of(px, py, ax, ay, radius, k, r, discomfort) -> bool:
     """Whether (px, py) keeps CrowdNav's distance from the points a[0..k) of radii ``radius``."""
@@ -203,7 +215,7 @@ def place_humans(
     circle_radius, width, discomfort = geometry[0], geometry[1], geometry[2]
     for block in numba.prange((seeds.shape[0] + LANES - 1) // LANES):
         lo = block * LANES
-        streams_, ats = streams(seeds, lo, -1)
+        streams_, ats = streams(seeds, lo, UNSALTED)
         px_ = np.empty(num_humans + 1)
         py_ = np.empty(num_humans + 1)
         gx_ = np.empty(num_humans + 1)
@@ -216,8 +228,7 @@ def place_humans(
             for h in range(num_humans):
                 k = h + 1
                 if uniform:
-                    v_pref[e, h] = geometry[3] + (geometry[4] - geometry[3]) * _uniform(mt, at)
-                    radius[e, h] = geometry[5] + (geometry[6] - geometry[5]) * _uniform(mt, at)
+                    draw_attributes(mt, at, geometry[3:], v_pref, radius, e, h)
                 r, v = radius[e, h], v_pref[e, h]
                 placed = False
                 if scenario == CIRCLE:

@@ -16,7 +16,7 @@ from types import ModuleType
 import numba
 import numpy as np
 
-from sgnav.sim.scene_kernel import LANES, clear_of, streams, uniform
+from sgnav.sim.scene_kernel import LANES, clear_of, draw_attributes, streams
 from sgnav.sim.scenes.layout import Geometry, Polygon
 from sgnav.sim.threads import keep_torch_threads
 
@@ -90,8 +90,7 @@ def _place(
             for h in range(num_humans):
                 k = h + 1
                 if uniform_mode:
-                    v_pref[e, h] = ranges[0] + (ranges[1] - ranges[0]) * uniform(mt, at)
-                    radius[e, h] = ranges[2] + (ranges[3] - ranges[2]) * uniform(mt, at)
+                    draw_attributes(mt, at, ranges, v_pref, radius, e, h)
                 r = radius[e, h]
                 placed = False
                 for _ in range(max_tries):
