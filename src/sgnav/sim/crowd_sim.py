@@ -487,7 +487,7 @@ class CrowdSim:
             geometry = edges = None
             if self.obstacles is not None:
                 o = self.obstacles.arrays(np.float32)
-                geometry = (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
+                geometry = o.kernel_fields()
                 edges = np.concatenate(self.obstacles.edges(), axis=1)
             sfm = (self.human_sfm_params.numpy(), self.sfm_points.cpu().numpy(), self.human_hsfm_params.numpy())
             self._scratch[threads] = (

@@ -64,7 +64,7 @@ def uniforms_tensor(seed: Tensor, step: Tensor, count: int, streams: int) -> Ten
 _U_GOLDEN, _U_MIX1, _U_MIX2 = (np.uint64(c & (2**64 - 1)) for c in (_GOLDEN, _MIX1, _MIX2))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _mix(x):
     # SplitMix64's finaliser on uint64 (numba wraps the multiplication as the tensor path does).
     x = x + _U_GOLDEN
@@ -73,20 +73,20 @@ def _mix(x):
     return x ^ (x >> np.uint64(31))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, inline="always")
 def draw_key(seed, step):
     """The key of one (scenario seed, step) pair's draws, uint64 ``seed`` and ``step``."""
     return _mix(_mix(seed) ^ step)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False, inline="always")
 def draw(key, index):
     """Uniform draw ``index`` (uint64: item * streams + stream) in (0, 1) of a :func:`draw_key`."""
     bits = _mix(key ^ _mix(index)) >> np.uint64(11)
     return (np.float64(bits) + 0.5) * 2.0**-53
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, _nrt=False, parallel=True)
 def _uniforms_kernel(seed, step, out):
     """``uniforms`` into ``out`` [B, count, streams] for uint64 ``seed``, ``step`` [B]."""
     count, streams = out.shape[1], out.shape[2]

@@ -13,7 +13,7 @@ HOLONOMIC, UNICYCLE, DIFF_DRIVE = 0, 1, 2
 """Codes of ``sgnav.sim.drive.KINEMATICS``, in its order."""
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _drive(kind, params, directional, heading, command, vel):
     wheel_base, dt, lo0, lo1, hi0, hi1 = params[0], params[1], params[2], params[3], params[4], params[5]
     for b in range(command.shape[0]):

@@ -19,7 +19,7 @@ from sgnav.sim.threads import on_threads, threads_for
 MIN_SCANS_PER_THREAD = 8
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _wrap(angle):
     """``angle`` in (-3 pi, 3 pi) (rad) into (-pi, pi]: a span's margin of a beam absorbs its rounding."""
     if angle > math.pi:
@@ -29,13 +29,13 @@ def _wrap(angle):
     return angle
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _bearing(x, y, ch, sh):
     """The angle of (x, y) from the heading whose (cos, sin) is (``ch``, ``sh``), in [-pi, pi] (rad)."""
     return math.atan2(y * ch - x * sh, x * ch + y * sh)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _beam_range(centre, half, fov, beams):
     """The first and last beam (k0 <= k1, unclipped) whose angle from the heading may lie within ``half``
     (rad) of ``centre``, one beam of margin either side against rounding."""
@@ -44,13 +44,13 @@ def _beam_range(centre, half, fov, beams):
     return int(math.floor(lo)) - 1, int(math.ceil(hi)) + 1
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _direction(ch, sh, cos_off, sin_off, k):
     """Beam k's unit vector: the heading's (cos, sin) ``ch``, ``sh`` turned by the beam's offset."""
     return ch * cos_off[k] - sh * sin_off[k], sh * cos_off[k] + ch * sin_off[k]
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _disc_hit(dx, dy, rx, ry, radius):
     along = rx * dx + ry * dy
     inside = rx * rx + ry * ry - radius * radius
@@ -61,7 +61,7 @@ def _disc_hit(dx, dy, rx, ry, radius):
     return t if t >= 0 else math.inf
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _segment_hit(dx, dy, wx, wy, ex, ey):
     denom = dx * ey - dy * ex
     if abs(denom) <= 1e-12:
@@ -71,7 +71,7 @@ def _segment_hit(dx, dy, wx, wy, ex, ey):
     return t if t >= 0 and 0 <= s <= 1 else math.inf
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _clipped(k0, k1, beams, full):
     """Beams k0 .. k1 as (start, count) of a loop over ``(start + i) % beams``: every beam once when the
     span covers the scan; in a scan narrower than 2 pi (not ``full``), those that exist."""
@@ -83,7 +83,7 @@ def _clipped(k0, k1, beams, full):
     return k0, max(k1 - k0 + 1, 0)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _spans(centre, half, fov, beams):
     """The beams within ``half`` (rad) of ``centre`` (rad from the heading, in (-pi, pi]) as two loops
     (start, count, start, count): in a scan narrower than 2 pi the second is the span's part past +-pi."""
@@ -98,7 +98,7 @@ def _spans(centre, half, fov, beams):
     return s1, c1, s2, c2
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _beam(s1, c1, s2, i, beams):
     """The i-th beam of the loops ``_spans`` gives (``s1`` < ``beams``, so one subtraction wraps it)."""
     if i >= c1:
@@ -107,7 +107,7 @@ def _beam(s1, c1, s2, i, beams):
     return k - beams if k >= beams else k
 
 
-@numba.njit(cache=True, parallel=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _scan(robot_pos, heading, human_pos, human_radius, starts, ends, cos_off, sin_off, fov, errors, seed, step, out):
     # Each disc and edge is tested against the beams within its angular span from the robot only: a beam's
     # distance is the same test on the same direction as testing every beam against everything.
@@ -144,7 +144,7 @@ def _scan(robot_pos, heading, human_pos, human_radius, starts, ends, cos_off, si
         _returns(b, errors, seed, step, out)
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _returns(b, errors, seed, step, out):
     """Row b's distances as the LiDAR reports them (``sgnav.sim.lidar.scan``): no return beyond range,
     Gaussian noise clipped to [0, range], dropout; only a beam that returns draws."""

@@ -31,7 +31,9 @@ class ObstacleArrays:
 
     point, direction [V, 2] (m; unit); convex [V] bool; next, prev [V] vertex indices; the tree in
     preorder (node 0 is the root): node_vertex [V] (the edge a node splits on), node_left, node_right [V]
-    (child nodes, -1 where none), node_depth [V] (the root is 0).
+    (child nodes, -1 where none), node_depth [V] (the root is 0); node_edge [7, V]: each node's edge as the
+    obstacle query reads it, start and end point, their difference and its squared length (x_a, y_a, x_b,
+    y_b, x_b - x_a, y_b - y_a, and that squared; m, m^2), in rows that the query's loop reads as vectors.
     """
 
     point: np.ndarray
@@ -43,10 +45,18 @@ class ObstacleArrays:
     node_left: np.ndarray
     node_right: np.ndarray
     node_depth: np.ndarray
+    node_edge: np.ndarray
 
     @property
     def num_vertices(self) -> int:
         return len(self.point)
+
+    def kernel_fields(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the order ``sgnav.sim.orca_kernel`` takes them (its ``obst``)."""
+        return (
+            self.point, self.direction, self.convex, self.next, self.prev, self.node_vertex, self.node_left,
+            self.node_right, self.node_edge,
+        )  # fmt: skip
 
 
 class _Vertex:
@@ -177,16 +187,23 @@ def _process(polygons: tuple, real: type) -> ObstacleArrays:
     point = np.array([v.point for v in vertices], dtype=real).reshape(count, 2)
     direction = np.array([v.direction for v in vertices], dtype=real).reshape(count, 2)
     tree = np.array(nodes, dtype=np.int64).reshape(count, 4)
+    nxt = np.array([v.next.id for v in vertices], dtype=np.int64)
+    start, end = point[tree[:, 0]], point[nxt[tree[:, 0]]]
+    # In ``real`` throughout: the query's float32 arithmetic is RVO2's, operation for operation.
+    delta = end - start
+    length_sq = delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1]
+    node_edge = np.ascontiguousarray(np.stack([*start.T, *end.T, *delta.T, length_sq]).astype(real))
     return ObstacleArrays(
         point=point,
         direction=direction,
         convex=np.array([v.convex for v in vertices], dtype=np.bool_),
-        next=np.array([v.next.id for v in vertices], dtype=np.int64),
+        next=nxt,
         prev=np.array([v.prev.id for v in vertices], dtype=np.int64),
         node_vertex=tree[:, 0].copy(),
         node_left=tree[:, 1].copy(),
         node_right=tree[:, 2].copy(),
         node_depth=tree[:, 3].copy(),
+        node_edge=node_edge.reshape(7, count),
     )
 
 

@@ -562,15 +562,10 @@ def _kernel_velocities(
         max_neighbors,
         None if sees is None else arr(sees, n),
         torch.get_num_threads(),
-        None if obstacles is None else _obstacle_fields(obstacles),
+        None if obstacles is None else obstacles.kernel_fields(),
         arr(time_horizon_obst),
     )
     return torch.from_numpy(new_vel).reshape(pos.shape)
-
-
-def _obstacle_fields(obstacles: ObstacleArrays) -> tuple:
-    o = obstacles
-    return (o.point, o.direction, o.convex, o.next, o.prev, o.node_vertex, o.node_left, o.node_right)
 
 
 BACKENDS = ("numba", "torch")

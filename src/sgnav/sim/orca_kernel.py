@@ -135,67 +135,69 @@ def _linear_program3(ptx, pty, dx, dy, n_lines, n_obst, begin, speed, eps, out, 
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _obstacle_neighbors(px, py, range_sq, point, nxt, node_vertex, node_left, node_right, work, ob_d, ob_v):
+def _obstacle_neighbors(px, py, range_sq, node_edge, node_vertex, node_left, node_right, work, ob_d, ob_v):
     """RVO2's ``queryObstacleTreeRecursive`` with ``insertObstacleNeighbor``: the edges (start vertices in
     ``ob_v``) within ``range_sq`` that face the agent, nearest first, ties in the tree's order; their count.
 
     The recursion as two passes over the nodes (as ``sgnav.sim.orca`` does it with masks). The first
     computes, for every node, RVO2's side of its edge, squared distance to its line and to the edge, with
-    no branch on them. The second walks the nodes in preorder, where a parent comes before its children:
-    a node is visited when its parent is and it lies on the side the parent's edge has the agent on, or
-    the parent's line is in range; its place in the recursion's order is its subtree's first place plus
-    the size of its near subtree. ``work`` [3V + 2]: each node's first place (-1: not visited) and subtree
-    size (V + 1 each, the last for a missing child), then the place of each edge found; ``ob_d`` [4V]: the
-    edges' distances, then the three per node."""
+    no branch on them, as vectors (``node_edge``: ``ObstacleArrays.node_edge``). The second walks the nodes
+    in preorder, where a parent comes before its children: a node is visited when its parent is and it
+    lies on the side the parent's edge has the agent on, or the parent's line is in range; its place in the
+    recursion's order is its subtree's first place plus the size of its near subtree. The edges found are
+    kept without a branch on them and then ranked by (distance, place), the order RVO2's insertion with
+    strict comparisons gives. ``work`` [4V + 2]: each node's first place (-1: not visited) and subtree size
+    (V + 1 each, the last for a missing child), then each found edge's place and start vertex; ``ob_d``
+    [4V]: the found edges' distances, then the three per node."""
     nodes = node_vertex.shape[0]
     if nodes == 0:
         return 0
-    side, line, edge = nodes, 2 * nodes, 3 * nodes
+    found_d, side, line, edge = ob_d[:nodes], ob_d[nodes : 2 * nodes], ob_d[2 * nodes : 3 * nodes], ob_d[3 * nodes :]
+    ax_, ay_, bx_, by_, ex_, ey_, len_sq_ = (
+        node_edge[0], node_edge[1], node_edge[2], node_edge[3], node_edge[4], node_edge[5], node_edge[6]
+    )  # fmt: skip
     for node in range(nodes):
-        v = node_vertex[node]
-        w = nxt[v]
-        ax, ay, bx, by = point[v, 0], point[v, 1], point[w, 0], point[w, 1]
-        left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)
-        ex, ey = bx - ax, by - ay
-        r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
-        qx = px - ax if r < ZERO else (px - bx if r > ONE else px - (ax + r * ex))
-        qy = py - ay if r < ZERO else (py - by if r > ONE else py - (ay + r * ey))
-        ob_d[side + node] = left_of
-        ob_d[line + node] = left_of * left_of / (ex * ex + ey * ey)
-        ob_d[edge + node] = qx * qx + qy * qy
-        work[node] = -1
+        ax, ay, ex, ey, len_sq = ax_[node], ay_[node], ex_[node], ey_[node], len_sq_[node]
+        left_of = (ax - px) * ey - (ay - py) * ex
+        r = ((px - ax) * ex + (py - ay) * ey) / len_sq
+        qx = px - ax if r < ZERO else (px - bx_[node] if r > ONE else px - (ax + r * ex))
+        qy = py - ay if r < ZERO else (py - by_[node] if r > ONE else py - (ay + r * ey))
+        side[node] = left_of
+        line[node] = left_of * left_of / len_sq
+        edge[node] = qx * qx + qy * qy
     stride = nodes + 1  # one more entry each for a missing child, so that no branch depends on the agent's side
+    places, starts = work[2 * stride : 2 * stride + nodes], work[2 * stride + nodes :]
+    for node in range(nodes):
+        work[node] = -1
     work[0], work[stride] = 0, nodes
     count = 0
     for node in range(nodes):
         first = work[node]
         left, right, total = node_left[node], node_right[node], work[stride + node]
         size_left = (right - left if right >= 0 else total - 1) if left >= 0 else 0
-        left_of = ob_d[side + node]
+        left_of = side[node]
         on_left = left_of >= ZERO
         near = left if on_left else right
         far = right if on_left else left
         size_near = size_left if on_left else total - 1 - size_left
-        in_range = not ob_d[line + node] >= range_sq
+        in_range = not line[node] >= range_sq
         # An unvisited node's children are not visited either (-1).
         near_at = near if near >= 0 else nodes
         far_at = far if far >= 0 else nodes
         work[near_at], work[stride + near_at] = first, size_near
         work[far_at] = first + size_near + 1 if (in_range and first >= 0) else -1
         work[stride + far_at] = total - 1 - size_near
-        dist_sq = ob_d[edge + node]
-        if not (first >= 0 and in_range and left_of < ZERO and dist_sq < range_sq):
-            continue
-        place = first + size_near
-        slot = count
-        count += 1
-        while slot != 0 and (
-            dist_sq < ob_d[slot - 1] or (dist_sq == ob_d[slot - 1] and place < work[2 * stride + slot - 1])
-        ):
-            ob_d[slot], ob_v[slot] = ob_d[slot - 1], ob_v[slot - 1]
-            work[2 * stride + slot] = work[2 * stride + slot - 1]
-            slot -= 1
-        ob_d[slot], ob_v[slot], work[2 * stride + slot] = dist_sq, node_vertex[node], place
+        dist_sq = edge[node]
+        found_d[count], places[count], starts[count] = dist_sq, first + size_near, node_vertex[node]
+        count += (first >= 0) & in_range & (left_of < ZERO) & (dist_sq < range_sq)
+    # Places are distinct, so every rank is.
+    for a in range(count):
+        da, pa = found_d[a], places[a]
+        rank = 0
+        for b in range(count):
+            db = found_d[b]
+            rank += (db < da) | ((db == da) & (places[b] < pa))
+        ob_v[rank] = starts[a]
     return count
 
 
@@ -335,17 +337,14 @@ def agent_velocity(
 ):  # fmt: skip
     """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch.
 
-    ``obst`` is ``sgnav.sim.obstacles.ObstacleArrays``' (point, direction, convex, next, prev, node_vertex,
-    node_left, node_right); ``inv_tho`` and ``obst_range_sq`` [M, N] are each agent's 1 / time_horizon_obst
+    ``obst`` is ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()``; ``inv_tho`` and ``obst_range_sq`` [M, N] are each agent's 1 / time_horizon_obst
     and (time_horizon_obst * speed + radius)^2, read only when there are obstacles."""
     px, py = pos[s, i, 0], pos[s, i, 1]
     vx, vy, r = vel[s, i, 0], vel[s, i, 1], radius[s, i]
     ptx, pty, ldx, ldy = lines[0], lines[1], lines[2], lines[3]
     n_obst = 0
     if obst[5].shape[0] > 0:
-        found = _obstacle_neighbors(
-            px, py, obst_range_sq[s, i], obst[0], obst[3], obst[5], obst[6], obst[7], query, ob_d, ob_v
-        )
+        found = _obstacle_neighbors(px, py, obst_range_sq[s, i], obst[8], obst[5], obst[6], obst[7], query, ob_d, ob_v)
         n_obst = _obstacle_lines(px, py, vx, vy, r, inv_tho[s, i], eps, obst, ob_v, found, ptx, pty, ldx, ldy)
     # RVO2 keeps the k nearest agents strictly within neighbor_dist, nearest first, by insertion with
     # strict comparisons (equal distances: first seen first). The same list, without the insertion's
@@ -447,18 +446,20 @@ def scratch(chunks: int, agents: int, k: int, dtype: np.dtype, vertices: int = 0
 
 
 def obstacle_scratch(chunks: int, vertices: int, dtype: np.dtype) -> tuple[np.ndarray, ...]:
-    """Working arrays of the obstacle search: (distances [C, 4V], edges [C, V], the query's nodes [C, 3V + 2])."""
+    """Working arrays of the obstacle search: (distances [C, 4V], edges [C, V], the query's nodes and found
+    edges [C, 4V + 2])."""
     return (
         np.empty((chunks, 4 * vertices + PAD), dtype),
         np.empty((chunks, vertices + PAD), np.int64),
-        np.empty((chunks, 3 * vertices + 2 + PAD), np.int64),
+        np.empty((chunks, 4 * vertices + 2 + PAD), np.int64),
     )
 
 
 def no_obstacles(dtype: np.dtype) -> tuple[np.ndarray, ...]:
     """The obstacle arrays of a scene without obstacles (V = 0), in ``agent_velocity``'s order."""
     ints = np.empty(0, np.int64)
-    return (np.empty((0, 2), dtype), np.empty((0, 2), dtype), np.empty(0, np.bool_), ints, ints, ints, ints, ints)
+    points = (np.empty((0, 2), dtype), np.empty((0, 2), dtype))
+    return (*points, np.empty(0, np.bool_), ints, ints, ints, ints, ints, np.empty((7, 0), dtype))
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
@@ -523,9 +524,8 @@ def orca_kernel(
     """ORCA velocities [M, N, 2] (m/s) of M scenes of N agents; every array C-contiguous, one float dtype.
 
     Shapes: pos, vel, pref [M, N, 2] (m, m/s); radius, speed, neighbor_dist, time_horizon [M, N]
-    (m, m/s, m, s); sees [M, N, N] bool or None. ``threads`` caps the worker threads. ``obstacles``: the
-    fields of ``sgnav.sim.obstacles.ObstacleArrays`` in the agents' dtype (point, direction, convex, next,
-    prev, node_vertex, node_left, node_right), shared by every scene, with ``time_horizon_obst`` [M, N] (s).
+    (m, m/s, m, s); sees [M, N, N] bool or None. ``threads`` caps the worker threads. ``obstacles``:
+    ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()`` in the agents' dtype, shared by every scene, with ``time_horizon_obst`` [M, N] (s).
     """
     dtype = pos.dtype.type
     m, n = pos.shape[:2]

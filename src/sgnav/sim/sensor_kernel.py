@@ -19,7 +19,7 @@ MIN_SCENES_PER_THREAD = 64
 _STREAMS = 5
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _visible(b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fov, view_range, occlusion):
     """Whether the sensor of episode b sees human j (``sgnav.sim.sensor.visible``)."""
     n = human_pos.shape[1]
@@ -52,7 +52,7 @@ def _visible(b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fo
     return True
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sense_row(b, robot_pos, heading, human_pos, human_radius, present, starts, ends, seed, step, params, occlusion,
                states, mask):  # fmt: skip
     """Episode b's mask and reported states (``sgnav.sim.sensor.observe``), ``states`` noised in place."""
@@ -84,7 +84,7 @@ def _sense_row(b, robot_pos, heading, human_pos, human_radius, present, starts, 
             states[b, j, 3] += as_obs(velocity_noise) * as_obs(r * math.sin(angle))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
 def _sense(robot_pos, heading, human_pos, human_radius, present, starts, ends, seed, step, params, occlusion,
            states, mask):  # fmt: skip
     for b in range(robot_pos.shape[0]):
@@ -92,7 +92,7 @@ def _sense(robot_pos, heading, human_pos, human_radius, present, starts, ends, s
                    occlusion, states, mask)  # fmt: skip
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=True)
+@numba.njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
 def _sense_parallel(robot_pos, heading, human_pos, human_radius, present, starts, ends, seed, step, params, occlusion,
                     states, mask):  # fmt: skip
     for b in numba.prange(robot_pos.shape[0]):

@@ -50,8 +50,8 @@ def _scene_steps(
     one = f32(1.0)
     no_mask = work[15]
     ob_d, ob_v, query = work[16][c], work[17][c], work[18][c]
-    obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26])
-    inv_tho, obst_range_sq, edges = work[27], work[28], work[29]
+    obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26], work[27])
+    inv_tho, obst_range_sq, edges = work[28], work[29], work[30]
     sfm_p, sfm_points, sees, everyone, hsfm_p = models
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
