@@ -337,8 +337,9 @@ def agent_velocity(
 ):  # fmt: skip
     """New velocity of agent i of the n agents of scene s, written to ``out`` [2]; the other arrays are scratch.
 
-    ``obst`` is ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()``; ``inv_tho`` and ``obst_range_sq`` [M, N] are each agent's 1 / time_horizon_obst
-    and (time_horizon_obst * speed + radius)^2, read only when there are obstacles."""
+    ``obst`` is ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()``; ``inv_tho`` and ``obst_range_sq``
+    [M, N] are each agent's 1 / time_horizon_obst and (time_horizon_obst * speed + radius)^2, read only
+    when there are obstacles."""
     px, py = pos[s, i, 0], pos[s, i, 1]
     vx, vy, r = vel[s, i, 0], vel[s, i, 1], radius[s, i]
     ptx, pty, ldx, ldy = lines[0], lines[1], lines[2], lines[3]
@@ -525,7 +526,8 @@ def orca_kernel(
 
     Shapes: pos, vel, pref [M, N, 2] (m, m/s); radius, speed, neighbor_dist, time_horizon [M, N]
     (m, m/s, m, s); sees [M, N, N] bool or None. ``threads`` caps the worker threads. ``obstacles``:
-    ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()`` in the agents' dtype, shared by every scene, with ``time_horizon_obst`` [M, N] (s).
+    ``sgnav.sim.obstacles.ObstacleArrays.kernel_fields()`` in the agents' dtype, shared by every scene,
+    with ``time_horizon_obst`` [M, N] (s).
     """
     dtype = pos.dtype.type
     m, n = pos.shape[:2]
