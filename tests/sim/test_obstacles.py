@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sgnav.sim.orca as orca_mod
+from sgnav.sim import orca_kernel
 from sgnav.sim.obstacles import ObstacleSet, clearance
 from sgnav.sim.orca import _obstacle_neighbors, _torch_obstacles, orca_velocities
 
@@ -102,21 +103,33 @@ def test_processing_matches_pyrvo_including_the_split_edges():
 
 
 def test_obstacle_neighbours_and_their_order_match_pyrvo():
+    """Both backends' obstacle query: the tensor one's masks and the compiled one's ranked edges."""
     rng = np.random.default_rng(1)
-    compared = 0
+    compared = ties = 0
     for _ in range(40):
         obstacles, (pos, vel, radius, pref, speed) = scene(rng, random_polygons(rng, 4, side=2.0), 12)
         sim = rvo(obstacles.polygons, pos, vel, radius, pref, speed)
         sim.do_step()
         reach = torch.full((12,), THO) * torch.tensor(speed) + torch.tensor(radius)
+        range_sq = reach * reach
         order, valid = _obstacle_neighbors(
-            torch.tensor(pos), reach * reach, _torch_obstacles(obstacles, torch.float32, torch.device("cpu"))
+            torch.tensor(pos), range_sq, _torch_obstacles(obstacles, torch.float32, torch.device("cpu"))
         )
+        o = obstacles.arrays(np.float32)
+        ob_d, ob_v, query = (a[0] for a in orca_kernel.obstacle_scratch(1, o.num_vertices, np.dtype(np.float32)))
         for i in range(12):
             expected = [sim.get_agent_obstacle_neighbor(i, j) for j in range(sim.get_agent_num_obstacle_neighbors(i))]
             assert order[i][valid[i]].tolist() == expected
+            found = orca_kernel._obstacle_neighbors(
+                pos[i, 0], pos[i, 1], range_sq[i].numpy(), o.node_edge, o.node_vertex, o.node_left, o.node_right,
+                query, ob_d, ob_v,
+            )  # fmt: skip
+            assert ob_v[:found].tolist() == expected
+            distances = ob_d[:found]  # the found edges' distances, in the order they were found
+            ties += len(distances) - len(np.unique(distances))
             compared += len(expected)
     assert compared > 500
+    assert ties > 20  # equal distances (an agent nearest a vertex two edges share) were ordered too
 
 
 @BACKENDS
