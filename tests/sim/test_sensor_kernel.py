@@ -82,3 +82,34 @@ def test_both_backends_observe_alike_through_the_sensor():
     for outs in lockstep(envs, (torch.randint(0, 81, (16,), generator=gen) for _ in range(30))):
         assert torch.equal(outs[0]["human_mask"], outs[1]["human_mask"])
         torch.testing.assert_close(outs[0]["human_states"], outs[1]["human_states"], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("fov", [0.5, 2 * math.pi / 3, math.pi, 6.0])
+def test_the_field_of_view_agrees_with_the_tensor_path_at_its_edges(fov):
+    """Humans at bearings from 1e-15 to 1e-3 rad either side of both edges of the field of view, and one on
+    the robot: the compiled sensor's test by the bearing's cosine hands such humans to the wrapped
+    bearing's test (the tensor path's), so both see the same ones."""
+    gen = torch.Generator().manual_seed(11)
+    b = 400
+    deltas = torch.tensor([0.0, 1e-15, 1e-12, 1e-9, 1e-7, 1e-6, 1e-5, 1e-3], dtype=f64)
+    deltas = torch.cat((deltas, -deltas[1:]))
+    robot = torch.rand(b, 2, generator=gen, dtype=f64) * 4 - 2
+    heading = torch.rand(b, generator=gen, dtype=f64) * 2 * math.pi - math.pi
+    edges = torch.cat((deltas + fov / 2, deltas - fov / 2))
+    bearing = heading.unsqueeze(-1) + edges
+    dist = 0.1 + 3 * torch.rand(b, edges.numel(), generator=gen, dtype=f64)
+    humans = robot.unsqueeze(1) + dist.unsqueeze(-1) * torch.stack((torch.cos(bearing), torch.sin(bearing)), -1)
+    humans = torch.cat((humans, robot.unsqueeze(1)), 1)  # and one where the robot is
+    n = humans.shape[1]
+    radius = torch.full((b, n), 0.3, dtype=f64)
+    present = torch.ones(b, n, dtype=torch.bool)
+    cfg = SensorConfig(fov=fov, range=10.0)
+    want = visible(cfg, robot, heading, humans, radius, None)
+    states = torch.cat((humans, torch.zeros(b, n, 2, dtype=f64), radius.unsqueeze(-1)), -1)
+    arrays = (t.numpy() for t in (robot, heading, humans, radius, present))
+    no_walls = np.zeros((0, 2))
+    _, mask = sense_scenes(kernel_params(cfg), False, *arrays, no_walls, no_walls, np.arange(b), np.zeros(b, np.int64),
+                           states.numpy())  # fmt: skip
+    assert np.array_equal(mask, want.numpy())
+    near = want[:, : edges.numel()]
+    assert 0.2 < near.double().mean() < 0.8  # both sides of the edges are there

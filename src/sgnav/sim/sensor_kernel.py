@@ -17,22 +17,42 @@ from sgnav.sim.threads import on_threads, threads_for
 MIN_SCENES_PER_THREAD = 64
 # The draws per human: two pairs for the normals of position and velocity, one for dropout.
 _STREAMS = 5
+# How far past cos(fov / 2) a bearing's cosine decides the field of view alone, and the distance (m) under
+# which it never does (the tensor path's test of the wrapped bearing then).
+_VIEW_MARGIN = 1e-6
+_TINY = 1e-150
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _visible(b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fov, view_range, occlusion):
-    """Whether the sensor of episode b sees human j (``sgnav.sim.sensor.visible``)."""
+def _in_view(rx, ry, dist, heading, ch, sh, fov, cos_half):
+    """Whether (rx, ry) (m from the robot, ``dist`` away) lies within ``fov`` (rad, under 2 pi) of the
+    heading (rad; ``ch``, ``sh`` its cosine and sine, ``cos_half`` that of fov / 2): the tensor path's test
+    of the wrapped bearing, which only a human near the field's edges needs. Elsewhere the cosine of the
+    bearing decides alike: it is past cos(fov / 2) by ``_VIEW_MARGIN``, and two cosines differ by no more
+    than their angles do, while the rounding of either test is some 1e-15."""
+    if dist > _TINY:
+        along = rx * ch + ry * sh
+        if along >= (cos_half + _VIEW_MARGIN) * dist:
+            return True
+        if along <= (cos_half - _VIEW_MARGIN) * dist:
+            return False
+    off = math.atan2(ry, rx) - heading
+    off = math.atan2(math.sin(off), math.cos(off))
+    return abs(off) <= fov / 2
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _visible(b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fov, view_range, occlusion, view):
+    """Whether the sensor of episode b sees human j (``sgnav.sim.sensor.visible``); ``view``: the cosine and
+    sine of its heading and the cosine of fov / 2."""
     n = human_pos.shape[1]
     ox, oy = robot_pos[b, 0], robot_pos[b, 1]
     rx, ry = human_pos[b, j, 0] - ox, human_pos[b, j, 1] - oy
     dist = np.sqrt(rx * rx + ry * ry)
     if not dist <= view_range:
         return False
-    if fov < 2 * math.pi:
-        off = math.atan2(ry, rx) - heading[b]
-        off = math.atan2(math.sin(off), math.cos(off))
-        if not abs(off) <= fov / 2:
-            return False
+    if fov < 2 * math.pi and not _in_view(rx, ry, dist, heading[b], view[0], view[1], fov, view[2]):
+        return False
     if not occlusion:
         return True
     if n > 1:
@@ -60,9 +80,12 @@ def _sense_row(b, robot_pos, heading, human_pos, human_radius, present, starts, 
     noisy = position_noise > 0 or velocity_noise > 0
     as_obs = states.dtype.type
     key = draw_key(seed[b], step[b])
+    view = (1.0, 0.0, -1.0)
+    if fov < 2 * math.pi:
+        view = (math.cos(heading[b]), math.sin(heading[b]), math.cos(fov / 2))
     for j in range(human_pos.shape[1]):
         seen = present[b, j] and _visible(
-            b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fov, view_range, occlusion
+            b, j, robot_pos, heading, human_pos, human_radius, starts, ends, fov, view_range, occlusion, view
         )
         base = np.uint64(j * _STREAMS)
         if seen and dropout > 0:
