@@ -192,7 +192,6 @@ def _process(polygons: tuple, real: type) -> ObstacleArrays:
     # In ``real`` throughout: the query's float32 arithmetic is RVO2's, operation for operation.
     delta = end - start
     length_sq = delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1]
-    node_edge = np.ascontiguousarray(np.stack([*start.T, *end.T, *delta.T, length_sq]).astype(real))
     return ObstacleArrays(
         point=point,
         direction=direction,
@@ -203,7 +202,7 @@ def _process(polygons: tuple, real: type) -> ObstacleArrays:
         node_left=tree[:, 1].copy(),
         node_right=tree[:, 2].copy(),
         node_depth=tree[:, 3].copy(),
-        node_edge=node_edge.reshape(7, count),
+        node_edge=np.stack([*start.T, *end.T, *delta.T, length_sq]),
     )
 
 

@@ -80,7 +80,7 @@ def _sense_row(b, robot_pos, heading, human_pos, human_radius, present, starts, 
     noisy = position_noise > 0 or velocity_noise > 0
     as_obs = states.dtype.type
     key = draw_key(seed[b], step[b])
-    view = (1.0, 0.0, -1.0)
+    view = (1.0, 0.0, -1.0)  # unread where the field of view is whole
     if fov < 2 * math.pi:
         view = (math.cos(heading[b]), math.sin(heading[b]), math.cos(fov / 2))
     for j in range(human_pos.shape[1]):
