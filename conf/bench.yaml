@@ -36,6 +36,9 @@ bench:
   # The plain step first (the others are compared to it at each batch), then the new scenes, human models, kinematics and sensors (conf/env options), beside their per-scene reference ([] skips them).
   scenes: [circle_crossing, corridor, doorway, circle_pillars, parallel_traffic, perpendicular_traffic, sfm_humans, hsfm_humans, mixed_humans, unicycle_robot, diff_drive_robot, sensor_onboard, lidar]
   scene_num_envs: [1, 4096, 16384]  # batches of the compiled step per scene (the largest: the plain step's best)
+  # At each batch the env and the scene's references take turns, so that a ratio is measured under one machine speed (sgnav.bench_rounds): rates are the rounds' medians, ratios the medians of the rounds' ratios.
+  scene_rounds: 5
+  scene_round_seconds: 0.6   # each workload's time per round
 
 hydra:
   callbacks:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 
@@ -32,6 +33,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         "bench.bridge_messages=20",
         "bench.scenes=[doorway,sfm_humans,lidar]",
         "bench.scene_num_envs=[1,4]",
+        "bench.scene_rounds=3",
+        "bench.scene_round_seconds=0.05",
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
@@ -95,15 +98,27 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     plain = {r["num_envs"]: r["value"] for r in scenes if r["scene"] == "doorway"}  # the first scene
     assert all(r["plain_scene"] == "doorway" for r in scenes)
     assert all(r["plain_ratio"] == pytest.approx(r["value"] / plain[r["num_envs"]], abs=0.01) for r in scenes)
+
+    # Each workload of a batch was timed in each of the 3 interleaved rounds; a rate is the rounds' median, a
+    # ratio the median of the rounds' ratios (the printed rounds are rounded to 0.1 step/s).
+    def rounds(r: dict, name: str) -> list[float]:
+        return r["rounds"] if name == "value" else r[f"{name}_rounds"]
+
+    def median_ratio(r: dict, num: str, den: str) -> float:
+        return statistics.median(a / b for a, b in zip(rounds(r, num), rounds(r, den), strict=True))
+
+    for r in scenes:
+        assert len(r["rounds"]) == 3 and r["value"] == pytest.approx(statistics.median(r["rounds"]), abs=0.051)
     # At one env, beside TorchRL's generic path of the same env (bench.TorchRLPath).
     assert [("lean_speedup" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
-    assert all(r["lean_speedup"] == pytest.approx(r["value"] / r["torchrl_path"], abs=0.01) for r in scenes[::2])
+    for r in scenes[::2]:
+        assert r["lean_speedup"] == pytest.approx(median_ratio(r, "value", "torchrl_path"), abs=0.01)
     # and beside TorchRL's floor for its keys, the most any env reaches there, against the scene's reference
     assert [("torchrl_floor" in r) for r in scenes] == [r["num_envs"] == 1 for r in scenes]
     for r in scenes[::2]:
         assert r["torchrl_floor"] > 0 and ("floor_ratio" in r) == (r["scene"] in scene_refs)
         if "floor_ratio" in r:
-            assert r["floor_ratio"] == pytest.approx(r["torchrl_floor"] / scene_refs[r["scene"]]["value"], abs=0.01)
+            assert r["floor_ratio"] == pytest.approx(median_ratio(r, "torchrl_floor", "reference"), abs=0.01)
     lidar = [r for r in records if r["name"] == "lidar_scan"]
     assert [(r["scene"], r["num_envs"], r["beams"]) for r in lidar] == [("lidar", 1, 360), ("lidar", 4, 360)]
     # the rates are printed rounded to 0.1 scans/s, the ratio is of the unrounded ones
@@ -111,7 +126,11 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     for r in scenes:
         assert r["value"] > 0 and ("ratio" in r) == (r["scene"] in scene_refs)
         if "ratio" in r:
-            assert r["ratio"] == round(r["value"] / scene_refs[r["scene"]]["value"], 2)
+            assert r["ratio"] == pytest.approx(median_ratio(r, "value", "reference"), abs=0.01)
+    # A reference's own rate is the median of its rounds at every batch of the scene.
+    for scene, ref in scene_refs.items():
+        every = [x for r in scenes if r["scene"] == scene for x in r["reference_rounds"]]
+        assert ref["rounds"] == 6 and ref["value"] == pytest.approx(statistics.median(every), abs=0.051)
     # ORCA scenes also beside CrowdNav's own loop (a pyrvo simulator per human, the obstacles in each)
     crowdnav = {r["scene"]: r for r in records if r["name"] == "scene_crowdnav_reference"}
     assert set(crowdnav) == {"doorway", "lidar"} and all(r["value"] > 0 for r in crowdnav.values())
@@ -119,4 +138,4 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
         assert ("crowdnav_ratio" in r) == (r["scene"] in crowdnav)
         assert ("floor_crowdnav_ratio" in r) == (r["scene"] in crowdnav and r["num_envs"] == 1)
         if "crowdnav_ratio" in r:
-            assert r["crowdnav_ratio"] == round(r["value"] / crowdnav[r["scene"]]["value"], 2)
+            assert r["crowdnav_ratio"] == pytest.approx(median_ratio(r, "value", "crowdnav_reference"), abs=0.01)

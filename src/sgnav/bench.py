@@ -26,6 +26,7 @@ from torchrl.envs import EnvBase
 from torchrl.objectives import DQNLoss as TorchRLDQNLoss
 
 from sgnav._conf import CONF_DIR
+from sgnav.bench_rounds import Stepper, interleaved_rates, median_ratio, rate
 from sgnav.checkpoint import load_checkpoint
 from sgnav.config import validate_as
 from sgnav.config.cli import run_cli
@@ -49,45 +50,52 @@ def _emit(record: dict) -> None:
     print(json.dumps(record), flush=True)  # noqa: T201
 
 
-def env_steps_per_s(env: CrowdNavEnv, action: int, min_seconds: float, warmup_steps: int) -> float:
-    """Env steps per second (summed over the batch) with a fixed action and automatic partial resets."""
-    td = env.reset()
+def env_stepper(env: EnvBase, action: int, warmup_steps: int) -> Stepper:
+    """One ``step_and_maybe_reset`` of the whole batch per call (returns the batch's env steps), a fixed
+    action, automatic partial resets; the env is reset and stepped ``warmup_steps`` times first."""
+    state = {"td": env.reset()}
     act = torch.full((env.num_envs,), action, dtype=torch.long)
+
+    def step() -> int:
+        td = state["td"]
+        td["action"] = act
+        _, state["td"] = env.step_and_maybe_reset(td)
+        return env.num_envs
+
     for _ in range(warmup_steps):
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-    steps, start = 0, time.perf_counter()
-    while True:
-        td["action"] = act
-        _, td = env.step_and_maybe_reset(td)
-        steps += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return steps * env.num_envs / elapsed
+        step()
+    return step
 
 
-def scene_reference_steps_per_s(env_cfg, seconds: float, warmup_steps: int) -> float:
-    """Scene steps per second of the per-scene reference of a scene (``sgnav.sim.scene_reference``):
-    its library's own loop, episodes of ``time_limit`` run back to back, after ``warmup_steps`` steps
+def env_steps_per_s(env: EnvBase, action: int, min_seconds: float, warmup_steps: int) -> float:
+    """Env steps per second (summed over the batch) with a fixed action and automatic partial resets."""
+    return rate(env_stepper(env, action, warmup_steps), min_seconds)
+
+
+def scene_reference_stepper(env_cfg, warmup_steps: int) -> Stepper:
+    """One scene step per call of the per-scene reference of a scene (``sgnav.sim.scene_reference``): its
+    library's own loop, episodes of ``time_limit`` run back to back, after ``warmup_steps`` steps
     (pysocialforce compiles its helpers on the first)."""
     from sgnav.sim.scene_reference import SceneReference
 
     cfg = crowdnav_config(env_cfg)
     ref = SceneReference(env_cfg.scenario, int(env_cfg.num_humans), cfg)
     episode = int(cfg.time_limit / cfg.time_step)
-    seed, steps = 2000, 0
-    ref.reset(seed)
+    state = {"seed": 2000, "steps": 0}
+    ref.reset(state["seed"])
     for _ in range(max(1, warmup_steps)):
         ref.step()
-    ref.reset(seed)
-    start = time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    ref.reset(state["seed"])
+
+    def step() -> int:
         ref.step()
-        steps += 1
-        if steps % episode == 0:
-            seed += 1
-            ref.reset(seed)
-    return steps / (time.perf_counter() - start)
+        state["steps"] += 1
+        if state["steps"] % episode == 0:
+            state["seed"] += 1
+            ref.reset(state["seed"])
+        return 1
+
+    return step
 
 
 def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
@@ -123,51 +131,63 @@ def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
     return rates[0], rates[1]
 
 
+def _rounded(rates: list[float]) -> list[float]:
+    return [round(r, 1) for r in rates]
+
+
 def bench_scenes(b: DictConfig) -> None:
     """The new scenes, human models, kinematics and sensors: the compiled step at each of
     ``bench.scene_num_envs``, beside the scene's per-scene reference where its humans have one (ORCA with
     obstacles: pyrvo; SFM: pysocialforce), beside CrowdNav's own loop where its humans are ORCA
     (``sgnav.sim.reference``: one pyrvo simulator per human, with the scene's obstacles, the robot and its
     reward) and beside the first scene of ``bench.scenes`` (the plain step) at the same batch in the same run;
-    a LiDAR's scan also alone, beside a per-scene numpy ray-caster."""
+    a LiDAR's scan also alone, beside a per-scene numpy ray-caster.
+
+    At each batch the env and the scene's references (at one env also TorchRL's generic path and floor)
+    take turns over ``bench.scene_rounds`` rounds of ``bench.scene_round_seconds`` each
+    (``sgnav.bench_rounds``): a rate is its rounds' median, a ratio the median of the rounds' ratios, and
+    the records keep each round's rates. A reference's own record has the median of all its rounds."""
     plain: dict[int, float] = {}
+    rounds, seconds, warmup = int(b.scene_rounds), float(b.scene_round_seconds), int(b.warmup_steps)
     for scene in b.scenes:
         env_cfg = compose(config_name="bench", overrides=[f"env={scene}"]).env
         n = int(env_cfg.num_humans)
         where = {"scene": scene, "scenario": env_cfg.scenario, "humans": env_cfg.humans.model, "num_humans": n}
-        reference = None
+        refs: dict[str, Stepper] = {}
         if b.reference and env_cfg.humans.model in ("orca", "sfm"):
-            reference = scene_reference_steps_per_s(env_cfg, float(b.reference_seconds), int(b.warmup_steps))
-            kind = "pyrvo, one simulator per scene" if env_cfg.humans.model == "orca" else "pysocialforce"
-            _emit({"name": "scene_reference", **where, "reference_kind": kind, "value": round(reference, 1),
-                   "unit": "scene steps/s (humans only)"})  # fmt: skip
-        crowdnav = None
+            refs["reference"] = scene_reference_stepper(env_cfg, warmup)
         if b.reference and unsupported(crowdnav_config(env_cfg), bool(env_cfg.robot_visible)) is None:
             # What users of CrowdNav compare with: its own loop (a simulator per human, the robot and its reward).
-            crowdnav = reference_steps_per_s(n, env_cfg, int(b.action), float(b.reference_seconds))
-            _emit({"name": "scene_crowdnav_reference", **where, "value": round(crowdnav, 1),
-                   "unit": "env steps/s (CrowdNav-style: a pyrvo simulator per human, robot and reward)"})  # fmt: skip
+            refs["crowdnav_reference"] = crowdnav_stepper(n, env_cfg, int(b.action))
+        ref_rounds: dict[str, list[float]] = {name: [] for name in refs}
         for num_envs in b.scene_num_envs:
             env = CrowdNavEnv(int(num_envs), n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000,
                               config=crowdnav_config(env_cfg))  # fmt: skip
-            rate = env_steps_per_s(env, int(b.action), float(b.min_seconds), int(b.warmup_steps))
-            record = {"name": "scene_env", **where, "num_envs": int(num_envs), "value": round(rate, 1),
-                      "unit": "env steps/s", "threads": torch.get_num_threads()}  # fmt: skip
-            if reference is not None:
-                record |= {"reference": round(reference, 1), "ratio": round(rate / reference, 2)}
-            if crowdnav is not None:
-                record |= {"crowdnav_reference": round(crowdnav, 1), "crowdnav_ratio": round(rate / crowdnav, 2)}
+            work = {"value": (env_stepper(env, int(b.action), warmup), seconds)}
             if num_envs == 1:
                 generic = TorchRLPath(1, n, env_cfg.scenario, bool(env_cfg.robot_visible), 2000, config=env.cfg)
-                slow = env_steps_per_s(generic, int(b.action), float(b.min_seconds), int(b.warmup_steps))
-                record |= {"torchrl_path": round(slow, 1), "lean_speedup": round(rate / slow, 2)}
+                work["torchrl_path"] = (env_stepper(generic, int(b.action), warmup), seconds)
                 # The most any env with these keys reaches through TorchRL's step_and_maybe_reset.
-                floor = env_steps_per_s(TrivialEnv(env), 0, float(b.min_seconds), int(b.warmup_steps))
-                record |= {"torchrl_floor": round(floor, 1)}
-                if reference is not None:
-                    record |= {"floor_ratio": round(floor / reference, 2)}
-                if crowdnav is not None:
-                    record |= {"floor_crowdnav_ratio": round(floor / crowdnav, 2)}
+                work["torchrl_floor"] = (env_stepper(TrivialEnv(env), 0, warmup), seconds)
+            work |= {name: (step, seconds) for name, step in refs.items()}
+            got = interleaved_rates(work, rounds)
+            for name in refs:
+                ref_rounds[name] += got[name]
+            rate = statistics.median(got["value"])
+            record = {"name": "scene_env", **where, "num_envs": int(num_envs), "value": round(rate, 1),
+                      "unit": "env steps/s", "threads": torch.get_num_threads(),
+                      "rounds": _rounded(got["value"])}  # fmt: skip
+            for name, ratio in (("reference", "ratio"), ("crowdnav_reference", "crowdnav_ratio")):
+                if name in got:
+                    record |= {name: round(statistics.median(got[name]), 1), f"{name}_rounds": _rounded(got[name]),
+                               ratio: round(median_ratio(got["value"], got[name]), 2)}  # fmt: skip
+            if num_envs == 1:
+                for name in ("torchrl_path", "torchrl_floor"):
+                    record |= {name: round(statistics.median(got[name]), 1), f"{name}_rounds": _rounded(got[name])}
+                record["lean_speedup"] = round(median_ratio(got["value"], got["torchrl_path"]), 2)
+                for name, ratio in (("reference", "floor_ratio"), ("crowdnav_reference", "floor_crowdnav_ratio")):
+                    if name in got:
+                        record[ratio] = round(median_ratio(got["torchrl_floor"], got[name]), 2)
             plain.setdefault(int(num_envs), rate)
             record |= {"plain_scene": b.scenes[0], "plain_ratio": round(rate / plain[int(num_envs)], 2)}
             _emit(record)
@@ -176,23 +196,40 @@ def bench_scenes(b: DictConfig) -> None:
                 _emit({"name": "lidar_scan", **where, "num_envs": int(num_envs), "beams": env.sim.sensor.lidar.beams,
                        "value": round(scans, 1), "unit": "scans/s", "reference": round(ref, 1),
                        "reference_kind": "numpy, one scene at a time", "ratio": round(scans / ref, 2)})  # fmt: skip
+        if "reference" in ref_rounds:
+            kind = "pyrvo, one simulator per scene" if env_cfg.humans.model == "orca" else "pysocialforce"
+            _emit({"name": "scene_reference", **where, "reference_kind": kind,
+                   "value": round(statistics.median(ref_rounds["reference"]), 1),
+                   "unit": "scene steps/s (humans only)", "rounds": len(ref_rounds["reference"])})  # fmt: skip
+        if "crowdnav_reference" in ref_rounds:
+            _emit({"name": "scene_crowdnav_reference", **where,
+                   "value": round(statistics.median(ref_rounds["crowdnav_reference"]), 1),
+                   "unit": "env steps/s (CrowdNav-style: a pyrvo simulator per human, robot and reward)",
+                   "rounds": len(ref_rounds["crowdnav_reference"])})  # fmt: skip
+
+
+def crowdnav_stepper(num_humans: int, env_cfg, action: int) -> Stepper:
+    """One env step per call of the CrowdNav-style reference (``sgnav.sim.reference``), episodes run back
+    to back."""
+    cfg = crowdnav_config(env_cfg)
+    ref = CrowdSimReference(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), cfg)
+    vx, vy = (float(v) for v in CrowdNavEnv(1, 0).actions[action])
+    state = {"seed": 2000}
+    ref.reset(state["seed"])
+
+    def step() -> int:
+        _, outcome, _ = ref.step(vx, vy)
+        if outcome:
+            state["seed"] += 1
+            ref.reset(state["seed"])
+        return 1
+
+    return step
 
 
 def reference_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float) -> float:
     """Steps per second of the CrowdNav-style reference, episodes run back to back."""
-    cfg = crowdnav_config(env_cfg)
-    ref = CrowdSimReference(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), cfg)
-    vx, vy = (float(v) for v in CrowdNavEnv(1, 0).actions[action])
-    seed, steps = 2000, 0
-    ref.reset(seed)
-    start = time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        _, outcome, _ = ref.step(vx, vy)
-        steps += 1
-        if outcome:
-            seed += 1
-            ref.reset(seed)
-    return steps / (time.perf_counter() - start)
+    return rate(crowdnav_stepper(num_humans, env_cfg, action), seconds)
 
 
 class TrivialEnv(EnvBase):

@@ -512,6 +512,8 @@ class BenchSchema:
     bridge_messages: int = spec(ge=0)
     scenes: list[str] = spec()
     scene_num_envs: list[int] = spec(ge=1)
+    scene_rounds: int = spec(ge=1)
+    scene_round_seconds: float = spec(gt=0, unit="s")
 
     def rules(self, root: Any) -> Iterator[Problem]:
         from sgnav._conf import CONF_DIR
