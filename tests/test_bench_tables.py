@@ -96,6 +96,7 @@ def test_scene_rows_carry_their_reference_and_the_plain_step_and_the_lidar_its_o
     notes = "0.02x ref, 0.40x plain, 1.25x TorchRL's generic path, TorchRL's floor 0.45x ref"
     assert f"| lidar | orca | 5 | 20,000 (pyrvo) | 400 ({notes}) |" in md
     assert "| lidar | 360 | 1 | 5,000 | 50 | 100.0x |" in md
+    assert "interleaved rounds" not in md  # rows timed one after the other say nothing of rounds
 
 
 def test_scene_rows_set_orca_scenes_beside_crowdnavs_own_loop_and_others_say_none():
@@ -104,7 +105,7 @@ def test_scene_rows_set_orca_scenes_beside_crowdnavs_own_loop_and_others_say_non
         {**where, "scene": "circle_crossing", "humans": "orca", "num_envs": 1, "value": 9000.0, "plain_ratio": 1.0,
          "ratio": 0.3, "crowdnav_ratio": 0.6, "floor_ratio": 0.5, "floor_crowdnav_ratio": 1.2},
         {**where, "scene": "circle_crossing", "humans": "orca", "num_envs": 4096, "value": 3e6, "plain_ratio": 1.0,
-         "ratio": 100.0, "crowdnav_ratio": 200.0},
+         "ratio": 100.0, "crowdnav_ratio": 200.0, "rounds": [2e6, 3e6, 4e6]},
         {**where, "scene": "sfm_humans", "humans": "sfm", "num_envs": 1, "value": 5000.0, "plain_ratio": 0.56,
          "ratio": 1.0},
         {**where, "scene": "sfm_humans", "humans": "sfm", "num_envs": 4096, "value": 5e5, "plain_ratio": 0.17,
@@ -120,3 +121,4 @@ def test_scene_rows_set_orca_scenes_beside_crowdnavs_own_loop_and_others_say_non
     assert f"| circle_crossing | orca | 5 | 30,000 (pyrvo) | 15,000 | {one} | {big} |" in md
     assert "| sfm_humans | sfm | 5 | 5,000 (pysocialforce) | none | 5,000 (1.00x ref, 0.56x plain) |" in md
     assert "to CrowdNav's own loop where the humans are ORCA" in md
+    assert "took turns over 3 interleaved rounds, a rate is the median of its rounds" in md

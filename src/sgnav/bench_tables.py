@@ -170,6 +170,18 @@ def lidar_table(rows: list[Row]) -> list[str]:
     return _table(["scene", "beams", "envs", "batched scans/s", "numpy scans/s", "ratio"], body)
 
 
+def _rounds_note(rows: list[Row]) -> str:
+    """How the scene rows were timed, where they say (``sgnav.bench_rounds``)."""
+    counts = sorted({len(r["rounds"]) for r in _pick(rows, "scene_env") if "rounds" in r})
+    if not counts:
+        return ""
+    rounds = " or ".join(str(c) for c in counts)
+    return (
+        f"; at each batch the env and its references took turns over {rounds} interleaved rounds, a rate is the "
+        "median of its rounds and a ratio the median of the rounds' ratios"
+    )
+
+
 def bench_markdown(
     bench: list[Row], train: list[Row] | None = None, bridge: list[Row] | None = None, scenes: list[Row] | None = None
 ) -> str:
@@ -219,7 +231,9 @@ def bench_markdown(
                 if _pick(scene_rows, "scene_crowdnav_reference")
                 else ""
             )
-            + " and to the plain step (the first row) at the same batch:",
+            + " and to the plain step (the first row) at the same batch"
+            + _rounds_note(scene_rows)
+            + ":",
             "",
             *scenes_table(scene_rows),
         ]
