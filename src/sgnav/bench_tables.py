@@ -178,7 +178,8 @@ def _rounds_note(rows: list[Row]) -> str:
     rounds = " or ".join(str(c) for c in counts)
     return (
         f"; at each batch the env and its references took turns over {rounds} interleaved rounds, a rate is the "
-        "median of its rounds and a ratio the median of the rounds' ratios"
+        "median of its rounds and a ratio the median of the rounds' ratios (so a cell's ratio is of its batch's "
+        "rounds, and the reference columns give the median of all the scene's rounds)"
     )
 
 
