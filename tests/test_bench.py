@@ -130,7 +130,8 @@ def test_bench_prints_json_lines_with_reference_and_ratio():
     # A reference's own rate is the median of its rounds at every batch of the scene.
     for scene, ref in scene_refs.items():
         every = [x for r in scenes if r["scene"] == scene for x in r["reference_rounds"]]
-        assert ref["rounds"] == 6 and ref["value"] == pytest.approx(statistics.median(every), abs=0.051)
+        assert ref["rounds"] == every and len(every) == 6
+        assert ref["value"] == pytest.approx(statistics.median(every), abs=0.051)
     # ORCA scenes also beside CrowdNav's own loop (a pyrvo simulator per human, the obstacles in each)
     crowdnav = {r["scene"]: r for r in records if r["name"] == "scene_crowdnav_reference"}
     assert set(crowdnav) == {"doorway", "lidar"} and all(r["value"] > 0 for r in crowdnav.values())

@@ -146,7 +146,8 @@ def bench_scenes(b: DictConfig) -> None:
     At each batch the env and the scene's references (at one env also TorchRL's generic path and floor)
     take turns over ``bench.scene_rounds`` rounds of ``bench.scene_round_seconds`` each
     (``sgnav.bench_rounds``): a rate is its rounds' median, a ratio the median of the rounds' ratios, and
-    the records keep each round's rates. A reference's own record has the median of all its rounds."""
+    the records keep each round's rates. A reference's own record has the median of all its rounds in
+    the scene, and those rounds."""
     plain: dict[int, float] = {}
     rounds, seconds, warmup = int(b.scene_rounds), float(b.scene_round_seconds), int(b.warmup_steps)
     for scene in b.scenes:
@@ -200,12 +201,12 @@ def bench_scenes(b: DictConfig) -> None:
             kind = "pyrvo, one simulator per scene" if env_cfg.humans.model == "orca" else "pysocialforce"
             _emit({"name": "scene_reference", **where, "reference_kind": kind,
                    "value": round(statistics.median(ref_rounds["reference"]), 1),
-                   "unit": "scene steps/s (humans only)", "rounds": len(ref_rounds["reference"])})  # fmt: skip
+                   "unit": "scene steps/s (humans only)", "rounds": _rounded(ref_rounds["reference"])})  # fmt: skip
         if "crowdnav_reference" in ref_rounds:
             _emit({"name": "scene_crowdnav_reference", **where,
                    "value": round(statistics.median(ref_rounds["crowdnav_reference"]), 1),
                    "unit": "env steps/s (CrowdNav-style: a pyrvo simulator per human, robot and reward)",
-                   "rounds": len(ref_rounds["crowdnav_reference"])})  # fmt: skip
+                   "rounds": _rounded(ref_rounds["crowdnav_reference"])})  # fmt: skip
 
 
 def crowdnav_stepper(num_humans: int, env_cfg, action: int) -> Stepper:
