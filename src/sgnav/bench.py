@@ -53,13 +53,13 @@ def _emit(record: dict) -> None:
 def env_stepper(env: EnvBase, action: int, warmup_steps: int) -> Stepper:
     """One ``step_and_maybe_reset`` of the whole batch per call (returns the batch's env steps), a fixed
     action, automatic partial resets; the env is reset and stepped ``warmup_steps`` times first."""
-    state = {"td": env.reset()}
+    td = env.reset()
     act = torch.full((env.num_envs,), action, dtype=torch.long)
 
     def step() -> int:
-        td = state["td"]
+        nonlocal td
         td["action"] = act
-        _, state["td"] = env.step_and_maybe_reset(td)
+        _, td = env.step_and_maybe_reset(td)
         return env.num_envs
 
     for _ in range(warmup_steps):
@@ -81,18 +81,19 @@ def scene_reference_stepper(env_cfg, warmup_steps: int) -> Stepper:
     cfg = crowdnav_config(env_cfg)
     ref = SceneReference(env_cfg.scenario, int(env_cfg.num_humans), cfg)
     episode = int(cfg.time_limit / cfg.time_step)
-    state = {"seed": 2000, "steps": 0}
-    ref.reset(state["seed"])
+    seed, steps = 2000, 0
+    ref.reset(seed)
     for _ in range(max(1, warmup_steps)):
         ref.step()
-    ref.reset(state["seed"])
+    ref.reset(seed)
 
     def step() -> int:
+        nonlocal seed, steps
         ref.step()
-        state["steps"] += 1
-        if state["steps"] % episode == 0:
-            state["seed"] += 1
-            ref.reset(state["seed"])
+        steps += 1
+        if steps % episode == 0:
+            seed += 1
+            ref.reset(seed)
         return 1
 
     return step
@@ -123,11 +124,8 @@ def lidar_scans_per_s(env: CrowdNavEnv, seconds: float) -> tuple[float, float]:
 
     rates = []
     for fn in (batched, reference):
-        fn()
-        scans, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds:
-            scans += fn()
-        rates.append(scans / (time.perf_counter() - start))
+        fn()  # the first call compiles the batched scan
+        rates.append(rate(fn, seconds))
     return rates[0], rates[1]
 
 
@@ -215,14 +213,15 @@ def crowdnav_stepper(num_humans: int, env_cfg, action: int) -> Stepper:
     cfg = crowdnav_config(env_cfg)
     ref = CrowdSimReference(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), cfg)
     vx, vy = (float(v) for v in CrowdNavEnv(1, 0).actions[action])
-    state = {"seed": 2000}
-    ref.reset(state["seed"])
+    seed = 2000
+    ref.reset(seed)
 
     def step() -> int:
+        nonlocal seed
         _, outcome, _ = ref.step(vx, vy)
         if outcome:
-            state["seed"] += 1
-            ref.reset(state["seed"])
+            seed += 1
+            ref.reset(seed)
         return 1
 
     return step
@@ -271,16 +270,16 @@ def gym_steps_per_s(num_humans: int, env_cfg, action: int, seconds: float, warmu
     """Steps per second of the gymnasium env (``sgnav/CrowdNav-v0``), episodes run back to back."""
     env = CrowdNavGymEnv(num_humans, env_cfg.scenario, bool(env_cfg.robot_visible), crowdnav_config(env_cfg))
     env.reset(seed=2000)
-    steps, start = -warmup_steps, 0.0
-    while True:
-        if steps == 0:
-            start = time.perf_counter()
+
+    def step() -> int:
         _, _, terminated, truncated, _ = env.step(action)
-        steps += 1
         if terminated or truncated:
             env.reset()
-        if steps > 0 and time.perf_counter() - start >= seconds:
-            return steps / (time.perf_counter() - start)
+        return 1
+
+    for _ in range(warmup_steps):
+        step()
+    return rate(step, seconds)
 
 
 def _us_per_call(fn, calls: int) -> float:
@@ -413,12 +412,13 @@ def policy_decisions_per_s(policy: str, batch: int, seconds: float) -> float:
     """Greedy decisions per second of ``policy`` (fresh weights: the cost does not depend on them)."""
     env, greedy = _fresh_greedy(policy, batch)
     td = env.reset()
-    greedy(td.clone())
-    calls, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+
+    def decide() -> int:
         greedy(td.clone())
-        calls += 1
-    return calls * batch / (time.perf_counter() - start)
+        return batch
+
+    decide()
+    return rate(decide, seconds)
 
 
 def policy_latency_ms(policy: str, repeats: int) -> float:
