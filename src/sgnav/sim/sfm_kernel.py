@@ -6,6 +6,12 @@ names the parameters): the desired force, the social force summed over the other
 obstacle force summed over the obstacles' sampled points, then the explicit Euler velocity update capped
 at the human's top speed, and zero within ``stop_distance`` of the goal. ``sgnav.sim.sfm`` is the same
 model as tensor operations.
+
+The force from j on i and the one from i on j take the same ``atan2`` and, where the two interaction
+angles are equal (humans with the same parameters, on the same side of ``atan2``'s cut), the same
+exponentials: each human keeps its pairs' transcendental calls, arguments and values, in a memo that the
+other human of the pair reads (``MEMO``). A value is taken from it only where its arguments are the same
+floats, so the forces are the same bit for bit as without it, at about half the calls.
 """
 
 from __future__ import annotations
@@ -22,6 +28,10 @@ where pysocialforce would take the sign of a rounding error for a full-size side
 RELAX, GOAL_THR, SOCIAL, LAMBDA, GAMMA, N, N_PRIME, OBST, SIGMA, OBST_THR, RESOLUTION, STOP = range(12)
 """Indices of ``SfmConfig.params()``."""
 
+MEMO = 7
+"""Floats a pair's memo holds: the ``atan2`` arguments (y, x) and value, then each exponential's argument and
+value."""
+
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _unit(x, y):
@@ -33,12 +43,35 @@ def _unit(x, y):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _atan2(y, x, seen, put):
+    """atan2(y, x), read from ``seen`` where it holds the same (y, x); kept in ``put``. A zero y is always
+    computed: ``==`` does not tell +0 from -0, whose atan2 differ for x < 0 (a nonzero y's does not
+    depend on the sign of a zero x)."""
+    value = seen[2] if y != 0 and y == seen[0] and x == seen[1] else np.arctan2(y, x)
+    put[0], put[1], put[2] = y, x, value
+    return value
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _exp(x, seen, put, k):
+    """exp(x), read from ``seen[k + 1]`` where ``seen[k]`` is the same x; kept in ``put[k:k + 2]``."""
+    value = seen[k + 1] if x == seen[k] else np.exp(x)
+    put[k], put[k + 1] = x, value
+    return value
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _angle_between(ex, ey, tx, ty):
     """pysocialforce's ``atan2(t) - atan2(e)`` (rad, in (-2 pi, 2 pi)) from one ``atan2``: the turn from e
     to t in [-pi, pi], shifted by 2 pi where the two angles lie on either side of atan2's cut (the sign
     of y: atan2 is >= +0 where y's sign bit is clear) and the turn has the other sign than their
     difference. The same angle to rounding, for one transcendental call instead of two."""
-    turn = np.arctan2(ex * ty - ey * tx, ex * tx + ey * ty)
+    return _past_the_cut(np.arctan2(ex * ty - ey * tx, ex * tx + ey * ty), ey, ty)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _past_the_cut(turn, ey, ty):
+    """``_angle_between``'s shift of the turn (rad) by 2 pi across atan2's cut."""
     t_upper, e_upper = math.copysign(1.0, ty) > 0, math.copysign(1.0, ey) > 0
     if t_upper and not e_upper and turn < 0:
         return turn + 2 * np.pi
@@ -48,27 +81,31 @@ def _angle_between(ex, ey, tx, ty):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def social_force(px, py, vx, vy, qx, qy, ux, uy, p):
-    """The force (x, y) on an agent at (px, py) moving (vx, vy) from one at (qx, qy) moving (ux, uy)."""
+def social_force(px, py, vx, vy, qx, qy, ux, uy, p, seen, put):
+    """The force (x, y) on an agent at (px, py) moving (vx, vy) from one at (qx, qy) moving (ux, uy);
+    ``seen`` and ``put`` [MEMO]: the memo of the pair's other force to read, and this force's to keep."""
     ex, ey, d = _unit(px - qx, py - qy)
     tx, ty = p[LAMBDA] * (ux - vx) + ex, p[LAMBDA] * (uy - vy) + ey
     tx, ty, tl = _unit(tx, ty)
-    theta = _angle_between(ex, ey, tx, ty)
+    theta = _past_the_cut(_atan2(ex * ty - ey * tx, ex * tx + ey * ty, seen, put), ey, ty)
     if abs(theta) < THETA_NOISE:
         theta = 0.0
     b = p[GAMMA] * tl
-    f_v = np.exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2)
-    f_a = -np.sign(theta) * np.exp(-1.0 * d / b - (p[N] * b * theta) ** 2)
+    f_v = _exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2, seen, put, 3)
+    f_a = -np.sign(theta) * _exp(-1.0 * d / b - (p[N] * b * theta) ** 2, seen, put, 5)
     return f_v * tx + f_a * -ty, f_v * ty + f_a * tx
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False)
-def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, rvy, seen, points, p, dt):
+def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, rvy, seen, points, p, dt, memo):
     """Human i of scene s's velocity after one step of ``dt`` (s): (vx, vy) in m/s.
 
     pos, vel, goal [B, N, 2] and radius, top_speed [B, N] (m, m/s); ``others`` [N] bool: the humans it
     feels (i itself is skipped); the robot at (rx, ry) moving (rvx, rvy) acts on it as one more agent
-    when ``seen``; ``points`` [P, 2]: the obstacles' sampled points; ``p``: ``SfmConfig.params()``.
+    when ``seen``; ``points`` [P, 2]: the obstacles' sampled points; ``p``: ``SfmConfig.params()``;
+    ``memo`` [N + 1, N + 1, MEMO]: the force on h from j keeps its calls in ``memo[h, j]`` (j = N: the
+    robot), and i's force from j reads ``memo[j, i]``. Any floats will do as its first contents (NaN:
+    nothing to read): a value is read only beside its own arguments.
     """
     px, py, vx, vy = pos[s, i, 0], pos[s, i, 1], vel[s, i, 0], vel[s, i, 1]
     dx, dy, dist = _unit(goal[s, i, 0] - px, goal[s, i, 1] - py)
@@ -80,10 +117,13 @@ def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, r
     sx, sy = 0.0, 0.0
     for j in range(pos.shape[1]):
         if j != i and others[j]:
-            ax, ay = social_force(px, py, vx, vy, pos[s, j, 0], pos[s, j, 1], vel[s, j, 0], vel[s, j, 1], p)
+            ax, ay = social_force(
+                px, py, vx, vy, pos[s, j, 0], pos[s, j, 1], vel[s, j, 0], vel[s, j, 1], p, memo[j, i], memo[i, j]
+            )  # fmt: skip
             sx, sy = sx + ax, sy + ay
     if seen:
-        ax, ay = social_force(px, py, vx, vy, rx, ry, rvx, rvy, p)
+        robot = pos.shape[1]
+        ax, ay = social_force(px, py, vx, vy, rx, ry, rvx, rvy, p, memo[robot, i], memo[i, robot])
         sx, sy = sx + ax, sy + ay
     ox, oy = 0.0, 0.0
     r = radius[s, i]

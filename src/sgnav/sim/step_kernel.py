@@ -24,7 +24,7 @@ from sgnav.sim.orca_kernel import (
     worker_threads,
 )
 from sgnav.sim.segment_kernel import segment_distance
-from sgnav.sim.sfm_kernel import sfm_velocity
+from sgnav.sim.sfm_kernel import MEMO, sfm_velocity
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 """``sgnav.sim.rewards.Outcome`` codes (numba cannot read the IntEnum)."""
@@ -52,7 +52,7 @@ def _scene_steps(
     ob_d, ob_v, query = work[16][c], work[17][c], work[18][c]
     obst = (work[19], work[20], work[21], work[22], work[23], work[24], work[25], work[26], work[27])
     inv_tho, obst_range_sq, edges = work[28], work[29], work[30]
-    sfm_p, sfm_points, sees, everyone, hsfm_p = models
+    sfm_p, sfm_points, sees, everyone, hsfm_p, memo = models
     f32_tho = np.float32(tho)
     for s in range(lo, hi):
         for i in range(n):
@@ -95,7 +95,7 @@ def _scene_steps(
             elif model == SFM:
                 new_vel[c, i, 0], new_vel[c, i, 1] = sfm_velocity(
                     h_pos, h_vel, h_goal, h_radius, h_v_pref, s, i, everyone, r_pos[s, 0], r_pos[s, 1],
-                    r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p[s, i], dt,
+                    r_vel[s, 0], r_vel[s, 1], visible and h_sees[s, i], sfm_points, sfm_p[s, i], dt, memo[c],
                 )  # fmt: skip
             elif model == HSFM:
                 new_vel[c, i, 0], new_vel[c, i, 1] = hsfm_velocity(
@@ -227,9 +227,10 @@ def model_scratch(
 ) -> tuple[np.ndarray, ...]:
     """The human models' arrays of ``step_scenes``: each human's social force model parameters [B, N, 12]
     (``SfmConfig.params()`` order) and the obstacle points [P, 2], ORCA's per-chunk view of the robot (for
-    humans blind to the visible robot), an all-true mask of the humans, and each human's headed social force
-    model parameters [B, N, 13] (``HsfmConfig.params()``); ``params`` = (sfm params, sfm points, hsfm
-    params). The parameter arrays are taken as they are (views of the simulator's state, updated in place
+    humans blind to the visible robot), an all-true mask of the humans, each human's headed social force
+    model parameters [B, N, 13] (``HsfmConfig.params()``) and the social forces' per-chunk memo
+    ([C, N + 1, N + 1, MEMO], ``sgnav.sim.sfm_kernel.sfm_velocity``); ``params`` = (sfm params, sfm points,
+    hsfm params). The parameter arrays are taken as they are (views of the simulator's state, updated in place
     at every reset); [1, 1, K] where no human follows the model."""
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
     agents = num_humans + int(robot_visible)
@@ -243,6 +244,7 @@ def model_scratch(
         np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
         np.ones(num_humans + PAD, np.bool_),
         hsfm_p,
+        np.full((chunks, num_humans + 1, num_humans + 1, MEMO), np.nan),
     )
 
 
