@@ -31,6 +31,8 @@ RELAX, GOAL_THR, SOCIAL, LAMBDA, GAMMA, N, N_PRIME, OBST, SIGMA, OBST_THR, RESOL
 MEMO = 7
 """Floats a pair's memo holds: the ``atan2`` arguments (y, x) and value, then each exponential's argument and
 value."""
+NONE, KEEP, READ = range(3)
+"""What a social force does with its memo."""
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -43,21 +45,33 @@ def _unit(x, y):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _atan2(y, x, seen, put):
-    """atan2(y, x), read from ``seen`` where it holds the same (y, x); kept in ``put``. A zero y is always
-    computed: ``==`` does not tell +0 from -0, whose atan2 differ for x < 0 (a nonzero y's does not
-    depend on the sign of a zero x)."""
-    value = seen[2] if y != 0 and y == seen[0] and x == seen[1] else np.arctan2(y, x)
-    put[0], put[1], put[2] = y, x, value
-    return value
+def _atan2(y, x, memo, use):
+    """atan2(y, x); ``use`` READ: read from ``memo`` where it holds the same (y, x), signs of zeros included
+    (``==`` does not tell +0 from -0, whose atan2 differ: atan2(+0, -1) = pi, atan2(-0, -1) = -pi); KEEP:
+    kept in it."""
+    if use == KEEP:
+        value = np.arctan2(y, x)
+        memo[0], memo[1], memo[2] = y, x, value
+        return value
+    same = (
+        use == READ
+        and y == memo[0]
+        and x == memo[1]
+        and math.copysign(1.0, y) == math.copysign(1.0, memo[0])
+        and math.copysign(1.0, x) == math.copysign(1.0, memo[1])
+    )
+    return memo[2] if same else np.arctan2(y, x)
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _exp(x, seen, put, k):
-    """exp(x), read from ``seen[k + 1]`` where ``seen[k]`` is the same x; kept in ``put[k:k + 2]``."""
-    value = seen[k + 1] if x == seen[k] else np.exp(x)
-    put[k], put[k + 1] = x, value
-    return value
+def _exp(x, memo, use, k):
+    """exp(x); ``use`` READ: read from ``memo[k + 1]`` where ``memo[k]`` is the same x; KEEP: kept in
+    ``memo[k:k + 2]``."""
+    if use == KEEP:
+        value = np.exp(x)
+        memo[k], memo[k + 1] = x, value
+        return value
+    return memo[k + 1] if use == READ and x == memo[k] else np.exp(x)
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -81,18 +95,19 @@ def _past_the_cut(turn, ey, ty):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def social_force(px, py, vx, vy, qx, qy, ux, uy, p, seen, put):
+def social_force(px, py, vx, vy, qx, qy, ux, uy, p, memo, use):
     """The force (x, y) on an agent at (px, py) moving (vx, vy) from one at (qx, qy) moving (ux, uy);
-    ``seen`` and ``put`` [MEMO]: the memo of the pair's other force to read, and this force's to keep."""
+    ``memo`` [MEMO]: where this force keeps its calls (``use`` KEEP) or reads the pair's other force's
+    (READ), or neither (NONE)."""
     ex, ey, d = _unit(px - qx, py - qy)
     tx, ty = p[LAMBDA] * (ux - vx) + ex, p[LAMBDA] * (uy - vy) + ey
     tx, ty, tl = _unit(tx, ty)
-    theta = _past_the_cut(_atan2(ex * ty - ey * tx, ex * tx + ey * ty, seen, put), ey, ty)
+    theta = _past_the_cut(_atan2(ex * ty - ey * tx, ex * tx + ey * ty, memo, use), ey, ty)
     if abs(theta) < THETA_NOISE:
         theta = 0.0
     b = p[GAMMA] * tl
-    f_v = _exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2, seen, put, 3)
-    f_a = -np.sign(theta) * _exp(-1.0 * d / b - (p[N] * b * theta) ** 2, seen, put, 5)
+    f_v = _exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2, memo, use, 3)
+    f_a = -np.sign(theta) * _exp(-1.0 * d / b - (p[N] * b * theta) ** 2, memo, use, 5)
     return f_v * tx + f_a * -ty, f_v * ty + f_a * tx
 
 
@@ -103,9 +118,10 @@ def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, r
     pos, vel, goal [B, N, 2] and radius, top_speed [B, N] (m, m/s); ``others`` [N] bool: the humans it
     feels (i itself is skipped); the robot at (rx, ry) moving (rvx, rvy) acts on it as one more agent
     when ``seen``; ``points`` [P, 2]: the obstacles' sampled points; ``p``: ``SfmConfig.params()``;
-    ``memo`` [N + 1, N + 1, MEMO]: the force on h from j keeps its calls in ``memo[h, j]`` (j = N: the
-    robot), and i's force from j reads ``memo[j, i]``. Any floats will do as its first contents (NaN:
-    nothing to read): a value is read only beside its own arguments.
+    ``memo`` [N, N, MEMO]: the force on i from a later human j keeps its calls in ``memo[i, j]``, and the
+    force from an earlier one reads ``memo[j, i]``, which that human's own step kept. Any floats will do as
+    its contents (NaN: nothing to read; another scene's calls): a value is read only beside its own
+    arguments.
     """
     px, py, vx, vy = pos[s, i, 0], pos[s, i, 1], vel[s, i, 0], vel[s, i, 1]
     dx, dy, dist = _unit(goal[s, i, 0] - px, goal[s, i, 1] - py)
@@ -118,12 +134,12 @@ def sfm_velocity(pos, vel, goal, radius, top_speed, s, i, others, rx, ry, rvx, r
     for j in range(pos.shape[1]):
         if j != i and others[j]:
             ax, ay = social_force(
-                px, py, vx, vy, pos[s, j, 0], pos[s, j, 1], vel[s, j, 0], vel[s, j, 1], p, memo[j, i], memo[i, j]
+                px, py, vx, vy, pos[s, j, 0], pos[s, j, 1], vel[s, j, 0], vel[s, j, 1], p,
+                memo[j, i] if j < i else memo[i, j], READ if j < i else KEEP,
             )  # fmt: skip
             sx, sy = sx + ax, sy + ay
     if seen:
-        robot = pos.shape[1]
-        ax, ay = social_force(px, py, vx, vy, rx, ry, rvx, rvy, p, memo[robot, i], memo[i, robot])
+        ax, ay = social_force(px, py, vx, vy, rx, ry, rvx, rvy, p, memo[i, i], NONE)
         sx, sy = sx + ax, sy + ay
     ox, oy = 0.0, 0.0
     r = radius[s, i]

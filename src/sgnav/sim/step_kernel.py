@@ -229,7 +229,7 @@ def model_scratch(
     (``SfmConfig.params()`` order) and the obstacle points [P, 2], ORCA's per-chunk view of the robot (for
     humans blind to the visible robot), an all-true mask of the humans, each human's headed social force
     model parameters [B, N, 13] (``HsfmConfig.params()``) and the social forces' per-chunk memo
-    ([C, N + 1, N + 1, MEMO], ``sgnav.sim.sfm_kernel.sfm_velocity``); ``params`` = (sfm params, sfm points,
+    ([C, N, N, MEMO], ``sgnav.sim.sfm_kernel.sfm_velocity``); ``params`` = (sfm params, sfm points,
     hsfm params). The parameter arrays are taken as they are (views of the simulator's state, updated in place
     at every reset); [1, 1, K] where no human follows the model."""
     chunks = worker_threads(threads, num_envs * max(num_humans, 1))
@@ -244,7 +244,7 @@ def model_scratch(
         np.ones((chunks, agents + PAD, agents + PAD) if robot_visible else (1, 1, 1), np.bool_),
         np.ones(num_humans + PAD, np.bool_),
         hsfm_p,
-        np.full((chunks, num_humans + 1, num_humans + 1, MEMO), np.nan),
+        np.full((chunks, max(num_humans, 1), max(num_humans, 1), MEMO), np.nan),
     )
 
 
