@@ -32,7 +32,7 @@ from sgnav.sim.humans import DiversityConfig, HsfmSpread, SfmSpread, TruncatedGa
 from sgnav.sim.obstacles import ObstacleSet
 from sgnav.sim.scenarios import ScenarioConfig, generate_scenes, with_walls
 from sgnav.sim.scene_reference import SceneReference, import_pysocialforce
-from sgnav.sim.sfm_kernel import RELAX, _angle_between
+from sgnav.sim.sfm_kernel import MEMO, NONE, RELAX, _angle_between
 
 if importlib.util.find_spec("pysocialforce") is None:
     pytest.skip("needs pysocialforce (the dev extra)", allow_module_level=True)
@@ -94,7 +94,8 @@ def test_sfm_matches_pysocialforce_on_random_scenes_with_obstacles(tmp_path, see
 
 @numba.njit
 def _angles(v):
-    return np.array([_angle_between(v[k, 0], v[k, 1], v[k, 2], v[k, 3]) for k in range(v.shape[0])])
+    unused = np.full(MEMO, np.nan)
+    return np.array([_angle_between(v[k, 0], v[k, 1], v[k, 2], v[k, 3], unused, NONE) for k in range(v.shape[0])])
 
 
 def test_the_interaction_angle_is_pysocialforces_difference_of_two_atan2():

@@ -75,17 +75,13 @@ def _exp(x, memo, use, k):
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _angle_between(ex, ey, tx, ty):
-    """pysocialforce's ``atan2(t) - atan2(e)`` (rad, in (-2 pi, 2 pi)) from one ``atan2``: the turn from e
-    to t in [-pi, pi], shifted by 2 pi where the two angles lie on either side of atan2's cut (the sign
-    of y: atan2 is >= +0 where y's sign bit is clear) and the turn has the other sign than their
-    difference. The same angle to rounding, for one transcendental call instead of two."""
-    return _past_the_cut(np.arctan2(ex * ty - ey * tx, ex * tx + ey * ty), ey, ty)
-
-
-@numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _past_the_cut(turn, ey, ty):
-    """``_angle_between``'s shift of the turn (rad) by 2 pi across atan2's cut."""
+def _angle_between(ex, ey, tx, ty, memo, use):
+    """pysocialforce's ``atan2(t) - atan2(e)`` (rad, in (-2 pi, 2 pi)) from one ``atan2`` (``_atan2``, with
+    ``memo`` and ``use``): the turn from e to t in [-pi, pi], shifted by 2 pi where the two angles lie on
+    either side of atan2's cut (the sign of y: atan2 is >= +0 where y's sign bit is clear) and the turn has
+    the other sign than their difference. The same angle to rounding, for one transcendental call instead
+    of two."""
+    turn = _atan2(ex * ty - ey * tx, ex * tx + ey * ty, memo, use)
     t_upper, e_upper = math.copysign(1.0, ty) > 0, math.copysign(1.0, ey) > 0
     if t_upper and not e_upper and turn < 0:
         return turn + 2 * np.pi
@@ -102,7 +98,7 @@ def social_force(px, py, vx, vy, qx, qy, ux, uy, p, memo, use):
     ex, ey, d = _unit(px - qx, py - qy)
     tx, ty = p[LAMBDA] * (ux - vx) + ex, p[LAMBDA] * (uy - vy) + ey
     tx, ty, tl = _unit(tx, ty)
-    theta = _past_the_cut(_atan2(ex * ty - ey * tx, ex * tx + ey * ty, memo, use), ey, ty)
+    theta = _angle_between(ex, ey, tx, ty, memo, use)
     if abs(theta) < THETA_NOISE:
         theta = 0.0
     b = p[GAMMA] * tl
