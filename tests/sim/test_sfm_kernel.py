@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from sgnav.sim.human_models import SfmConfig
-from sgnav.sim.sfm_kernel import LAMBDA, MEMO, sfm_velocity
+from sgnav.sim.sfm_kernel import ATAN, ATAN_X, ATAN_Y, EXP_A, EXP_V, LAMBDA, MEMO, sfm_velocity
 
 DT = 0.25
 
@@ -14,12 +14,11 @@ def velocities(pos, vel, goal, params, robot, memo=None, humans=None):
     """The new velocities [H, 2] of ``humans`` (default: all, in index order, as the step computes them),
     through one memo (``memo`` None: a fresh, empty memo for each human, so that nothing is read from it)."""
     n = pos.shape[0]
-    shared = memo is not None
     radius, top = np.full((1, n), 0.3), np.full((1, n), 1.2)
     humans = range(n) if humans is None else humans
     out = np.empty((len(humans), 2))
     for row, i in enumerate(humans):
-        m = memo if shared else np.full((n, n, MEMO), np.nan)
+        m = np.full((n, n, MEMO), np.nan) if memo is None else memo
         out[row] = sfm_velocity(
             pos[None], vel[None], goal[None], radius, top, 0, i, np.ones(n, np.bool_), *robot, np.zeros((0, 2)),
             params[i], DT, m,
@@ -73,9 +72,9 @@ def test_a_memo_value_is_read_only_beside_its_own_arguments():
     np.testing.assert_array_equal(last_velocity(memo), expected)
     # Beside one changed argument (atan2's y or x, either exponential's) a changed value is not read;
     # beside its own arguments it is.
-    for argument, value in ((0, 2), (1, 2), (3, 4), (5, 6)):
+    for argument, value in ((ATAN_Y, ATAN), (ATAN_X, ATAN), (EXP_V, EXP_V + 1), (EXP_A, EXP_A + 1)):
         changed = memo.copy()
         changed[..., [argument, value]] += 0.5
         np.testing.assert_array_equal(last_velocity(changed), expected)
-    memo[..., [2, 4, 6]] += 0.5
+    memo[..., [ATAN, EXP_V + 1, EXP_A + 1]] += 0.5
     assert not np.array_equal(last_velocity(memo), expected)

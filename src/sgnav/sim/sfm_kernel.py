@@ -28,9 +28,9 @@ where pysocialforce would take the sign of a rounding error for a full-size side
 RELAX, GOAL_THR, SOCIAL, LAMBDA, GAMMA, N, N_PRIME, OBST, SIGMA, OBST_THR, RESOLUTION, STOP = range(12)
 """Indices of ``SfmConfig.params()``."""
 
-MEMO = 7
-"""Floats a pair's memo holds: the ``atan2`` arguments (y, x) and value, then each exponential's argument and
-value."""
+ATAN_Y, ATAN_X, ATAN, EXP_V, EXP_A, MEMO = 0, 1, 2, 3, 5, 7
+"""A pair's memo: the ``atan2`` arguments (y, x) and value, each exponential's argument (its value follows
+it), and the floats it holds."""
 NONE, KEEP, READ = range(3)
 """What a social force does with its memo."""
 
@@ -51,16 +51,16 @@ def _atan2(y, x, memo, use):
     kept in it."""
     if use == KEEP:
         value = np.arctan2(y, x)
-        memo[0], memo[1], memo[2] = y, x, value
+        memo[ATAN_Y], memo[ATAN_X], memo[ATAN] = y, x, value
         return value
     same = (
         use == READ
-        and y == memo[0]
-        and x == memo[1]
-        and math.copysign(1.0, y) == math.copysign(1.0, memo[0])
-        and math.copysign(1.0, x) == math.copysign(1.0, memo[1])
+        and y == memo[ATAN_Y]
+        and x == memo[ATAN_X]
+        and math.copysign(1.0, y) == math.copysign(1.0, memo[ATAN_Y])
+        and math.copysign(1.0, x) == math.copysign(1.0, memo[ATAN_X])
     )
-    return memo[2] if same else np.arctan2(y, x)
+    return memo[ATAN] if same else np.arctan2(y, x)
 
 
 @numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -102,8 +102,8 @@ def social_force(px, py, vx, vy, qx, qy, ux, uy, p, memo, use):
     if abs(theta) < THETA_NOISE:
         theta = 0.0
     b = p[GAMMA] * tl
-    f_v = _exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2, memo, use, 3)
-    f_a = -np.sign(theta) * _exp(-1.0 * d / b - (p[N] * b * theta) ** 2, memo, use, 5)
+    f_v = _exp(-1.0 * d / b - (p[N_PRIME] * b * theta) ** 2, memo, use, EXP_V)
+    f_a = -np.sign(theta) * _exp(-1.0 * d / b - (p[N] * b * theta) ** 2, memo, use, EXP_A)
     return f_v * tx + f_a * -ty, f_v * ty + f_a * tx
 
 
